@@ -1,1 +1,22 @@
-fn main() {}
+//! The `repose` command line: parse arguments, call the library, print.
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(name = "repose", version, about = "Calibrate DEM simulations of powders against angle-of-repose tests")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {}
+
+fn main() {
+    let cli = Cli::parse();
+    let result: anyhow::Result<()> = match cli.command {};
+    if let Err(e) = result {
+        eprintln!("error: {e:#}");
+        std::process::exit(1);
+    }
+}

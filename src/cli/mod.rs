@@ -1,1 +1,2 @@
-//! cli
+//! One file per subcommand: its clap arguments and a `run` that calls the
+//! library. `main.rs` only dispatches.
