@@ -1,0 +1,304 @@
+//! Everything one least-squares fit gives: coefficients with their standard
+//! errors, t and p; the ANOVA; R², adjusted and predicted R²; per-run
+//! diagnostics; VIF. Works on a model matrix already built (standardised
+//! factors); knows nothing of studies or units.
+
+use faer::Mat;
+use serde::{Deserialize, Serialize};
+use statrs::distribution::{ContinuousCDF, FisherSnedecor, StudentsT};
+
+use super::ols::{LeastSquares, RankDeficiency, fitted};
+
+/// One line of an ANOVA table.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct AnovaRow {
+    pub source: String,
+    pub df: f64,
+    pub ss: f64,
+    pub ms: Option<f64>,
+    pub f: Option<f64>,
+    pub p: Option<f64>,
+}
+
+/// Per-run influence measures.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct RunDiagnostic {
+    pub run: String,
+    pub observed: f64,
+    pub fitted: f64,
+    pub residual: f64,
+    pub leverage: f64,
+    /// Externally studentized residual (deleted-t).
+    pub studentized: f64,
+    pub cooks_distance: f64,
+    /// Which usual limits this run exceeds (empty if none).
+    pub flags: Vec<String>,
+}
+
+/// The results of one fit, on the scale the model matrix was built on.
+#[derive(Clone, Debug)]
+pub struct Estimate {
+    pub n: usize,
+    pub p: usize,
+    pub coefficients: Vec<f64>,
+    pub standard_errors: Vec<f64>,
+    pub t: Vec<f64>,
+    pub p_values: Vec<f64>,
+    /// (XᵀX)⁻¹.
+    pub cov_unscaled: Mat<f64>,
+    pub fitted: Vec<f64>,
+    pub residuals: Vec<f64>,
+    pub leverage: Vec<f64>,
+    pub sse: f64,
+    pub sst: f64,
+    pub df_resid: f64,
+    pub sigma2: f64,
+    pub r2: f64,
+    pub r2_adj: f64,
+    pub press: f64,
+    pub r2_pred: f64,
+    pub rmse: f64,
+    pub f_model: f64,
+    pub p_model: f64,
+    /// VIF per column (NaN for the intercept column).
+    pub vif: Vec<f64>,
+    pub anova: Vec<AnovaRow>,
+    pub condition_estimate: f64,
+}
+
+/// Why a fit could not be made.
+#[derive(Clone, Debug, PartialEq)]
+pub enum EstimateError {
+    TooFewRuns { runs: usize, terms: usize },
+    NoResidualDf { runs: usize, terms: usize },
+    Rank(RankDeficiency),
+}
+
+/// Two-sided p of a t statistic.
+pub fn t_p_value(t: f64, df: f64) -> f64 {
+    if !t.is_finite() {
+        return if t.is_nan() { f64::NAN } else { 0.0 };
+    }
+    let dist = StudentsT::new(0.0, 1.0, df).expect("df > 0");
+    2.0 * dist.sf(t.abs())
+}
+
+/// Upper tail of an F statistic.
+pub fn f_p_value(f: f64, df1: f64, df2: f64) -> f64 {
+    if !f.is_finite() {
+        return if f.is_nan() { f64::NAN } else { 0.0 };
+    }
+    FisherSnedecor::new(df1, df2).expect("df > 0").sf(f)
+}
+
+/// Quantile of Student's t.
+pub fn t_quantile(q: f64, df: f64) -> f64 {
+    StudentsT::new(0.0, 1.0, df).expect("df > 0").inverse_cdf(q)
+}
+
+/// Fit `y` on `x` (whose column `intercept` is the constant, if any).
+/// `groups[i]` identifies runs at identical settings (for pure error).
+pub fn estimate(
+    x: &Mat<f64>,
+    y: &[f64],
+    groups: &[usize],
+    runs: &[String],
+) -> Result<(Estimate, Vec<RunDiagnostic>), EstimateError> {
+    let (n, p) = (x.nrows(), x.ncols());
+    if n < p {
+        return Err(EstimateError::TooFewRuns { runs: n, terms: p });
+    }
+    if n == p {
+        return Err(EstimateError::NoResidualDf { runs: n, terms: p });
+    }
+    let ls = LeastSquares::new(x.as_ref()).map_err(EstimateError::Rank)?;
+    let b = ls.solve(y);
+    let fit = fitted(x.as_ref(), &b);
+    let resid: Vec<f64> = y.iter().zip(&fit).map(|(a, f)| a - f).collect();
+    let sse: f64 = resid.iter().map(|r| r * r).sum();
+    let mean = y.iter().sum::<f64>() / n as f64;
+    let sst: f64 = y.iter().map(|v| (v - mean).powi(2)).sum();
+    let df_resid = (n - p) as f64;
+    let sigma2 = sse / df_resid;
+    let cov = ls.cov_unscaled();
+    let se: Vec<f64> = (0..p).map(|j| (sigma2 * cov[(j, j)]).sqrt()).collect();
+    let t: Vec<f64> = b.iter().zip(&se).map(|(b, s)| b / s).collect();
+    let pv: Vec<f64> = t.iter().map(|&t| t_p_value(t, df_resid)).collect();
+    let h = ls.leverage();
+    let press: f64 = resid
+        .iter()
+        .zip(&h)
+        .map(|(e, h)| (e / (1.0 - h)).powi(2))
+        .sum();
+    let r2 = 1.0 - sse / sst;
+    let r2_adj = 1.0 - (1.0 - r2) * (n as f64 - 1.0) / df_resid;
+    let df_model = (p - 1) as f64;
+    let ssm = sst - sse;
+    let f_model = (ssm / df_model) / sigma2;
+    let p_model = if p > 1 {
+        f_p_value(f_model, df_model, df_resid)
+    } else {
+        f64::NAN
+    };
+
+    // VIF_j = C_jj · Σ(x_ij − x̄_j)², valid with an intercept in the model.
+    let vif: Vec<f64> = (0..p)
+        .map(|j| {
+            let col: Vec<f64> = (0..n).map(|i| x[(i, j)]).collect();
+            let m = col.iter().sum::<f64>() / n as f64;
+            let ss: f64 = col.iter().map(|v| (v - m).powi(2)).sum();
+            if ss < 1e-300 {
+                f64::NAN
+            } else {
+                cov[(j, j)] * ss
+            }
+        })
+        .collect();
+
+    let mut anova = vec![
+        AnovaRow {
+            source: "Model".into(),
+            df: df_model,
+            ss: ssm,
+            ms: Some(ssm / df_model),
+            f: Some(f_model),
+            p: Some(p_model),
+        },
+        AnovaRow {
+            source: "Residual".into(),
+            df: df_resid,
+            ss: sse,
+            ms: Some(sigma2),
+            f: None,
+            p: None,
+        },
+    ];
+    // Lack of fit against pure error, when some settings are replicated.
+    let n_groups = groups.iter().copied().max().map_or(0, |m| m + 1);
+    let df_pe = n as f64 - n_groups as f64;
+    let df_lof = n_groups as f64 - p as f64;
+    if df_pe > 0.0 && df_lof > 0.0 {
+        let mut sums = vec![(0.0, 0usize); n_groups];
+        for (g, v) in groups.iter().zip(y) {
+            sums[*g].0 += v;
+            sums[*g].1 += 1;
+        }
+        let sspe: f64 = groups
+            .iter()
+            .zip(y)
+            .map(|(g, v)| (v - sums[*g].0 / sums[*g].1 as f64).powi(2))
+            .sum();
+        let sslof = sse - sspe;
+        let f = (sslof / df_lof) / (sspe / df_pe);
+        anova.push(AnovaRow {
+            source: "Lack of fit".into(),
+            df: df_lof,
+            ss: sslof,
+            ms: Some(sslof / df_lof),
+            f: Some(f),
+            p: Some(f_p_value(f, df_lof, df_pe)),
+        });
+        anova.push(AnovaRow {
+            source: "Pure error".into(),
+            df: df_pe,
+            ss: sspe,
+            ms: Some(sspe / df_pe),
+            f: None,
+            p: None,
+        });
+    }
+    anova.push(AnovaRow {
+        source: "Total (corrected)".into(),
+        df: n as f64 - 1.0,
+        ss: sst,
+        ms: None,
+        f: None,
+        p: None,
+    });
+
+    let diagnostics = run_diagnostics(runs, y, &fit, &resid, &h, sse, p);
+    Ok((
+        Estimate {
+            n,
+            p,
+            coefficients: b,
+            standard_errors: se,
+            t,
+            p_values: pv,
+            cov_unscaled: cov,
+            fitted: fit,
+            residuals: resid,
+            leverage: h,
+            sse,
+            sst,
+            df_resid,
+            sigma2,
+            r2,
+            r2_adj,
+            press,
+            r2_pred: 1.0 - press / sst,
+            rmse: sigma2.sqrt(),
+            f_model,
+            p_model,
+            vif,
+            anova,
+            condition_estimate: ls.condition_estimate,
+        },
+        diagnostics,
+    ))
+}
+
+/// Leverage above 2p/n, |deleted-t| above 3 and Cook's distance above 4/n
+/// are the usual limits; a run beyond any is flagged, never dropped.
+fn run_diagnostics(
+    runs: &[String],
+    y: &[f64],
+    fit: &[f64],
+    resid: &[f64],
+    h: &[f64],
+    sse: f64,
+    p: usize,
+) -> Vec<RunDiagnostic> {
+    let n = y.len();
+    let nf = n as f64;
+    let pf = p as f64;
+    let s2 = sse / (nf - pf);
+    (0..n)
+        .map(|i| {
+            let e = resid[i];
+            let hi = h[i];
+            let one_m_h = (1.0 - hi).max(1e-300);
+            let df_del = nf - pf - 1.0;
+            let s2_del = if df_del > 0.0 {
+                ((sse - e * e / one_m_h) / df_del).max(0.0)
+            } else {
+                f64::NAN
+            };
+            let studentized = e / (s2_del.sqrt() * one_m_h.sqrt());
+            let cooks = e * e * hi / (pf * s2 * one_m_h * one_m_h);
+            let mut flags = Vec::new();
+            if hi > 2.0 * pf / nf {
+                flags.push(format!("leverage {hi:.3} > 2p/n = {:.3}", 2.0 * pf / nf));
+            }
+            if studentized.abs() > 3.0 {
+                flags.push(format!("studentized residual {studentized:.2} beyond ±3"));
+            }
+            if cooks > 4.0 / nf {
+                flags.push(format!(
+                    "Cook's distance {cooks:.3} > 4/n = {:.3}",
+                    4.0 / nf
+                ));
+            }
+            RunDiagnostic {
+                run: runs[i].clone(),
+                observed: y[i],
+                fitted: fit[i],
+                residual: e,
+                leverage: hi,
+                studentized,
+                cooks_distance: cooks,
+                flags,
+            }
+        })
+        .collect()
+}

@@ -1,0 +1,318 @@
+//! A fitted response surface as it is saved (`models/<response>.json`),
+//! loaded and used to predict.
+//!
+//! Schema `repose.model/1`: the response and its transform; the factors with
+//! the centre and spread used to standardise them (on the model scale: log10
+//! of the value for a log10 factor); one row per term with its estimate on
+//! standardised factors, standard error, t, p, VIF and bootstrap interval;
+//! the natural-unit equation; the fit statistics, ANOVA, per-run diagnostics,
+//! the selection log and the bootstrap draws.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use super::bootstrap::{BootstrapResult, percentile_interval};
+use super::estimate::{AnovaRow, RunDiagnostic, t_quantile};
+use super::select::SelectionLog;
+use super::terms::Term;
+use super::transform::{Transform, TransformAdvice};
+use crate::study::factor::Scale;
+
+pub const MODEL_SCHEMA: &str = "repose.model/1";
+
+/// How a factor enters the model: z = (model value − mean)/sd.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct FactorScaling {
+    pub name: String,
+    pub unit: String,
+    pub scale: Scale,
+    pub low: f64,
+    pub high: f64,
+    pub mean: f64,
+    pub sd: f64,
+}
+
+impl FactorScaling {
+    pub fn to_model(&self, natural: f64) -> f64 {
+        match self.scale {
+            Scale::Linear => natural,
+            Scale::Log10 => natural.log10(),
+        }
+    }
+    pub fn standardise(&self, natural: f64) -> f64 {
+        (self.to_model(natural) - self.mean) / self.sd
+    }
+}
+
+/// One term of the model as fitted on standardised factors.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct TermRow {
+    pub name: String,
+    pub powers: Vec<u8>,
+    /// Coefficient of this monomial in the natural-unit equation.
+    pub estimate: f64,
+    /// Coefficient on standardised factors (the effect size).
+    pub estimate_std: f64,
+    pub se: f64,
+    pub t: f64,
+    pub p: f64,
+    pub vif: Option<f64>,
+    pub ci_low: Option<f64>,
+    pub ci_high: Option<f64>,
+}
+
+/// One coefficient of the natural-unit equation (a user can type it into a
+/// spreadsheet; log10 factors enter as log10 of their value).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct NaturalRow {
+    pub name: String,
+    pub powers: Vec<u8>,
+    pub estimate: f64,
+    pub se: f64,
+    pub t: f64,
+    pub p: f64,
+}
+
+/// A run left out of this response's fit, and why.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct DroppedRun {
+    pub run: String,
+    pub reason: String,
+}
+
+/// A prediction with its intervals, on the response's own scale.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Prediction {
+    pub value: f64,
+    /// Confidence interval of the mean response.
+    pub ci: (f64, f64),
+    /// Prediction interval of a new run.
+    pub pi: (f64, f64),
+    /// Bootstrap percentile interval of the mean response, when present.
+    pub bootstrap_ci: Option<(f64, f64)>,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct FittedModel {
+    pub schema: String,
+    pub response: String,
+    pub unit: String,
+    pub n_runs: usize,
+    pub runs: Vec<String>,
+    pub transform: Transform,
+    pub factors: Vec<FactorScaling>,
+    pub terms: Vec<TermRow>,
+    pub natural: Vec<NaturalRow>,
+    pub r2: f64,
+    pub r2_adj: f64,
+    pub r2_pred: f64,
+    pub rmse: f64,
+    pub press: f64,
+    pub df_resid: f64,
+    pub f_model: f64,
+    pub p_model: f64,
+    pub condition_number: f64,
+    pub anova: Vec<AnovaRow>,
+    /// (XᵀX)⁻¹ on standardised factors, for intervals.
+    pub cov_unscaled: Vec<Vec<f64>>,
+    pub diagnostics: Vec<RunDiagnostic>,
+    pub dropped: Vec<DroppedRun>,
+    pub selection: Option<SelectionLog>,
+    pub transform_advice: Option<TransformAdvice>,
+    pub bootstrap: Option<BootstrapResult>,
+    pub warnings: Vec<String>,
+}
+
+impl FittedModel {
+    pub fn factor_names(&self) -> Vec<String> {
+        self.factors.iter().map(|f| f.name.clone()).collect()
+    }
+
+    pub fn term_list(&self) -> Vec<Term> {
+        self.terms
+            .iter()
+            .map(|t| Term {
+                powers: t.powers.clone(),
+            })
+            .collect()
+    }
+
+    pub fn coefficients_std(&self) -> Vec<f64> {
+        self.terms.iter().map(|t| t.estimate_std).collect()
+    }
+
+    /// Standardised factor values for a natural point.
+    pub fn standardise(&self, natural: &[f64]) -> Vec<f64> {
+        self.factors
+            .iter()
+            .zip(natural)
+            .map(|(f, x)| f.standardise(*x))
+            .collect()
+    }
+
+    /// The model row (monomials of standardised factors) at a natural point.
+    pub fn row(&self, natural: &[f64]) -> Vec<f64> {
+        let z = self.standardise(natural);
+        self.terms
+            .iter()
+            .map(|t| {
+                Term {
+                    powers: t.powers.clone(),
+                }
+                .eval(&z)
+            })
+            .collect()
+    }
+
+    /// Prediction on the transformed scale (the scale of the fit).
+    pub fn predict_transformed(&self, natural: &[f64]) -> f64 {
+        let z = self.standardise(natural);
+        self.terms
+            .iter()
+            .map(|t| {
+                let mut v = t.estimate_std;
+                for (zi, &p) in z.iter().zip(&t.powers) {
+                    for _ in 0..p {
+                        v *= zi;
+                    }
+                }
+                v
+            })
+            .sum()
+    }
+
+    /// Prediction in the response's units.
+    pub fn predict(&self, natural: &[f64]) -> f64 {
+        self.transform.invert(self.predict_transformed(natural))
+    }
+
+    /// Prediction from the natural-unit equation (for checking and for users
+    /// who copy the equation elsewhere).
+    pub fn predict_natural_equation(&self, natural: &[f64]) -> f64 {
+        let m: Vec<f64> = self
+            .factors
+            .iter()
+            .zip(natural)
+            .map(|(f, x)| f.to_model(*x))
+            .collect();
+        let w: f64 = self
+            .natural
+            .iter()
+            .map(|t| {
+                t.estimate
+                    * Term {
+                        powers: t.powers.clone(),
+                    }
+                    .eval(&m)
+            })
+            .sum();
+        self.transform.invert(w)
+    }
+
+    /// Value, confidence and prediction intervals at `level` (e.g. 0.95).
+    pub fn predict_with_intervals(&self, natural: &[f64], level: f64) -> Prediction {
+        let r = self.row(natural);
+        let w = self.predict_transformed(natural);
+        let mut q = 0.0;
+        for (i, ri) in r.iter().enumerate() {
+            for (j, rj) in r.iter().enumerate() {
+                q += ri * self.cov_unscaled[i][j] * rj;
+            }
+        }
+        let s2 = self.rmse * self.rmse;
+        let tq = t_quantile(0.5 + 0.5 * level, self.df_resid);
+        let se_mean = (s2 * q).sqrt();
+        let se_new = (s2 * (1.0 + q)).sqrt();
+        let inv = |v: f64| self.transform.invert(v);
+        let bootstrap_ci = self.bootstrap.as_ref().map(|b| {
+            let vals: Vec<f64> = b
+                .draws
+                .iter()
+                .map(|d| inv(d.iter().zip(&r).map(|(c, x)| c * x).sum()))
+                .collect();
+            percentile_interval(&vals, level)
+        });
+        Prediction {
+            value: inv(w),
+            ci: (inv(w - tq * se_mean), inv(w + tq * se_mean)),
+            pi: (inv(w - tq * se_new), inv(w + tq * se_new)),
+            bootstrap_ci,
+        }
+    }
+
+    /// Predictions of each bootstrap model at a point (response units).
+    pub fn bootstrap_predictions(&self, natural: &[f64]) -> Vec<f64> {
+        let Some(b) = &self.bootstrap else {
+            return Vec::new();
+        };
+        let r = self.row(natural);
+        b.draws
+            .iter()
+            .map(|d| {
+                self.transform
+                    .invert(d.iter().zip(&r).map(|(c, x)| c * x).sum())
+            })
+            .collect()
+    }
+
+    /// A point from `name=value` pairs; every factor must be given.
+    pub fn point_from_named(&self, values: &BTreeMap<String, f64>) -> Result<Vec<f64>, String> {
+        let unknown: Vec<&String> = values
+            .keys()
+            .filter(|k| !self.factors.iter().any(|f| &f.name == *k))
+            .collect();
+        if !unknown.is_empty() {
+            return Err(format!(
+                "unknown factor(s) {:?}; the model's factors are {}",
+                unknown,
+                self.factor_names().join(", ")
+            ));
+        }
+        let missing: Vec<String> = self
+            .factors
+            .iter()
+            .filter(|f| !values.contains_key(&f.name))
+            .map(|f| f.name.clone())
+            .collect();
+        if !missing.is_empty() {
+            return Err(format!(
+                "missing value(s) for {}; give every factor, e.g. --at \"{}\"",
+                missing.join(", "),
+                self.factors
+                    .iter()
+                    .map(|f| format!("{}={}", f.name, f.low))
+                    .collect::<Vec<_>>()
+                    .join(",")
+            ));
+        }
+        Ok(self.factors.iter().map(|f| values[&f.name]).collect())
+    }
+
+    pub fn save(&self, path: &Path) -> std::io::Result<()> {
+        let text = serde_json::to_string_pretty(self).map_err(std::io::Error::other)?;
+        crate::store::atomic::write_atomic(path, text.as_bytes())
+    }
+
+    pub fn load(path: &Path) -> Result<Self, String> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("{}: cannot read the model: {e}", path.display()))?;
+        let model: FittedModel = serde_json::from_str(&text).map_err(|e| {
+            format!(
+                "{}:{}:{}: not a repose model file ({e}); models are written by `repose fit` as models/<response>.json",
+                path.display(),
+                e.line(),
+                e.column()
+            )
+        })?;
+        if model.schema != MODEL_SCHEMA {
+            return Err(format!(
+                "{}: model schema `{}` is not `{MODEL_SCHEMA}`; refit with this version of repose",
+                path.display(),
+                model.schema
+            ));
+        }
+        Ok(model)
+    }
+}
