@@ -12,6 +12,7 @@ pub mod cli;
 pub mod dem;
 pub mod design;
 pub mod fit;
+pub mod pipeline;
 pub mod report;
 pub mod scene;
 pub mod sim;

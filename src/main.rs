@@ -1,6 +1,7 @@
 //! The `repose` command line: parse arguments, call the library, print.
 
 use clap::{Parser, Subcommand};
+use repose::cli;
 
 #[derive(Parser)]
 #[command(
@@ -14,11 +15,25 @@ struct Cli {
 }
 
 #[derive(Subcommand)]
-enum Command {}
+enum Command {
+    /// Carry a study through every stage (the embedded default without STUDY).
+    Run(cli::run::RunArgs),
+    /// Validate a study file without running anything.
+    Check(cli::check::CheckArgs),
+    /// Refit the responses from stored results.
+    Fit(cli::fit::FitArgs),
+    /// Predict a response from a saved model.
+    Predict(cli::predict::PredictArgs),
+}
 
 fn main() {
     let cli = Cli::parse();
-    let result: anyhow::Result<()> = match cli.command {};
+    let result = match cli.command {
+        Command::Run(a) => cli::run::run(a),
+        Command::Check(a) => cli::check::run(a),
+        Command::Fit(a) => cli::fit::run(a),
+        Command::Predict(a) => cli::predict::run(a),
+    };
     if let Err(e) = result {
         eprintln!("error: {e:#}");
         std::process::exit(1);

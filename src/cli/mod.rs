@@ -1,2 +1,8 @@
 //! One file per subcommand: its clap arguments and a `run` that calls the
 //! library. `main.rs` only dispatches.
+
+pub mod check;
+pub mod common;
+pub mod fit;
+pub mod predict;
+pub mod run;

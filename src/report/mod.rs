@@ -1,1 +1,4 @@
-//! report
+//! What a study shows: tables (CSV and JSON), charts (SVG) and `report.md`.
+
+pub mod markdown;
+pub mod tables;

@@ -1,1 +1,103 @@
-//! sim
+//! The simulator interface and its implementations: `replay` (a recorded
+//! table), `dem` (repose's own solver on the angle-of-repose scene) and
+//! `external` (another program).
+//!
+//! A run yields named responses, or a failure with its reason (blocked
+//! funnel, unstable step, time-out, no recorded run). A failure is an
+//! outcome to record, never a zero.
+
+pub mod replay;
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+/// One run to make.
+#[derive(Clone, Debug)]
+pub struct RunRequest<'a> {
+    /// Position in the design (0-based).
+    pub index: usize,
+    /// The run's label (from the design table, or its 1-based number).
+    pub run: &'a str,
+    /// Factor values in natural units, in the study's factor order.
+    pub values: &'a [f64],
+    pub factor_names: &'a [String],
+    /// Seed of this run (packing, for a stochastic simulator).
+    pub seed: u64,
+    /// A folder of this run's own, for time series and snapshots.
+    pub work_dir: &'a Path,
+    /// The responses the study needs (a simulator may skip the rest).
+    pub responses: &'a [String],
+}
+
+/// How a run ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    Done,
+    Failed,
+}
+
+/// What a run gave.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunResult {
+    pub status: Status,
+    /// Why the run failed (blocked funnel, unstable step, ...).
+    pub failure: Option<String>,
+    pub responses: BTreeMap<String, f64>,
+    /// Responses without a value, and why.
+    pub missing: BTreeMap<String, String>,
+    /// Wall-clock seconds of this run.
+    pub wall_s: f64,
+    /// Machine-independent cost (particle-steps), if the simulator knows it.
+    pub particle_steps: Option<f64>,
+    #[serde(default)]
+    pub notes: Vec<String>,
+}
+
+impl RunResult {
+    /// A failed run: every wanted response missing for the same reason.
+    pub fn failed(reason: impl Into<String>, responses: &[String], wall_s: f64) -> Self {
+        let reason = reason.into();
+        RunResult {
+            status: Status::Failed,
+            missing: responses
+                .iter()
+                .map(|r| (r.clone(), format!("run failed: {reason}")))
+                .collect(),
+            failure: Some(reason),
+            responses: BTreeMap::new(),
+            wall_s,
+            particle_steps: None,
+            notes: vec![],
+        }
+    }
+
+    /// The value of a response or the reason it has none.
+    pub fn value(&self, response: &str) -> Result<f64, String> {
+        match self.responses.get(response) {
+            Some(v) => Ok(*v),
+            None => Err(self
+                .missing
+                .get(response)
+                .cloned()
+                .or_else(|| self.failure.clone().map(|f| format!("run failed: {f}")))
+                .unwrap_or_else(|| "the simulator gave no value".into())),
+        }
+    }
+}
+
+/// A simulator: turns a design point into responses.
+pub trait Simulator: Send + Sync {
+    /// A line for reports: what this simulator is.
+    fn describe(&self) -> String;
+    /// Does the same point give different results with different seeds?
+    fn stochastic(&self) -> bool;
+    /// May several runs go at once? (A simulator that uses every core
+    /// itself says no.)
+    fn parallel_runs(&self) -> bool {
+        true
+    }
+    fn run(&self, req: &RunRequest<'_>) -> RunResult;
+}

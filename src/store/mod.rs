@@ -1,4 +1,169 @@
 //! Results of a campaign: one file per design point, written atomically the
 //! moment the point finishes, and the combined table.
+//!
+//! Layout under the output folder:
+//! `runs/point-0001.json` … (schema `repose.run/1`: the point, its factor
+//! values, seed, simulator, status and result) and `results.csv` (one row per
+//! design point: run, index, factors, status, each response, reason).
+//! Running a study again loads the finished points and redoes none of them.
 
 pub mod atomic;
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::sim::{RunResult, Status};
+
+pub const RUN_SCHEMA: &str = "repose.run/1";
+
+/// One finished design point as stored.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunRecord {
+    pub schema: String,
+    pub index: usize,
+    pub run: String,
+    /// Factor values in natural units, by name.
+    pub values: BTreeMap<String, f64>,
+    pub seed: u64,
+    pub simulator: String,
+    pub result: RunResult,
+}
+
+/// The store of one study's output folder.
+pub struct Store {
+    dir: PathBuf,
+}
+
+impl Store {
+    pub fn open(out: &Path) -> std::io::Result<Store> {
+        std::fs::create_dir_all(out.join("runs"))?;
+        Ok(Store {
+            dir: out.to_path_buf(),
+        })
+    }
+
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    pub fn point_path(&self, index: usize) -> PathBuf {
+        self.dir
+            .join("runs")
+            .join(format!("point-{:04}.json", index + 1))
+    }
+
+    /// A folder for a run's own files (time series, snapshots, logs).
+    pub fn work_dir(&self, index: usize) -> PathBuf {
+        self.dir
+            .join("runs")
+            .join(format!("point-{:04}", index + 1))
+    }
+
+    /// Save a finished point, atomically.
+    pub fn save(&self, rec: &RunRecord) -> std::io::Result<()> {
+        let text = serde_json::to_string_pretty(rec).map_err(std::io::Error::other)?;
+        atomic::write_atomic(&self.point_path(rec.index), text.as_bytes())
+    }
+
+    /// The stored record of a point, if it finished. A file that cannot be
+    /// read is an error naming it (never silently redone: it may hold hours
+    /// of work).
+    pub fn load(&self, index: usize) -> Result<Option<RunRecord>, String> {
+        let path = self.point_path(index);
+        match std::fs::read_to_string(&path) {
+            Ok(text) => {
+                let rec: RunRecord = serde_json::from_str(&text).map_err(|e| {
+                    format!(
+                        "{}:{}:{}: not a readable run record ({e}); move it aside to run the point again",
+                        path.display(),
+                        e.line(),
+                        e.column()
+                    )
+                })?;
+                if rec.schema != RUN_SCHEMA {
+                    return Err(format!(
+                        "{}: run schema `{}` is not `{RUN_SCHEMA}`",
+                        path.display(),
+                        rec.schema
+                    ));
+                }
+                Ok(Some(rec))
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+            Err(e) => Err(format!("{}: {e}", path.display())),
+        }
+    }
+
+    /// Is the stored record the same design point (same factor values)?
+    pub fn matches(rec: &RunRecord, names: &[String], values: &[f64]) -> bool {
+        names.len() == rec.values.len()
+            && names.iter().zip(values).all(|(n, v)| {
+                rec.values.get(n).is_some_and(|s| {
+                    let scale = s.abs().max(v.abs()).max(1e-300);
+                    (s - v).abs() <= 1e-12 * scale
+                })
+            })
+    }
+
+    /// Write `results.csv`: every design point, finished or not.
+    pub fn write_table(
+        &self,
+        names: &[String],
+        responses: &[String],
+        points: &[(String, Vec<f64>)],
+        records: &[Option<RunRecord>],
+    ) -> std::io::Result<PathBuf> {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        let mut header: Vec<String> = vec!["run".into(), "index".into()];
+        header.extend(names.iter().cloned());
+        header.push("status".into());
+        header.extend(responses.iter().cloned());
+        header.extend(["wall_s".into(), "particle_steps".into(), "reason".into()]);
+        w.write_record(&header).map_err(std::io::Error::other)?;
+        for (i, ((run, x), rec)) in points.iter().zip(records).enumerate() {
+            let mut row: Vec<String> = vec![run.clone(), (i + 1).to_string()];
+            row.extend(x.iter().map(|v| format!("{v}")));
+            match rec {
+                None => {
+                    row.push("pending".into());
+                    row.extend(responses.iter().map(|_| String::new()));
+                    row.extend([String::new(), String::new(), String::new()]);
+                }
+                Some(r) => {
+                    row.push(match r.result.status {
+                        Status::Done => "done".into(),
+                        Status::Failed => "failed".into(),
+                    });
+                    for resp in responses {
+                        row.push(
+                            r.result
+                                .responses
+                                .get(resp)
+                                .map_or(String::new(), |v| format!("{v}")),
+                        );
+                    }
+                    row.push(format!("{:.3}", r.result.wall_s));
+                    row.push(
+                        r.result
+                            .particle_steps
+                            .map_or(String::new(), |v| format!("{v}")),
+                    );
+                    let mut why: Vec<String> = r.result.failure.iter().cloned().collect();
+                    if r.result.failure.is_none() {
+                        why.extend(r.result.missing.iter().map(|(k, v)| format!("{k}: {v}")));
+                    }
+                    row.push(why.join("; "));
+                }
+            }
+            w.write_record(&row).map_err(std::io::Error::other)?;
+        }
+        let bytes = w
+            .into_inner()
+            .map_err(|e| std::io::Error::other(e.to_string()))?;
+        let path = self.dir.join("results.csv");
+        atomic::write_atomic(&path, &bytes)?;
+        Ok(path)
+    }
+}

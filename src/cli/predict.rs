@@ -1,0 +1,68 @@
+//! `repose predict MODEL --at "mu_s=0.5,..."`: predict from a saved model.
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, anyhow};
+
+use crate::fit::FittedModel;
+
+#[derive(clap::Args)]
+pub struct PredictArgs {
+    /// A saved model, `models/<response>.json`.
+    pub model: PathBuf,
+    /// Factor values, `name=value` separated by commas.
+    #[arg(long)]
+    pub at: String,
+    /// Confidence level of the intervals.
+    #[arg(long, default_value_t = 0.95)]
+    pub level: f64,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn parse_assignments(text: &str) -> Result<BTreeMap<String, f64>> {
+    let mut out = BTreeMap::new();
+    for part in text.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+        let (k, v) = part
+            .split_once('=')
+            .ok_or_else(|| anyhow!("`{part}` is not name=value"))?;
+        let v: f64 = v
+            .trim()
+            .parse()
+            .map_err(|_| anyhow!("`{}` in `{part}` is not a number", v.trim()))?;
+        out.insert(k.trim().to_string(), v);
+    }
+    Ok(out)
+}
+
+pub fn run(args: PredictArgs) -> Result<()> {
+    let model = FittedModel::load(&args.model).map_err(anyhow::Error::msg)?;
+    if !(args.level > 0.0 && args.level < 1.0) {
+        return Err(anyhow!("--level {} must lie between 0 and 1", args.level));
+    }
+    let values = parse_assignments(&args.at).context("--at")?;
+    let x = model
+        .point_from_named(&values)
+        .map_err(anyhow::Error::msg)?;
+    let p = model.predict_with_intervals(&x, args.level);
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&p)?);
+    } else {
+        let pct = args.level * 100.0;
+        println!("{} = {:.6} {}", model.response, p.value, model.unit);
+        println!(
+            "  {pct:.0} % confidence interval  {:.6} to {:.6}",
+            p.ci.0, p.ci.1
+        );
+        println!(
+            "  {pct:.0} % prediction interval  {:.6} to {:.6}",
+            p.pi.0, p.pi.1
+        );
+        if let Some(b) = p.bootstrap_ci {
+            println!("  {pct:.0} % bootstrap interval   {:.6} to {:.6}", b.0, b.1);
+        }
+    }
+    Ok(())
+}

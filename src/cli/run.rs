@@ -1,0 +1,62 @@
+//! `repose run [STUDY]`: carry a study through every stage it has.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+
+use crate::pipeline::{self, FitOverrides, SimulateOptions};
+use crate::store::Store;
+
+#[derive(clap::Args)]
+pub struct RunArgs {
+    /// The study file (TOML); the embedded default study if omitted.
+    pub study: Option<PathBuf>,
+    /// Output folder (default out/<study name>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Run failed points again.
+    #[arg(long)]
+    pub retry_failed: bool,
+    /// No progress bars.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+pub fn run(args: RunArgs) -> Result<()> {
+    let study = super::common::load_study(args.study.as_deref())?;
+    let out = super::common::out_dir(&study, args.out.as_deref());
+    let t0 = std::time::Instant::now();
+    println!("study {} -> {}", study.name, out.display());
+    let points = pipeline::design_points(&study)?;
+    let store = Store::open(&out)?;
+    pipeline::write_design_csv(&study, &out, &points)?;
+    let sim = pipeline::build_simulator(&study)?;
+    let opts = SimulateOptions {
+        retry_failed: args.retry_failed,
+        quiet: args.quiet,
+    };
+    let records = pipeline::simulate(&study, sim.as_ref(), &points, &store, &opts)?;
+    let names = study.factor_names();
+    let responses: Vec<String> = study.responses.iter().map(|r| r.name.clone()).collect();
+    store.write_table(&names, &responses, &points, &records)?;
+    let failed = pipeline::failures(&records);
+    println!(
+        "simulated: {} points ({} failed) with {}",
+        points.len(),
+        failed.len(),
+        sim.describe()
+    );
+    for (run, why) in &failed {
+        println!("  run {run} failed: {why}");
+    }
+    let fits = pipeline::fit_all(&study, &out, &points, &records, &FitOverrides::default())?;
+    pipeline::print_fits(&fits);
+    let report =
+        crate::report::markdown::write_report(&study, &out, &sim.describe(), &records, &fits, &[])?;
+    println!(
+        "report: {} ({:.1} s)",
+        report.display(),
+        t0.elapsed().as_secs_f64()
+    );
+    Ok(())
+}

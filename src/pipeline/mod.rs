@@ -1,0 +1,376 @@
+//! A study from its file to its report: design → simulate → fit → report.
+//! Each stage can run alone (the CLI's subcommands); `run_study` chains
+//! them. Stages read and write the output folder, so a stage run later (or
+//! on another machine) continues from what is there.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+use anyhow::{Context, Result, bail};
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+
+use crate::fit::terms::Term;
+use crate::fit::{FitOptions, FittedModel, ResponseData, fit_response};
+use crate::report::tables::{FitSummaryRow, write_fit_summary, write_model_tables};
+use crate::sim::replay::Replay;
+use crate::sim::{RunRequest, RunResult, Simulator};
+use crate::store::{RUN_SCHEMA, RunRecord, Store};
+use crate::study::{DesignSpec, SimulatorSpec, Study};
+
+/// A design point: its run label and factor values (natural units).
+pub type Point = (String, Vec<f64>);
+
+/// Options of the simulate stage.
+#[derive(Clone, Debug, Default)]
+pub struct SimulateOptions {
+    /// Run failed points again (a failure is kept otherwise: a blocked
+    /// funnel stays blocked).
+    pub retry_failed: bool,
+    /// Hide progress bars (tests, scripts).
+    pub quiet: bool,
+}
+
+/// Overrides of the fit stage from the command line.
+#[derive(Clone, Debug, Default)]
+pub struct FitOverrides {
+    pub response: Option<String>,
+    pub terms: Option<String>,
+    pub no_select: bool,
+}
+
+/// The default output folder of a study: `out/<name>`.
+pub fn default_out(study: &Study) -> PathBuf {
+    PathBuf::from("out").join(&study.name)
+}
+
+/// The seed of run `index` of a study: distinct, reproducible streams.
+pub fn run_seed(study_seed: u64, index: usize) -> u64 {
+    let mut z = study_seed.wrapping_add((index as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// The design's points.
+pub fn design_points(study: &Study) -> Result<Vec<Point>> {
+    match &study.design {
+        DesignSpec::Table { runs, points } => {
+            Ok(runs.iter().cloned().zip(points.iter().cloned()).collect())
+        }
+        DesignSpec::Sampler { kind, .. } => bail!(
+            "{}: [design] kind = \"{kind}\" needs the design samplers, which this build does not include; use kind = \"table\"",
+            study.display_name()
+        ),
+    }
+}
+
+/// The simulator a study names.
+pub fn build_simulator(study: &Study) -> Result<Box<dyn Simulator>> {
+    let responses: Vec<String> = study.responses.iter().map(|r| r.name.clone()).collect();
+    match &study.simulator {
+        SimulatorSpec::Replay {
+            table,
+            run_column,
+            tolerance,
+        } => {
+            let text = study.read_referenced(table).map_err(anyhow::Error::msg)?;
+            let r = Replay::from_csv(
+                table,
+                &text,
+                &study.factors,
+                &responses,
+                run_column.as_deref(),
+                *tolerance,
+            )
+            .map_err(|e| anyhow::anyhow!("{}: [simulator] {e}", study.display_name()))?;
+            Ok(Box::new(r))
+        }
+        SimulatorSpec::Other { kind, .. } => bail!(
+            "{}: [simulator] kind = \"{kind}\" is not available in this build; use kind = \"replay\"",
+            study.display_name()
+        ),
+    }
+}
+
+/// Stored records of the points, in design order (None: not run yet).
+/// A stored record for a different point is an error: the design changed
+/// under a half-finished campaign.
+pub fn load_records(
+    study: &Study,
+    points: &[Point],
+    store: &Store,
+) -> Result<Vec<Option<RunRecord>>> {
+    let names = study.factor_names();
+    points
+        .iter()
+        .enumerate()
+        .map(|(i, (_, x))| {
+            let rec = store.load(i).map_err(anyhow::Error::msg)?;
+            if let Some(r) = &rec
+                && !Store::matches(r, &names, x)
+            {
+                    bail!(
+                        "{} holds a run at other factor values than design point {} ({:?}): the design has changed since it was run; use another --out folder or move the old results aside",
+                        store.point_path(i).display(),
+                        i + 1,
+                        x
+                    );
+            }
+            Ok(rec)
+        })
+        .collect()
+}
+
+fn progress(n: u64, quiet: bool, what: &str) -> ProgressBar {
+    if quiet {
+        return ProgressBar::hidden();
+    }
+    let pb = ProgressBar::new(n);
+    pb.set_style(
+        ProgressStyle::with_template(
+            "{prefix:>10} [{bar:30}] {pos}/{len} {msg} ({elapsed}, eta {eta})",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
+    );
+    pb.set_prefix(what.to_string());
+    pb
+}
+
+/// Run every point that has no stored result; each is saved the moment it
+/// finishes. Returns the records of all points.
+pub fn simulate(
+    study: &Study,
+    sim: &dyn Simulator,
+    points: &[Point],
+    store: &Store,
+    opts: &SimulateOptions,
+) -> Result<Vec<Option<RunRecord>>> {
+    let mut records = load_records(study, points, store)?;
+    let pending: Vec<usize> = (0..points.len())
+        .filter(|&i| match &records[i] {
+            None => true,
+            Some(r) => opts.retry_failed && r.result.failure.is_some(),
+        })
+        .collect();
+    if pending.is_empty() {
+        return Ok(records);
+    }
+    let names = study.factor_names();
+    let responses: Vec<String> = study.responses.iter().map(|r| r.name.clone()).collect();
+    let pb = progress(pending.len() as u64, opts.quiet, "simulate");
+    let errors = Mutex::new(Vec::new());
+    let run_one = |i: usize| -> Option<RunRecord> {
+        let (run, x) = &points[i];
+        let work = store.work_dir(i);
+        let seed = run_seed(study.seed, i);
+        let req = RunRequest {
+            index: i,
+            run,
+            values: x,
+            factor_names: &names,
+            seed,
+            work_dir: &work,
+            responses: &responses,
+        };
+        let result: RunResult = sim.run(&req);
+        let rec = RunRecord {
+            schema: RUN_SCHEMA.into(),
+            index: i,
+            run: run.clone(),
+            values: names.iter().cloned().zip(x.iter().copied()).collect(),
+            seed,
+            simulator: sim.describe(),
+            result,
+        };
+        if let Err(e) = store.save(&rec) {
+            errors
+                .lock()
+                .expect("no poisoned lock")
+                .push(format!("point {}: cannot save: {e}", i + 1));
+        }
+        pb.set_message(format!("run {run}"));
+        pb.inc(1);
+        Some(rec)
+    };
+    let done: Vec<(usize, Option<RunRecord>)> = if sim.parallel_runs() {
+        pending.par_iter().map(|&i| (i, run_one(i))).collect()
+    } else {
+        pending.iter().map(|&i| (i, run_one(i))).collect()
+    };
+    pb.finish_and_clear();
+    let errors = errors.into_inner().expect("no poisoned lock");
+    if !errors.is_empty() {
+        bail!("results could not be saved:\n{}", errors.join("\n"));
+    }
+    for (i, r) in done {
+        records[i] = r;
+    }
+    Ok(records)
+}
+
+/// The data of one response from the records.
+pub fn response_data(
+    study: &Study,
+    response: &str,
+    points: &[Point],
+    records: &[Option<RunRecord>],
+) -> ResponseData {
+    let spec = study.response(response);
+    ResponseData {
+        response: response.to_string(),
+        unit: spec.map_or(String::new(), |r| r.unit.clone()),
+        factors: study.factors.clone(),
+        runs: points.iter().map(|p| p.0.clone()).collect(),
+        x: points.iter().map(|p| p.1.clone()).collect(),
+        y: records
+            .iter()
+            .map(|r| match r {
+                None => Err("not run yet".to_string()),
+                Some(r) => r.result.value(response),
+            })
+            .collect(),
+    }
+}
+
+/// The fit options of a response.
+pub fn fit_options(study: &Study, response: &str, overrides: &FitOverrides) -> Result<FitOptions> {
+    let spec = study
+        .response(response)
+        .with_context(|| format!("the study has no response `{response}`"))?;
+    let terms: Vec<Term> = match &overrides.terms {
+        Some(f) => crate::fit::terms::parse_formula(f, &study.factor_names())
+            .map_err(|e| anyhow::anyhow!("--terms \"{f}\": {e}"))?,
+        None => spec.terms.clone(),
+    };
+    Ok(FitOptions {
+        terms,
+        select: study.fit.select && !overrides.no_select,
+        alpha: study.fit.alpha,
+        transform: spec.transform,
+        bootstrap: study.fit.bootstrap.clone(),
+        seed: study.seed,
+        exclude: study
+            .fit
+            .exclude
+            .iter()
+            .filter(|e| e.response == response)
+            .map(|e| (e.run.clone(), e.reason.clone()))
+            .collect(),
+    })
+}
+
+/// Fit every response (or the one asked for) and write models and tables.
+pub fn fit_all(
+    study: &Study,
+    out: &Path,
+    points: &[Point],
+    records: &[Option<RunRecord>],
+    overrides: &FitOverrides,
+) -> Result<Vec<(String, std::result::Result<FittedModel, String>)>> {
+    let names: Vec<String> = match &overrides.response {
+        Some(r) => {
+            if study.response(r).is_none() {
+                bail!(
+                    "the study has no response `{r}`; its responses are {}",
+                    study
+                        .responses
+                        .iter()
+                        .map(|r| r.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                );
+            }
+            vec![r.clone()]
+        }
+        None => study.responses.iter().map(|r| r.name.clone()).collect(),
+    };
+    let mut out_rows = Vec::new();
+    let mut results = Vec::new();
+    for name in names {
+        let data = response_data(study, &name, points, records);
+        let opts = fit_options(study, &name, overrides)?;
+        match fit_response(&data, &opts) {
+            Ok(m) => {
+                m.save(&out.join("models").join(format!("{name}.json")))
+                    .with_context(|| format!("saving the model of {name}"))?;
+                write_model_tables(out, &m)?;
+                out_rows.push(FitSummaryRow::from_model(&m));
+                results.push((name, Ok(m)));
+            }
+            Err(e) => {
+                out_rows.push(FitSummaryRow::failed(&name, &e.to_string()));
+                results.push((name, Err(e.to_string())));
+            }
+        }
+    }
+    write_fit_summary(out, &out_rows)?;
+    Ok(results)
+}
+
+/// Print a short table of the fits.
+pub fn print_fits(fits: &[(String, std::result::Result<FittedModel, String>)]) {
+    println!(
+        "{:<18} {:>5} {:>6} {:>8} {:>8} {:>8} {:>10}  dropped",
+        "response", "runs", "terms", "R2", "R2 adj", "R2 pred", "RMSE"
+    );
+    for (name, r) in fits {
+        match r {
+            Ok(m) => println!(
+                "{:<18} {:>5} {:>6} {:>8.4} {:>8.4} {:>8.4} {:>10.4e}  {}",
+                name,
+                m.n_runs,
+                m.terms.len(),
+                m.r2,
+                m.r2_adj,
+                m.r2_pred,
+                m.rmse,
+                m.dropped.len()
+            ),
+            Err(e) => println!("{name:<18} not fitted: {e}"),
+        }
+    }
+}
+
+/// Runs that failed, with their reasons (for the report).
+pub fn failures(records: &[Option<RunRecord>]) -> BTreeMap<String, String> {
+    records
+        .iter()
+        .flatten()
+        .filter_map(|r| {
+            r.result
+                .failure
+                .as_ref()
+                .map(|f| (r.run.clone(), f.clone()))
+        })
+        .collect()
+}
+
+/// Write `design.csv`: run, then each factor in natural units, then coded.
+pub fn write_design_csv(study: &Study, out: &Path, points: &[Point]) -> Result<PathBuf> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut header = vec!["run".to_string()];
+    header.extend(study.factors.iter().map(|f| f.name.clone()));
+    header.extend(study.factors.iter().map(|f| format!("{}_coded", f.name)));
+    w.write_record(&header)?;
+    for (run, x) in points {
+        let mut row = vec![run.clone()];
+        row.extend(x.iter().map(|v| format!("{v}")));
+        row.extend(
+            study
+                .factors
+                .iter()
+                .zip(x)
+                .map(|(f, v)| format!("{:.6}", f.to_coded(*v))),
+        );
+        w.write_record(&row)?;
+    }
+    let path = out.join("design.csv");
+    crate::store::atomic::write_atomic(
+        &path,
+        &w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?,
+    )?;
+    Ok(path)
+}

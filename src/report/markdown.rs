@@ -1,0 +1,240 @@
+//! `report.md`: the study's short report, linking every table and chart.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use crate::fit::FittedModel;
+use crate::store::RunRecord;
+use crate::study::Study;
+
+/// A section a later stage adds (charts, calibration, uncertainty).
+pub struct Section {
+    pub title: String,
+    pub body: String,
+}
+
+fn fmt_p(p: f64) -> String {
+    if p < 1e-4 {
+        format!("{p:.1e}")
+    } else {
+        format!("{p:.4}")
+    }
+}
+
+/// Write `report.md` under `out`.
+pub fn write_report(
+    study: &Study,
+    out: &Path,
+    simulator: &str,
+    records: &[Option<RunRecord>],
+    fits: &[(String, Result<FittedModel, String>)],
+    sections: &[Section],
+) -> std::io::Result<PathBuf> {
+    let mut s = String::new();
+    let title = if study.title.is_empty() {
+        &study.name
+    } else {
+        &study.title
+    };
+    let _ = writeln!(s, "# {title}\n");
+    if !study.description.is_empty() {
+        let _ = writeln!(s, "{}\n", study.description);
+    }
+    let done = records
+        .iter()
+        .flatten()
+        .filter(|r| r.result.failure.is_none())
+        .count();
+    let failed: Vec<&RunRecord> = records
+        .iter()
+        .flatten()
+        .filter(|r| r.result.failure.is_some())
+        .collect();
+    let pending = records.iter().filter(|r| r.is_none()).count();
+    let _ = writeln!(
+        s,
+        "Study `{}` ({}), seed {}.\n",
+        study.name,
+        study.display_name(),
+        study.seed
+    );
+    let _ = writeln!(s, "- Simulator: {simulator}");
+    let _ = writeln!(
+        s,
+        "- Design: {} points; {done} done, {} failed, {pending} pending — [design.csv](design.csv), [results.csv](results.csv)",
+        records.len(),
+        failed.len()
+    );
+    let _ = writeln!(
+        s,
+        "- Factors: {}\n",
+        study
+            .factors
+            .iter()
+            .map(|f| format!(
+                "{} ({} to {} {}{})",
+                f.name,
+                f.low,
+                f.high,
+                f.unit,
+                if f.scale == crate::study::Scale::Log10 {
+                    ", log10"
+                } else {
+                    ""
+                }
+            ))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    if !failed.is_empty() {
+        let _ = writeln!(
+            s,
+            "## Failed runs\n\nKept in the design, left out of every fit (never read as zeros):\n"
+        );
+        for r in &failed {
+            let _ = writeln!(
+                s,
+                "- run {}: {}",
+                r.run,
+                r.result.failure.as_deref().unwrap_or("")
+            );
+        }
+        let _ = writeln!(s);
+    }
+    let _ = writeln!(s, "## Fitted models\n");
+    let _ = writeln!(
+        s,
+        "Least squares on standardised factors (pivoted QR); terms selected by hierarchical backward elimination at p > {} unless switched off. Summary: [fits.csv](fits.csv).\n",
+        study.fit.alpha
+    );
+    let _ = writeln!(
+        s,
+        "| response | runs | terms | R² | adj. R² | pred. R² | RMSE | transform | model |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
+    for (name, f) in fits {
+        match f {
+            Ok(m) => {
+                let _ = writeln!(
+                    s,
+                    "| {name} | {} | {} | {:.4} | {:.4} | {:.4} | {:.4} | {} | [json](models/{name}.json), [coefficients](tables/{name}_coefficients.csv), [ANOVA](tables/{name}_anova.csv), [diagnostics](tables/{name}_diagnostics.csv) |",
+                    m.n_runs,
+                    m.terms.len(),
+                    m.r2,
+                    m.r2_adj,
+                    m.r2_pred,
+                    m.rmse,
+                    m.transform.describe()
+                );
+            }
+            Err(e) => {
+                let _ = writeln!(
+                    s,
+                    "| {name} | – | – | – | – | – | – | – | not fitted: {e} |"
+                );
+            }
+        }
+    }
+    let _ = writeln!(s);
+    for (name, f) in fits {
+        let Ok(m) = f else { continue };
+        let _ = writeln!(s, "### {name}\n");
+        let model_row = m.anova.iter().find(|a| a.source == "Model");
+        if let Some(a) = model_row {
+            let _ = writeln!(
+                s,
+                "Model F = {:.3} on {} and {} df, p = {}.",
+                a.f.unwrap_or(f64::NAN),
+                a.df,
+                m.df_resid,
+                fmt_p(a.p.unwrap_or(f64::NAN))
+            );
+        }
+        if let Some(lof) = m.anova.iter().find(|a| a.source == "Lack of fit") {
+            let _ = writeln!(
+                s,
+                "Lack of fit F = {:.3}, p = {}.",
+                lof.f.unwrap_or(f64::NAN),
+                fmt_p(lof.p.unwrap_or(f64::NAN))
+            );
+        }
+        if let Some(sel) = &m.selection {
+            if sel.removed.is_empty() {
+                let _ = writeln!(s, "Term selection removed nothing.");
+            } else {
+                let _ = writeln!(
+                    s,
+                    "Term selection removed {} of {} terms: {}.",
+                    sel.removed.len(),
+                    sel.start_terms,
+                    sel.removed
+                        .iter()
+                        .map(|r| format!("{} (p = {})", r.term, fmt_p(r.p)))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                );
+            }
+        }
+        if let Some(b) = &m.bootstrap {
+            let _ = writeln!(
+                s,
+                "Bootstrap: {} ({} of {} resamples used).",
+                b.why,
+                b.draws.len(),
+                b.requested
+            );
+        }
+        if let Some(a) = &m.transform_advice {
+            let _ = writeln!(s, "Transform check (Box–Cox): {}.", a.message);
+        }
+        let _ = writeln!(s);
+        let _ = writeln!(
+            s,
+            "| term | estimate (natural) | effect (standardised) | SE | t | p |"
+        );
+        let _ = writeln!(s, "|---|---|---|---|---|---|");
+        for t in &m.terms {
+            let _ = writeln!(
+                s,
+                "| {} | {:.6e} | {:.4} | {:.4} | {:.3} | {} |",
+                t.name,
+                t.estimate,
+                t.estimate_std,
+                t.se,
+                t.t,
+                fmt_p(t.p)
+            );
+        }
+        let _ = writeln!(s);
+        if !m.dropped.is_empty() {
+            let _ = writeln!(
+                s,
+                "Runs left out: {}.\n",
+                m.dropped
+                    .iter()
+                    .map(|d| format!("{} ({})", d.run, d.reason))
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            );
+        }
+        let flagged: Vec<String> = m
+            .diagnostics
+            .iter()
+            .filter(|d| !d.flags.is_empty())
+            .map(|d| format!("run {}: {}", d.run, d.flags.join(", ")))
+            .collect();
+        if !flagged.is_empty() {
+            let _ = writeln!(s, "Runs beyond the usual limits (kept; check them):\n");
+            for f in flagged {
+                let _ = writeln!(s, "- {f}");
+            }
+            let _ = writeln!(s);
+        }
+    }
+    for sec in sections {
+        let _ = writeln!(s, "## {}\n\n{}\n", sec.title, sec.body.trim_end());
+    }
+    let path = out.join("report.md");
+    crate::store::atomic::write_atomic(&path, s.as_bytes())?;
+    Ok(path)
+}

@@ -1,0 +1,246 @@
+//! The replay simulator: results looked up in a CSV of recorded runs by
+//! matching factor values. A recorded `blocked` (or any non-numeric) entry,
+//! or an empty cell, is a missing response with its reason, never a zero.
+
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+use super::{RunRequest, RunResult, Simulator, Status};
+use crate::study::factor::Factor;
+
+/// A parsed CSV table: header and rows of text cells.
+struct Table {
+    headers: Vec<String>,
+    rows: Vec<Vec<String>>,
+}
+
+fn read_csv(text: &str) -> Result<Table, String> {
+    let mut r = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
+    let headers: Vec<String> = r
+        .headers()
+        .map_err(|e| format!("cannot read the header line: {e}"))?
+        .iter()
+        .map(String::from)
+        .collect();
+    let mut rows = Vec::new();
+    for (i, rec) in r.records().enumerate() {
+        let rec = rec.map_err(|e| format!("line {}: {e}", i + 2))?;
+        rows.push(rec.iter().map(String::from).collect());
+    }
+    Ok(Table { headers, rows })
+}
+
+impl Table {
+    fn column(&self, name: &str) -> Result<usize, String> {
+        self.headers.iter().position(|h| h == name).ok_or_else(|| {
+            format!(
+                "the table has no column `{name}`; its columns are: {}",
+                self.headers.join(", ")
+            )
+        })
+    }
+}
+
+fn parse_number(cell: &str, line: usize, column: &str) -> Result<f64, String> {
+    cell.parse::<f64>()
+        .map_err(|_| format!("line {line}, column `{column}`: `{cell}` is not a number"))
+}
+
+/// Read a design table: one column per factor (others ignored), and the run
+/// labels from `run_column` (default `run` if present, else 1, 2, ...).
+pub fn read_design_table(
+    text: &str,
+    factors: &[Factor],
+    run_column: Option<&str>,
+) -> Result<(Vec<String>, Vec<Vec<f64>>), String> {
+    let t = read_csv(text)?;
+    let cols: Vec<usize> = factors
+        .iter()
+        .map(|f| t.column(&f.name))
+        .collect::<Result<_, _>>()?;
+    let run_col = match run_column {
+        Some(c) => Some(t.column(c)?),
+        None => t.column("run").ok(),
+    };
+    let mut runs = Vec::new();
+    let mut points = Vec::new();
+    for (i, row) in t.rows.iter().enumerate() {
+        let line = i + 2;
+        let p: Vec<f64> = cols
+            .iter()
+            .zip(factors)
+            .map(|(&c, f)| parse_number(&row[c], line, &f.name))
+            .collect::<Result<_, _>>()?;
+        runs.push(run_col.map_or_else(|| (i + 1).to_string(), |c| row[c].clone()));
+        points.push(p);
+    }
+    if points.is_empty() {
+        return Err("the table has no runs".into());
+    }
+    Ok((runs, points))
+}
+
+/// Recorded runs, looked up by factor values.
+pub struct Replay {
+    source: String,
+    factor_names: Vec<String>,
+    runs: Vec<String>,
+    points: Vec<Vec<f64>>,
+    /// Per response, per row: the value or why there is none.
+    values: BTreeMap<String, Vec<Result<f64, String>>>,
+    tolerance: f64,
+}
+
+impl Replay {
+    /// Read a recorded table. Every factor and every response must have a
+    /// column.
+    pub fn from_csv(
+        source: &str,
+        text: &str,
+        factors: &[Factor],
+        responses: &[String],
+        run_column: Option<&str>,
+        tolerance: f64,
+    ) -> Result<Self, String> {
+        let t = read_csv(text).map_err(|e| format!("{source}: {e}"))?;
+        let (runs, points) =
+            read_design_table(text, factors, run_column).map_err(|e| format!("{source}: {e}"))?;
+        let mut values = BTreeMap::new();
+        for r in responses {
+            let c = t.column(r).map_err(|e| {
+                format!(
+                    "{source}: {e}; every response of the study needs a column in the replay table"
+                )
+            })?;
+            let col: Vec<Result<f64, String>> = t
+                .rows
+                .iter()
+                .map(|row| {
+                    let cell = row[c].trim();
+                    if cell.is_empty() {
+                        Err("no value recorded in the replay table".to_string())
+                    } else {
+                        cell.parse::<f64>()
+                            .map_err(|_| format!("recorded as `{cell}` in the replay table"))
+                    }
+                })
+                .collect();
+            values.insert(r.clone(), col);
+        }
+        Ok(Replay {
+            source: source.to_string(),
+            factor_names: factors.iter().map(|f| f.name.clone()).collect(),
+            runs,
+            points,
+            values,
+            tolerance,
+        })
+    }
+
+    fn matches(&self, row: &[f64], x: &[f64]) -> bool {
+        row.iter().zip(x).all(|(a, b)| {
+            let scale = a.abs().max(b.abs()).max(1e-300);
+            (a - b).abs() <= self.tolerance * scale
+        })
+    }
+
+    /// The row recorded at `x`, preferring one with the same run label.
+    pub fn find(&self, run: &str, x: &[f64]) -> Option<usize> {
+        let hits: Vec<usize> = (0..self.points.len())
+            .filter(|&i| self.matches(&self.points[i], x))
+            .collect();
+        hits.iter()
+            .copied()
+            .find(|&i| self.runs[i] == run)
+            .or_else(|| hits.first().copied())
+    }
+
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty()
+    }
+}
+
+impl Simulator for Replay {
+    fn describe(&self) -> String {
+        format!(
+            "replay of {} recorded runs from {}",
+            self.points.len(),
+            self.source
+        )
+    }
+
+    fn stochastic(&self) -> bool {
+        false
+    }
+
+    fn run(&self, req: &RunRequest<'_>) -> RunResult {
+        let t0 = Instant::now();
+        let Some(row) = self.find(req.run, req.values) else {
+            let at: Vec<String> = self
+                .factor_names
+                .iter()
+                .zip(req.values)
+                .map(|(n, v)| format!("{n}={v}"))
+                .collect();
+            return RunResult::failed(
+                format!(
+                    "the replay table {} holds no run at {} (tolerance {:e} relative)",
+                    self.source,
+                    at.join(", "),
+                    self.tolerance
+                ),
+                req.responses,
+                t0.elapsed().as_secs_f64(),
+            );
+        };
+        let mut responses = BTreeMap::new();
+        let mut missing = BTreeMap::new();
+        let mut failure = None;
+        for r in req.responses {
+            match self.values.get(r).map(|c| &c[row]) {
+                Some(Ok(v)) => {
+                    responses.insert(r.clone(), *v);
+                }
+                Some(Err(why)) => {
+                    // A non-numeric entry such as `blocked` is the run's outcome.
+                    if why.starts_with("recorded as") && failure.is_none() {
+                        failure = Some(format!("{why} (run {})", self.runs[row]));
+                    }
+                    missing.insert(r.clone(), why.clone());
+                }
+                None => {
+                    missing.insert(r.clone(), "not in the replay table".into());
+                }
+            }
+        }
+        if let Some(f) = &failure {
+            for why in missing.values_mut() {
+                if why.starts_with("no value") {
+                    *why = format!("run failed: {f}");
+                }
+            }
+        }
+        RunResult {
+            status: if failure.is_some() {
+                Status::Failed
+            } else {
+                Status::Done
+            },
+            failure,
+            responses,
+            missing,
+            wall_s: t0.elapsed().as_secs_f64(),
+            particle_steps: None,
+            notes: vec![format!(
+                "replayed run {} of {}",
+                self.runs[row], self.source
+            )],
+        }
+    }
+}

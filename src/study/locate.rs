@@ -1,0 +1,195 @@
+//! Errors that point into the study file: the file, the line, the column,
+//! what is wrong and how to fix it.
+//!
+//! Serde reports where a wrong type or an unknown key sits; values that are
+//! well-typed but impossible (low above high, a log factor below zero) are
+//! found after deserialising, so their place is looked up again in the
+//! spanned parse of the same text.
+
+use std::fmt;
+use std::ops::Range;
+
+use toml::de::{DeTable, DeValue};
+
+/// A problem in a study file, located.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StudyError {
+    pub file: String,
+    pub line: usize,
+    pub column: usize,
+    pub message: String,
+    pub fix: String,
+}
+
+impl fmt::Display for StudyError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{}:{}:{}: {}",
+            self.file, self.line, self.column, self.message
+        )?;
+        if !self.fix.is_empty() {
+            write!(f, "\n  fix: {}", self.fix)?;
+        }
+        Ok(())
+    }
+}
+
+impl std::error::Error for StudyError {}
+
+/// One step of a path into the document.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Seg<'a> {
+    Key(&'a str),
+    Index(usize),
+}
+
+/// Finds the place of keys and values in the text of a TOML document.
+pub struct Locator<'t> {
+    file: String,
+    text: &'t str,
+    root: Option<toml::Spanned<DeTable<'t>>>,
+}
+
+impl<'t> Locator<'t> {
+    pub fn new(file: &str, text: &'t str) -> Self {
+        Locator {
+            file: file.to_string(),
+            text,
+            root: DeTable::parse(text).ok(),
+        }
+    }
+
+    pub fn file(&self) -> &str {
+        &self.file
+    }
+
+    /// 1-based line and column (in characters) of a byte offset.
+    pub fn line_col(&self, offset: usize) -> (usize, usize) {
+        let offset = offset.min(self.text.len());
+        let before = &self.text[..offset];
+        let line = before.matches('\n').count() + 1;
+        let line_start = before.rfind('\n').map_or(0, |p| p + 1);
+        let column = self.text[line_start..offset].chars().count() + 1;
+        (line, column)
+    }
+
+    /// The value at `path` with the span of its key (or array item).
+    fn value_at(&self, path: &[Seg<'_>]) -> Option<(&toml::Spanned<DeValue<'t>>, Range<usize>)> {
+        let root = self.root.as_ref()?;
+        let mut table: &DeTable<'t> = root.get_ref();
+        let mut found: Option<(&toml::Spanned<DeValue<'t>>, Range<usize>)> = None;
+        for seg in path {
+            match seg {
+                Seg::Key(k) => {
+                    if let Some((v, _)) = found {
+                        table = match v.get_ref() {
+                            DeValue::Table(t) => t,
+                            _ => return None,
+                        };
+                    }
+                    let (kspan, v) = table.iter().find(|(kk, _)| kk.get_ref() == k)?;
+                    found = Some((v, kspan.span()));
+                }
+                Seg::Index(i) => {
+                    let (v, _) = found?;
+                    let DeValue::Array(arr) = v.get_ref() else {
+                        return None;
+                    };
+                    let item = arr.get(*i)?;
+                    found = Some((item, item.span()));
+                }
+            }
+        }
+        found
+    }
+
+    /// Span of the value at `path` (or of its key, if `key_span`).
+    pub fn span(&self, path: &[Seg<'_>], key_span: bool) -> Option<Range<usize>> {
+        let (v, k) = self.value_at(path)?;
+        Some(if key_span { k } else { v.span() })
+    }
+
+    /// The first key named `name` anywhere under `path` (depth first).
+    pub fn find_key_under(&self, path: &[Seg<'_>], name: &str) -> Option<Range<usize>> {
+        fn walk_table(t: &DeTable<'_>, name: &str) -> Option<Range<usize>> {
+            t.iter().find_map(|(k, v)| {
+                if k.get_ref() == name {
+                    Some(k.span())
+                } else {
+                    walk(v.get_ref(), name)
+                }
+            })
+        }
+        fn walk(v: &DeValue<'_>, name: &str) -> Option<Range<usize>> {
+            match v {
+                DeValue::Table(t) => walk_table(t, name),
+                DeValue::Array(a) => a.iter().find_map(|x| walk(x.get_ref(), name)),
+                _ => None,
+            }
+        }
+        if path.is_empty() {
+            return walk_table(self.root.as_ref()?.get_ref(), name);
+        }
+        walk(self.value_at(path)?.0.get_ref(), name)
+    }
+
+    /// An error at a byte range (or at the top of the file if unknown).
+    pub fn error_at(&self, span: Option<Range<usize>>, message: String, fix: &str) -> StudyError {
+        let (line, column) = span.map_or((1, 1), |s| self.line_col(s.start));
+        StudyError {
+            file: self.file.clone(),
+            line,
+            column,
+            message,
+            fix: fix.to_string(),
+        }
+    }
+
+    /// An error at the value under `path`, falling back to its parents.
+    pub fn error(&self, path: &[Seg<'_>], message: String, fix: &str) -> StudyError {
+        let mut span = None;
+        for len in (0..=path.len()).rev() {
+            span = self.span(&path[..len], false);
+            if span.is_some() {
+                break;
+            }
+        }
+        self.error_at(span, message, fix)
+    }
+
+    /// A deserialisation error of a sub-table (design, scene, ...): point at
+    /// the key the message names if there is one, else at the table.
+    pub fn sub_table_error(
+        &self,
+        path: &[Seg<'_>],
+        err: &dyn fmt::Display,
+        fix: &str,
+    ) -> StudyError {
+        let msg = err.to_string();
+        let msg = msg.trim().to_string();
+        let named = msg
+            .split('`')
+            .nth(1)
+            .and_then(|k| self.find_key_under(path, k));
+        let span = named.or_else(|| self.span(path, true));
+        self.error_at(span, msg, fix)
+    }
+
+    /// Turn a toml parse or type error into a located study error.
+    pub fn from_toml(&self, err: &toml::de::Error) -> StudyError {
+        let msg = err.message().trim().to_string();
+        let fix = if msg.contains("unknown field") {
+            "remove the key or correct its spelling; the keys this table accepts are listed above"
+        } else if msg.contains("missing field") {
+            "add the key named above to this table"
+        } else if msg.contains("invalid type") {
+            "give the value the type named above (numbers without quotes, text in quotes)"
+        } else if msg.contains("unknown variant") {
+            "use one of the values listed above"
+        } else {
+            "correct the TOML syntax at this place"
+        };
+        self.error_at(err.span(), msg, fix)
+    }
+}
