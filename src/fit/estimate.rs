@@ -13,7 +13,9 @@ use super::ols::{LeastSquares, RankDeficiency, fitted};
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct AnovaRow {
     pub source: String,
+    #[serde(deserialize_with = "crate::util::serde_nan::f64_or_nan")]
     pub df: f64,
+    #[serde(deserialize_with = "crate::util::serde_nan::f64_or_nan")]
     pub ss: f64,
     pub ms: Option<f64>,
     pub f: Option<f64>,
@@ -24,12 +26,18 @@ pub struct AnovaRow {
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct RunDiagnostic {
     pub run: String,
+    #[serde(deserialize_with = "crate::util::serde_nan::f64_or_nan")]
     pub observed: f64,
+    #[serde(deserialize_with = "crate::util::serde_nan::f64_or_nan")]
     pub fitted: f64,
+    #[serde(deserialize_with = "crate::util::serde_nan::f64_or_nan")]
     pub residual: f64,
+    #[serde(deserialize_with = "crate::util::serde_nan::f64_or_nan")]
     pub leverage: f64,
     /// Externally studentized residual (deleted-t).
+    #[serde(deserialize_with = "crate::util::serde_nan::f64_or_nan")]
     pub studentized: f64,
+    #[serde(deserialize_with = "crate::util::serde_nan::f64_or_nan")]
     pub cooks_distance: f64,
     /// Which usual limits this run exceeds (empty if none).
     pub flags: Vec<String>,

@@ -28,9 +28,13 @@ pub struct FactorScaling {
     pub name: String,
     pub unit: String,
     pub scale: Scale,
+    #[serde(deserialize_with = "crate::util::serde_nan::f64_or_nan")]
     pub low: f64,
+    #[serde(deserialize_with = "crate::util::serde_nan::f64_or_nan")]
     pub high: f64,
+    #[serde(deserialize_with = "crate::util::serde_nan::f64_or_nan")]
     pub mean: f64,
+    #[serde(deserialize_with = "crate::util::serde_nan::f64_or_nan")]
     pub sd: f64,
 }
 
@@ -52,11 +56,16 @@ pub struct TermRow {
     pub name: String,
     pub powers: Vec<u8>,
     /// Coefficient of this monomial in the natural-unit equation.
+    #[serde(deserialize_with = "crate::util::serde_nan::f64_or_nan")]
     pub estimate: f64,
     /// Coefficient on standardised factors (the effect size).
+    #[serde(deserialize_with = "crate::util::serde_nan::f64_or_nan")]
     pub estimate_std: f64,
+    #[serde(deserialize_with = "crate::util::serde_nan::f64_or_nan")]
     pub se: f64,
+    #[serde(deserialize_with = "crate::util::serde_nan::f64_or_nan")]
     pub t: f64,
+    #[serde(deserialize_with = "crate::util::serde_nan::f64_or_nan")]
     pub p: f64,
     pub vif: Option<f64>,
     pub ci_low: Option<f64>,
@@ -69,9 +78,13 @@ pub struct TermRow {
 pub struct NaturalRow {
     pub name: String,
     pub powers: Vec<u8>,
+    #[serde(deserialize_with = "crate::util::serde_nan::f64_or_nan")]
     pub estimate: f64,
+    #[serde(deserialize_with = "crate::util::serde_nan::f64_or_nan")]
     pub se: f64,
+    #[serde(deserialize_with = "crate::util::serde_nan::f64_or_nan")]
     pub t: f64,
+    #[serde(deserialize_with = "crate::util::serde_nan::f64_or_nan")]
     pub p: f64,
 }
 
@@ -85,6 +98,7 @@ pub struct DroppedRun {
 /// A prediction with its intervals, on the response's own scale.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Prediction {
+    #[serde(deserialize_with = "crate::util::serde_nan::f64_or_nan")]
     pub value: f64,
     /// Confidence interval of the mean response.
     pub ci: (f64, f64),
@@ -105,14 +119,23 @@ pub struct FittedModel {
     pub factors: Vec<FactorScaling>,
     pub terms: Vec<TermRow>,
     pub natural: Vec<NaturalRow>,
+    #[serde(deserialize_with = "crate::util::serde_nan::f64_or_nan")]
     pub r2: f64,
+    #[serde(deserialize_with = "crate::util::serde_nan::f64_or_nan")]
     pub r2_adj: f64,
+    #[serde(deserialize_with = "crate::util::serde_nan::f64_or_nan")]
     pub r2_pred: f64,
+    #[serde(deserialize_with = "crate::util::serde_nan::f64_or_nan")]
     pub rmse: f64,
+    #[serde(deserialize_with = "crate::util::serde_nan::f64_or_nan")]
     pub press: f64,
+    #[serde(deserialize_with = "crate::util::serde_nan::f64_or_nan")]
     pub df_resid: f64,
+    #[serde(deserialize_with = "crate::util::serde_nan::f64_or_nan")]
     pub f_model: f64,
+    #[serde(deserialize_with = "crate::util::serde_nan::f64_or_nan")]
     pub p_model: f64,
+    #[serde(deserialize_with = "crate::util::serde_nan::f64_or_nan")]
     pub condition_number: f64,
     pub anova: Vec<AnovaRow>,
     /// (XᵀX)⁻¹ on standardised factors, for intervals.

@@ -11,12 +11,14 @@ use super::terms::Term;
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Removal {
     pub term: String,
+    #[serde(deserialize_with = "crate::util::serde_nan::f64_or_nan")]
     pub p: f64,
 }
 
 /// What the elimination did.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct SelectionLog {
+    #[serde(deserialize_with = "crate::util::serde_nan::f64_or_nan")]
     pub alpha: f64,
     pub start_terms: usize,
     pub removed: Vec<Removal>,

@@ -65,9 +65,12 @@ impl Transform {
 /// What the profile likelihood of Box–Cox says about the response.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct TransformAdvice {
+    #[serde(deserialize_with = "crate::util::serde_nan::f64_or_nan")]
     pub lambda: f64,
     /// 95 % profile-likelihood interval for λ (χ²₁ cut-off 3.841).
+    #[serde(deserialize_with = "crate::util::serde_nan::f64_or_nan")]
     pub lambda_low: f64,
+    #[serde(deserialize_with = "crate::util::serde_nan::f64_or_nan")]
     pub lambda_high: f64,
     /// Is λ = 1 (no transform) outside the interval?
     pub transform_recommended: bool,

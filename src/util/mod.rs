@@ -1,0 +1,3 @@
+//! Small helpers shared across stages.
+
+pub mod serde_nan;

@@ -1,0 +1,176 @@
+//! Bad study files are answered with an error that names the file, the line
+//! and the column and says the fix — never a panic.
+
+use std::path::PathBuf;
+
+use repose::pipeline;
+use repose::study::{Origin, Study, StudyError};
+
+const GOOD: &str = r#"[study]
+name = "t"
+
+[simulator]
+kind = "replay"
+table = "runs.csv"
+
+[[factors]]
+name = "a"
+low = 0.0
+high = 1.0
+
+[[factors]]
+name = "b"
+low = 1e7
+high = 1e9
+scale = "log10"
+
+[design]
+kind = "table"
+points = [[0.0, 1e7], [1.0, 1e9]]
+
+[[responses]]
+name = "y"
+"#;
+
+fn load(text: &str) -> Result<Study, StudyError> {
+    Study::from_text(text, Origin::File(PathBuf::from("bad.toml")))
+}
+
+fn err(text: &str) -> StudyError {
+    match load(text) {
+        Ok(_) => panic!("accepted a bad study:\n{text}"),
+        Err(e) => e,
+    }
+}
+
+/// Line (1-based) of the first occurrence of `needle` in `text`.
+fn line_of(text: &str, needle: &str) -> usize {
+    text[..text.find(needle).expect("needle in text")].matches('\n').count() + 1
+}
+
+#[test]
+fn the_reference_study_is_accepted() {
+    let s = load(GOOD).unwrap();
+    assert_eq!(s.factors.len(), 2);
+    assert_eq!(s.responses[0].terms.len(), 6, "full quadratic in two factors");
+}
+
+#[test]
+fn malformed_toml_names_line_and_column() {
+    let text = GOOD.replace("high = 1.0", "high = 1.0 ]");
+    let e = err(&text);
+    assert_eq!(e.file, "bad.toml");
+    assert_eq!(e.line, line_of(&text, "high = 1.0 ]"));
+    assert!(e.column > 1);
+    assert!(!e.fix.is_empty());
+}
+
+#[test]
+fn unknown_key_is_located_and_named() {
+    let text = GOOD.replace("low = 0.0", "low = 0.0\nlevles = 3");
+    let e = err(&text);
+    assert_eq!(e.line, line_of(&text, "levles"), "{e}");
+    assert!(e.message.contains("levles"), "{e}");
+}
+
+#[test]
+fn wrong_type_is_located() {
+    let text = GOOD.replace("high = 1.0", "high = \"one\"");
+    let e = err(&text);
+    assert_eq!(e.line, line_of(&text, "high = \"one\""), "{e}");
+    assert!(e.fix.contains("type"), "{e}");
+}
+
+#[test]
+fn low_not_below_high() {
+    let text = GOOD.replace("low = 0.0\nhigh = 1.0", "low = 2.0\nhigh = 1.0");
+    let e = err(&text);
+    assert_eq!(e.line, line_of(&text, "low = 2.0"), "{e}");
+    assert!(e.message.contains("must be below"), "{e}");
+    assert!(e.to_string().starts_with("bad.toml:"), "{e}");
+}
+
+#[test]
+fn log_factor_with_a_bound_at_or_below_zero() {
+    let text = GOOD.replace("low = 1e7", "low = 0.0");
+    let e = err(&text);
+    assert_eq!(e.line, line_of(&text, "low = 0.0\nhigh = 1e9"), "{e}");
+    assert!(e.message.contains("log10"), "{e}");
+}
+
+#[test]
+fn fewer_than_two_levels() {
+    let text = GOOD.replace("high = 1.0", "high = 1.0\nlevels = 1");
+    let e = err(&text);
+    assert_eq!(e.line, line_of(&text, "levels = 1"), "{e}");
+    assert!(e.message.contains("at least 2"), "{e}");
+}
+
+#[test]
+fn unknown_factor_in_a_formula_points_at_it() {
+    let text = GOOD.replace("[[responses]]", "[fit]\nterms = \"a + c + a:b\"\n\n[[responses]]");
+    let e = err(&text);
+    assert_eq!(e.line, line_of(&text, "terms = "), "{e}");
+    // Column of `c` inside the quoted formula: `terms = "a + c` → 14.
+    assert_eq!(e.column, 14, "{e}");
+    assert!(e.message.contains("unknown factor `c`"), "{e}");
+}
+
+#[test]
+fn inline_run_with_the_wrong_number_of_values() {
+    let text = GOOD.replace("[1.0, 1e9]]", "[1.0]]");
+    let e = err(&text);
+    assert!(e.message.contains("1 values for 2 factors"), "{e}");
+}
+
+fn study_with_table(csv: &str, design_points: &str) -> (tempfile::TempDir, Study) {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("runs.csv"), csv).unwrap();
+    let text = GOOD.replace("points = [[0.0, 1e7], [1.0, 1e9]]", design_points);
+    let path = dir.path().join("study.toml");
+    std::fs::write(&path, &text).unwrap();
+    let s = Study::load(&path).unwrap();
+    (dir, s)
+}
+
+#[test]
+fn replay_table_missing_a_column() {
+    let (_d, s) = study_with_table("run,a,b\n1,0,1e7\n2,1,1e9\n", "points = [[0.0, 1e7], [1.0, 1e9]]");
+    let e = pipeline::build_simulator(&s).err().expect("missing column refused").to_string();
+    assert!(e.contains("no column `y`"), "{e}");
+    assert!(e.contains("run, a, b"), "lists the columns it has: {e}");
+}
+
+#[test]
+fn a_design_point_the_table_does_not_hold_is_a_failed_run_with_its_reason() {
+    let (d, s) = study_with_table("run,a,b,y\n1,0,1e7,3.5\n2,1,1e9,4.5\n", "points = [[0.0, 1e7], [0.5, 1e9]]");
+    let sim = pipeline::build_simulator(&s).unwrap();
+    let store = repose::store::Store::open(&d.path().join("out")).unwrap();
+    let points = pipeline::design_points(&s).unwrap();
+    let opts = pipeline::SimulateOptions { retry_failed: false, quiet: true };
+    let recs = pipeline::simulate(&s, sim.as_ref(), &points, &store, &opts).unwrap();
+    assert_eq!(recs[0].as_ref().unwrap().result.responses["y"], 3.5);
+    let failed = &recs[1].as_ref().unwrap().result;
+    let why = failed.failure.as_deref().unwrap();
+    assert!(why.contains("holds no run at a=0.5"), "{why}");
+    assert!(failed.responses.is_empty(), "never a number for a missing run");
+}
+
+#[test]
+fn design_table_file_that_does_not_exist() {
+    let text = GOOD.replace("points = [[0.0, 1e7], [1.0, 1e9]]", "table = \"nowhere.csv\"");
+    let e = err(&text);
+    assert_eq!(e.line, line_of(&text, "table = \"nowhere.csv\""), "{e}");
+    assert!(e.message.contains("nowhere.csv"), "{e}");
+}
+
+#[test]
+fn calibration_names_checked() {
+    let text = format!("{GOOD}\n[calibration]\nfixed = {{ q = 1.0 }}\ntargets = [{{ response = \"y\", value = 1.0 }}]\n");
+    let e = err(&text);
+    assert!(e.message.contains("`q`"), "{e}");
+    assert_eq!(e.line, line_of(&text, "fixed = "), "{e}");
+    let text = format!("{GOOD}\n[calibration]\ntargets = [{{ response = \"z\", value = 1.0 }}]\n");
+    let e = err(&text);
+    assert!(e.message.contains("`z`"), "{e}");
+}
