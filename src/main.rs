@@ -3,7 +3,11 @@
 use clap::{Parser, Subcommand};
 
 #[derive(Parser)]
-#[command(name = "repose", version, about = "Calibrate DEM simulations of powders against angle-of-repose tests")]
+#[command(
+    name = "repose",
+    version,
+    about = "Calibrate DEM simulations of powders against angle-of-repose tests"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

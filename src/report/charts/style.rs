@@ -1,0 +1,496 @@
+//! Shared look of every chart: sizes, colours, fonts, number formatting, text
+//! measurement, the title line, the legend strip and the x–y panel frame.
+//!
+//! Sizes are given in the pixels a viewer draws at 100 % zoom. plotters writes
+//! `font-size = size / 1.24` into the SVG, so [`font`] scales back up by 1.24;
+//! the smallest text (ticks, notes) is 13 px.
+
+use plotters::coord::Shift;
+use plotters::coord::ranged1d::Ranged;
+use plotters::coord::types::RangedCoordf64;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+
+use super::ChartError;
+
+/// Font family written into the SVG; the viewer resolves it, no font is embedded.
+pub const FONT: &str = "sans-serif";
+/// Chart title, bold.
+pub const TITLE_PX: f64 = 20.0;
+/// Axis descriptions and panel captions.
+pub const LABEL_PX: f64 = 15.0;
+/// Tick labels, term names, legend entries.
+pub const TICK_PX: f64 = 13.0;
+/// Notes under the title (omitted runs, threshold).
+pub const NOTE_PX: f64 = 13.0;
+/// plotters divides the requested size by this when it writes `font-size`.
+const PLOTTERS_FONT_SCALE: f64 = 1.24;
+/// Average advance of a sans-serif glyph in em, taken generously (DejaVu Sans
+/// digits are 0.64 em, Liberation Sans 0.56 em) so that layouts leave room.
+const GLYPH_EM: f64 = 0.62;
+
+/// Empty border around every chart, so strokes at the edge stay on the canvas.
+pub const MARGIN: u32 = 12;
+/// Tick mark length used by every panel (plotters keeps labels 2× this away).
+pub const TICK_MARK: i32 = 5;
+
+/// Text and axes.
+pub const INK: RGBColor = RGBColor(33, 33, 33);
+/// Grid lines.
+pub const GRID: RGBColor = RGBColor(224, 224, 224);
+/// Reference lines (1:1, zero, normal line): neutral so data stay in front.
+pub const REFERENCE: RGBColor = RGBColor(110, 110, 110);
+
+/// Okabe–Ito palette: distinguishable with the common colour-vision deficiencies.
+pub const BLUE: RGBColor = RGBColor(0, 114, 178);
+pub const VERMILION: RGBColor = RGBColor(213, 94, 0);
+pub const GREEN: RGBColor = RGBColor(0, 158, 115);
+pub const ORANGE: RGBColor = RGBColor(230, 159, 0);
+pub const SKY: RGBColor = RGBColor(86, 180, 233);
+pub const PURPLE: RGBColor = RGBColor(204, 121, 167);
+pub const YELLOW: RGBColor = RGBColor(240, 228, 66);
+pub const BLACK_INK: RGBColor = RGBColor(0, 0, 0);
+
+/// Pale tints for the not-significant bars of the Pareto graph.
+pub const PALE_BLUE: RGBColor = RGBColor(166, 206, 227);
+pub const PALE_VERMILION: RGBColor = RGBColor(244, 190, 160);
+
+/// Colour of the `i`-th series of a multi-series chart (cycles after 7).
+pub fn series_colour(i: usize) -> RGBColor {
+    const CYCLE: [RGBColor; 7] = [BLUE, VERMILION, GREEN, PURPLE, ORANGE, SKY, BLACK_INK];
+    CYCLE[i % CYCLE.len()]
+}
+
+/// Text style of `px` pixels (as drawn), in the chart's ink colour.
+pub fn font(px: f64) -> TextStyle<'static> {
+    (FONT, px * PLOTTERS_FONT_SCALE).into_font().color(&INK)
+}
+
+/// Bold text style of `px` pixels.
+pub fn bold_font(px: f64) -> TextStyle<'static> {
+    (FONT, px * PLOTTERS_FONT_SCALE, FontStyle::Bold)
+        .into_font()
+        .color(&INK)
+}
+
+/// Estimated drawn width of `text` at `px` pixels (upper side of typical fonts).
+pub fn text_width(text: &str, px: f64) -> f64 {
+    text.chars().count() as f64 * px * GLYPH_EM
+}
+
+/// Height reserved for one line of text at `px` pixels.
+pub fn line_height(px: f64) -> f64 {
+    (px * 1.3).ceil()
+}
+
+/// `text` shortened with an ellipsis so that it fits `max_width` pixels.
+pub fn fit_text(text: &str, px: f64, max_width: f64) -> String {
+    if text_width(text, px) <= max_width {
+        return text.to_string();
+    }
+    let keep = ((max_width / (px * GLYPH_EM)).floor() as usize).saturating_sub(1);
+    let mut out: String = text.chars().take(keep).collect();
+    out.push('…');
+    out
+}
+
+/// A number for a tick label or a note: at most 4 significant digits, no
+/// trailing zeros, scientific notation outside 0.001 ≤ |v| < 100 000.
+pub fn fmt_num(v: f64) -> String {
+    if !v.is_finite() {
+        return "n/a".to_string();
+    }
+    // Rounding noise from tick arithmetic (e.g. 1e-17 for 0) prints as 0.
+    if v.abs() < 1e-12 {
+        return "0".to_string();
+    }
+    let a = v.abs();
+    let s = if !(1e-3..1e5).contains(&a) {
+        let s = format!("{v:.3e}");
+        let (mantissa, exponent) = s.split_once('e').unwrap_or((&s, "0"));
+        format!("{}e{}", trim_zeros(mantissa), exponent)
+    } else {
+        let decimals = (3 - a.log10().floor() as i32).clamp(0, 6) as usize;
+        trim_zeros(&format!("{v:.decimals$}")).to_string()
+    };
+    if s == "-0" { "0".to_string() } else { s }
+}
+
+fn trim_zeros(s: &str) -> &str {
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.')
+    } else {
+        s
+    }
+}
+
+/// Tick label of a log10-transformed axis: the value in natural units.
+pub fn fmt_log_tick(log10_value: f64) -> String {
+    fmt_num(10f64.powf(log10_value))
+}
+
+/// Smallest and largest finite value of `values`, widened by `pad` of the span
+/// on each side; a single value or an empty list still gives a usable range.
+pub fn padded_range(values: impl IntoIterator<Item = f64>, pad: f64) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in values.into_iter().filter(|v| v.is_finite()) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    let span = hi - lo;
+    if span <= f64::EPSILON * lo.abs().max(1.0) * 16.0 {
+        // One value: open a window of ±10 % (or ±0.5 around zero).
+        let half = if lo.abs() > 0.0 { lo.abs() * 0.1 } else { 0.5 };
+        return (lo - half, hi + half);
+    }
+    (lo - pad * span, hi + pad * span)
+}
+
+/// Draws `text` centred at the top of `area` in the title style and returns
+/// the height it used.
+pub fn draw_title(area: &DrawingArea<SVGBackend, Shift>, text: &str) -> Result<u32, ChartError> {
+    let (w, _) = area.dim_in_pixel();
+    let max = f64::from(w) - 2.0 * f64::from(MARGIN);
+    let shown = fit_text(text, TITLE_PX, max);
+    let style = bold_font(TITLE_PX).pos(Pos::new(HPos::Center, VPos::Top));
+    area.draw_text(&shown, &style, ((w / 2) as i32, MARGIN as i32))?;
+    Ok(MARGIN + line_height(TITLE_PX) as u32)
+}
+
+/// Draws note lines (left aligned) starting at `top` and returns the height used.
+pub fn draw_notes(
+    area: &DrawingArea<SVGBackend, Shift>,
+    notes: &[String],
+    top: u32,
+) -> Result<u32, ChartError> {
+    let (w, _) = area.dim_in_pixel();
+    let max = f64::from(w) - 2.0 * f64::from(MARGIN);
+    let style = font(NOTE_PX).pos(Pos::new(HPos::Left, VPos::Top));
+    let step = line_height(NOTE_PX) as u32;
+    for (i, note) in notes.iter().enumerate() {
+        let shown = fit_text(note, NOTE_PX, max);
+        let y = top + i as u32 * step;
+        area.draw_text(&shown, &style, (MARGIN as i32, y as i32))?;
+    }
+    Ok(notes.len() as u32 * step)
+}
+
+/// What a legend entry's swatch looks like.
+#[derive(Debug, Clone, Copy)]
+pub enum Swatch {
+    /// A filled circle (data points).
+    Marker(RGBColor),
+    /// A solid line.
+    Line(RGBColor),
+    /// A dashed line.
+    Dashed(RGBColor),
+    /// A filled rectangle (bars).
+    Bar(RGBColor),
+    /// A pale filled rectangle (confidence band).
+    Band(RGBColor),
+}
+
+/// One legend entry.
+#[derive(Debug, Clone)]
+pub struct LegendEntry {
+    pub swatch: Swatch,
+    pub label: String,
+}
+
+impl LegendEntry {
+    pub fn new(swatch: Swatch, label: impl Into<String>) -> Self {
+        LegendEntry {
+            swatch,
+            label: label.into(),
+        }
+    }
+}
+
+const SWATCH_W: u32 = 26;
+const SWATCH_GAP: u32 = 6;
+const ENTRY_GAP: u32 = 22;
+
+fn entry_width(e: &LegendEntry, max: f64) -> u32 {
+    let text = text_width(&e.label, TICK_PX).min(max - f64::from(SWATCH_W + SWATCH_GAP));
+    SWATCH_W + SWATCH_GAP + text.ceil() as u32
+}
+
+/// Entries placed row by row in `width` pixels: (row, x offset) per entry.
+fn legend_layout(entries: &[LegendEntry], width: u32) -> Vec<(u32, u32)> {
+    let max = f64::from(width.saturating_sub(2 * MARGIN)).max(80.0);
+    let mut out = Vec::with_capacity(entries.len());
+    let (mut row, mut x) = (0u32, 0u32);
+    for e in entries {
+        let w = entry_width(e, max);
+        if x > 0 && f64::from(x + w) > max {
+            row += 1;
+            x = 0;
+        }
+        out.push((row, x));
+        x += w + ENTRY_GAP;
+    }
+    out
+}
+
+/// Height the legend strip of `entries` needs in a chart `width` pixels wide.
+pub fn legend_height(entries: &[LegendEntry], width: u32) -> u32 {
+    match legend_layout(entries, width).last() {
+        Some(&(rows, _)) => (rows + 1) * line_height(TICK_PX + 4.0) as u32 + 4,
+        None => 0,
+    }
+}
+
+/// Draws the legend strip with its top at `top`, starting at the left margin.
+/// Legends sit outside the plot area so they never hide data.
+pub fn draw_legend(
+    area: &DrawingArea<SVGBackend, Shift>,
+    entries: &[LegendEntry],
+    top: u32,
+) -> Result<u32, ChartError> {
+    let (w, _) = area.dim_in_pixel();
+    let max = f64::from(w.saturating_sub(2 * MARGIN)).max(80.0);
+    let row_h = line_height(TICK_PX + 4.0) as u32;
+    let label_style = font(TICK_PX).pos(Pos::new(HPos::Left, VPos::Center));
+    for (e, &(row, x)) in entries.iter().zip(legend_layout(entries, w).iter()) {
+        let x0 = (MARGIN + x) as i32;
+        let cy = (top + row * row_h + row_h / 2) as i32;
+        let x1 = x0 + SWATCH_W as i32;
+        match e.swatch {
+            Swatch::Marker(c) => {
+                area.draw(&Circle::new(((x0 + x1) / 2, cy), 4, c.filled()))?;
+            }
+            Swatch::Line(c) => {
+                area.draw(&PathElement::new(
+                    vec![(x0, cy), (x1, cy)],
+                    c.stroke_width(2),
+                ))?;
+            }
+            Swatch::Dashed(c) => {
+                area.draw(&plotters::element::DashedPathElement::new(
+                    vec![(x0, cy), (x1, cy)],
+                    6,
+                    4,
+                    c.stroke_width(2),
+                ))?;
+            }
+            Swatch::Bar(c) => {
+                area.draw(&Rectangle::new(
+                    [(x0 + 4, cy - 6), (x1 - 4, cy + 6)],
+                    c.filled(),
+                ))?;
+            }
+            Swatch::Band(c) => {
+                area.draw(&Rectangle::new(
+                    [(x0, cy - 6), (x1, cy + 6)],
+                    c.mix(0.25).filled(),
+                ))?;
+            }
+        }
+        let room = max - f64::from(x + SWATCH_W + SWATCH_GAP);
+        let shown = fit_text(&e.label, TICK_PX, room);
+        area.draw_text(&shown, &label_style, (x1 + SWATCH_GAP as i32, cy))?;
+    }
+    Ok(legend_height(entries, w))
+}
+
+/// How the numbers of an axis are shown.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AxisScale {
+    /// Values drawn as they are.
+    Linear,
+    /// Values are log10 of the quantity; ticks are labelled in natural units.
+    Log10,
+}
+
+impl AxisScale {
+    fn format(self, v: f64) -> String {
+        match self {
+            AxisScale::Linear => fmt_num(v),
+            AxisScale::Log10 => fmt_log_tick(v),
+        }
+    }
+}
+
+/// Everything needed to frame one x–y panel.
+#[derive(Debug, Clone)]
+pub struct PanelSpec {
+    /// Caption above the panel, if any (e.g. the factor of an adjusted panel).
+    pub caption: Option<String>,
+    pub x_range: (f64, f64),
+    pub y_range: (f64, f64),
+    pub x_scale: AxisScale,
+    pub x_desc: String,
+    pub y_desc: String,
+}
+
+/// The tick labels plotters will draw for `n` key points of `range`.
+fn tick_labels(range: (f64, f64), n: usize, scale: AxisScale) -> Vec<String> {
+    RangedCoordf64::from(range.0..range.1)
+        .key_points(n)
+        .into_iter()
+        .map(|v| scale.format(v))
+        .collect()
+}
+
+/// Number of y key points for a plot `plot_h` pixels high: labels at least
+/// 2.5 lines apart, 2 to 6 of them.
+pub fn y_label_count(plot_h: f64) -> usize {
+    (plot_h / (line_height(TICK_PX) * 2.5))
+        .floor()
+        .clamp(2.0, 6.0) as usize
+}
+
+/// Width of a y label area: the widest tick label of `range` with `n` key
+/// points, its distance from the axis (2 × TICK_MARK in plotters) and one line
+/// for the rotated axis description at the outer edge.
+pub fn y_label_area_width(range: (f64, f64), n: usize) -> u32 {
+    let widest = tick_labels(range, n, AxisScale::Linear)
+        .iter()
+        .map(|l| text_width(l, TICK_PX))
+        .fold(0.0, f64::max);
+    (widest + f64::from(2 * TICK_MARK) + 6.0 + line_height(LABEL_PX)).ceil() as u32
+}
+
+/// Most labels (≤ `max_n`) whose widest label still leaves a gap of 16 px
+/// between neighbours along `length` pixels.
+fn fitting_label_count(range: (f64, f64), length: f64, scale: AxisScale, max_n: usize) -> usize {
+    for n in (2..=max_n).rev() {
+        let labels = tick_labels(range, n, scale);
+        let widest = labels
+            .iter()
+            .map(|l| text_width(l, TICK_PX))
+            .fold(0.0, f64::max);
+        let count = labels.len().max(1) as f64;
+        if count * (widest + 16.0) <= length {
+            return n;
+        }
+    }
+    2
+}
+
+/// Chart context of one panel drawn over plotters' default mesh.
+pub type Panel<'a, 'b> =
+    ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// Frames a panel in `area`: caption, axes with descriptions and ticks sized
+/// so that labels neither collide nor leave the area, light grid.
+pub fn xy_panel<'a, 'b>(
+    area: &'a DrawingArea<SVGBackend<'b>, Shift>,
+    spec: &PanelSpec,
+) -> Result<Panel<'a, 'b>, ChartError> {
+    let (w, h) = area.dim_in_pixel();
+    let x_area = (line_height(TICK_PX) + f64::from(2 * TICK_MARK) + 4.0 + line_height(LABEL_PX))
+        .ceil() as u32;
+    let caption_h = if spec.caption.is_some() {
+        line_height(LABEL_PX) as u32 + 8
+    } else {
+        0
+    };
+    let plot_h = f64::from(h.saturating_sub(x_area + caption_h + 8));
+    let n_y = y_label_count(plot_h);
+    let y_area = y_label_area_width(spec.y_range, n_y);
+    let right = 16u32;
+    let plot_w = f64::from(w.saturating_sub(y_area + right));
+    let n_x = fitting_label_count(spec.x_range, plot_w, spec.x_scale, 8);
+
+    let y_desc_room = plot_h;
+    let x_desc_room = plot_w;
+    let x_desc = fit_text(&spec.x_desc, LABEL_PX, x_desc_room);
+    let y_desc = fit_text(&spec.y_desc, LABEL_PX, y_desc_room);
+
+    let mut builder = ChartBuilder::on(area);
+    builder
+        .margin_right(right)
+        .margin_top(8)
+        .x_label_area_size(x_area)
+        .y_label_area_size(y_area);
+    if let Some(caption) = &spec.caption {
+        let shown = fit_text(caption, LABEL_PX, f64::from(w) - 8.0);
+        builder.caption(shown, bold_font(LABEL_PX));
+    }
+    let mut chart = builder.build_cartesian_2d(
+        spec.x_range.0..spec.x_range.1,
+        spec.y_range.0..spec.y_range.1,
+    )?;
+    let x_fmt = |v: &f64| spec.x_scale.format(*v);
+    let y_fmt = |v: &f64| fmt_num(*v);
+    chart
+        .configure_mesh()
+        .x_labels(n_x)
+        .y_labels(n_y)
+        .x_label_formatter(&x_fmt)
+        .y_label_formatter(&y_fmt)
+        .label_style(font(TICK_PX))
+        .axis_desc_style(font(LABEL_PX))
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .bold_line_style(GRID.stroke_width(1))
+        .light_line_style(TRANSPARENT)
+        .axis_style(INK.stroke_width(1))
+        .set_all_tick_mark_size(TICK_MARK)
+        .draw()?;
+    Ok(chart)
+}
+
+/// Splits a polyline at non-finite points so gaps in the data stay gaps.
+pub fn finite_segments(points: impl IntoIterator<Item = (f64, f64)>) -> Vec<Vec<(f64, f64)>> {
+    let mut out: Vec<Vec<(f64, f64)>> = vec![];
+    let mut current = vec![];
+    for (x, y) in points {
+        if x.is_finite() && y.is_finite() {
+            current.push((x, y));
+        } else if !current.is_empty() {
+            out.push(std::mem::take(&mut current));
+        }
+    }
+    if !current.is_empty() {
+        out.push(current);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_are_short_and_exact_enough() {
+        assert_eq!(fmt_num(0.0), "0");
+        assert_eq!(fmt_num(-1e-17), "0");
+        assert_eq!(fmt_num(2.5), "2.5");
+        assert_eq!(fmt_num(-0.25), "-0.25");
+        assert_eq!(fmt_num(12.0), "12");
+        assert_eq!(fmt_num(1234.5678), "1235");
+        assert_eq!(fmt_num(1e6), "1e6");
+        assert_eq!(fmt_num(3.162_277_66e6), "3.162e6");
+        assert_eq!(fmt_num(0.0005), "5e-4");
+        assert_eq!(fmt_log_tick(2.0), "100");
+    }
+
+    #[test]
+    fn ranges_are_never_empty() {
+        assert_eq!(padded_range([], 0.05), (0.0, 1.0));
+        assert_eq!(padded_range([0.0, 0.0], 0.05), (-0.5, 0.5));
+        let (lo, hi) = padded_range([10.0], 0.05);
+        assert!((lo - 9.0).abs() < 1e-12 && (hi - 11.0).abs() < 1e-12);
+        let (lo, hi) = padded_range([0.0, 10.0, f64::NAN], 0.1);
+        assert!((lo + 1.0).abs() < 1e-12 && (hi - 11.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn long_text_is_shortened_to_fit() {
+        let t = fit_text(&"x".repeat(200), TICK_PX, 100.0);
+        assert!(text_width(&t, TICK_PX) <= 100.0);
+        assert!(t.ends_with('…'));
+        assert_eq!(fit_text("short", TICK_PX, 100.0), "short");
+    }
+
+    #[test]
+    fn gaps_split_lines() {
+        let s = finite_segments([(0.0, 1.0), (1.0, f64::NAN), (2.0, 3.0), (3.0, 4.0)]);
+        assert_eq!(s, vec![vec![(0.0, 1.0)], vec![(2.0, 3.0), (3.0, 4.0)]]);
+    }
+}
