@@ -1,4 +1,6 @@
 //! What a study shows: tables (CSV and JSON), charts (SVG) and `report.md`.
 
+pub mod charts;
+pub mod figures;
 pub mod markdown;
 pub mod tables;
