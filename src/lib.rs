@@ -18,5 +18,5 @@ pub mod scene;
 pub mod sim;
 pub mod store;
 pub mod study;
-pub mod util;
 pub mod uncertainty;
+pub mod util;

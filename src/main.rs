@@ -24,6 +24,8 @@ enum Command {
     Fit(cli::fit::FitArgs),
     /// Predict a response from a saved model.
     Predict(cli::predict::PredictArgs),
+    /// Redraw the charts from stored results.
+    Plot(cli::plot::PlotArgs),
 }
 
 fn main() {
@@ -33,6 +35,7 @@ fn main() {
         Command::Check(a) => cli::check::run(a),
         Command::Fit(a) => cli::fit::run(a),
         Command::Predict(a) => cli::predict::run(a),
+        Command::Plot(a) => cli::plot::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -4,5 +4,6 @@
 pub mod check;
 pub mod common;
 pub mod fit;
+pub mod plot;
 pub mod predict;
 pub mod run;

@@ -297,6 +297,17 @@ pub fn fit_all(
                 m.save(&out.join("models").join(format!("{name}.json")))
                     .with_context(|| format!("saving the model of {name}"))?;
                 write_model_tables(out, &m)?;
+                let spec = study.response(&name).expect("response checked above");
+                let labels: Vec<String> = study.factors.iter().map(|f| f.axis_label()).collect();
+                crate::report::figures::write_model_charts(
+                    out,
+                    &m,
+                    &spec.axis_label(),
+                    &labels,
+                    points,
+                    study.fit.alpha,
+                )
+                .with_context(|| format!("drawing the charts of {name}"))?;
                 out_rows.push(FitSummaryRow::from_model(&m));
                 results.push((name, Ok(m)));
             }

@@ -139,6 +139,10 @@ pub fn write_report(
     for (name, f) in fits {
         let Ok(m) = f else { continue };
         let _ = writeln!(s, "### {name}\n");
+        let _ = writeln!(
+            s,
+            "![Pareto graph of effects](charts/{name}_pareto.svg)\n\n![Adjusted response graph](charts/{name}_adjusted.svg)\n\n[Diagnostics: predicted against observed, residuals, normal quantiles](charts/{name}_diagnostics.svg)\n"
+        );
         let model_row = m.anova.iter().find(|a| a.source == "Model");
         if let Some(a) = model_row {
             let _ = writeln!(

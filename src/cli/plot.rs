@@ -1,0 +1,49 @@
+//! `repose plot [STUDY]`: redraw the charts from stored models and runs.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+
+use crate::fit::FittedModel;
+use crate::pipeline;
+
+#[derive(clap::Args)]
+pub struct PlotArgs {
+    /// The study file (TOML); the embedded default study if omitted.
+    pub study: Option<PathBuf>,
+    /// Output folder holding models/ (default out/<study name>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+pub fn run(args: PlotArgs) -> Result<()> {
+    let study = super::common::load_study(args.study.as_deref())?;
+    let out = super::common::out_dir(&study, args.out.as_deref());
+    let points = pipeline::design_points(&study)?;
+    let labels: Vec<String> = study.factors.iter().map(|f| f.axis_label()).collect();
+    let mut n = 0;
+    for r in &study.responses {
+        let path = out.join("models").join(format!("{}.json", r.name));
+        if !path.exists() {
+            println!(
+                "{}: no model at {} (run `repose fit` first)",
+                r.name,
+                path.display()
+            );
+            continue;
+        }
+        let m = FittedModel::load(&path).map_err(anyhow::Error::msg)?;
+        let files = crate::report::figures::write_model_charts(
+            &out,
+            &m,
+            &r.axis_label(),
+            &labels,
+            &points,
+            study.fit.alpha,
+        )
+        .with_context(|| format!("drawing the charts of {}", r.name))?;
+        n += files.len();
+    }
+    println!("{n} charts written under {}", out.join("charts").display());
+    Ok(())
+}
