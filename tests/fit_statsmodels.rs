@@ -305,3 +305,62 @@ fn agrees_with_statsmodels_on_both_published_tables() {
     }
     assert_eq!(checked, 20);
 }
+
+/// Lack of fit against pure error on a replicated design (fixture
+/// `replicates.csv`; expected F and p from scipy in make_fixtures.py).
+#[test]
+fn lack_of_fit_and_pure_error_on_replicates() {
+    let fx: Value =
+        serde_json::from_str(&std::fs::read_to_string("tests/fixtures/fit/expected.json").unwrap())
+            .unwrap();
+    let want = &fx["replicates"];
+    let (_, rows) = load_table("tests/fixtures/fit/replicates.csv");
+    let data = ResponseData {
+        response: "y".into(),
+        unit: String::new(),
+        factors: vec![Factor::new("a", -1.0, 1.0), Factor::new("b", -1.0, 1.0)],
+        runs: rows.iter().map(|r| r["run"].clone()).collect(),
+        x: rows
+            .iter()
+            .map(|r| vec![r["a"].parse().unwrap(), r["b"].parse().unwrap()])
+            .collect(),
+        y: rows.iter().map(|r| Ok(r["y"].parse().unwrap())).collect(),
+    };
+    let fit = fit_response(&data, &options(full_quadratic(2), false)).unwrap();
+    let lof = fit
+        .anova
+        .iter()
+        .find(|a| a.source == "Lack of fit")
+        .expect("lack of fit row");
+    let pe = fit
+        .anova
+        .iter()
+        .find(|a| a.source == "Pure error")
+        .expect("pure error row");
+    assert_eq!(lof.df, want["df_lack_of_fit"].as_f64().unwrap());
+    assert_eq!(pe.df, want["df_pure_error"].as_f64().unwrap());
+    close(
+        pe.ss,
+        want["ss_pure_error"].as_f64().unwrap(),
+        1e-8,
+        "SS pure error",
+    );
+    close(
+        lof.ss,
+        want["ss_lack_of_fit"].as_f64().unwrap(),
+        1e-8,
+        "SS lack of fit",
+    );
+    close(
+        lof.f.unwrap(),
+        want["f"].as_f64().unwrap(),
+        1e-8,
+        "F lack of fit",
+    );
+    close(
+        lof.p.unwrap(),
+        want["p"].as_f64().unwrap(),
+        1e-8,
+        "p lack of fit",
+    );
+}
