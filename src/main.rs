@@ -24,6 +24,8 @@ enum Command {
     Fit(cli::fit::FitArgs),
     /// Predict a response from a saved model.
     Predict(cli::predict::PredictArgs),
+    /// Invert the saved models against the study's targets and confirm.
+    Calibrate(cli::calibrate::CalibrateArgs),
 }
 
 fn main() {
@@ -33,6 +35,7 @@ fn main() {
         Command::Check(a) => cli::check::run(a),
         Command::Fit(a) => cli::fit::run(a),
         Command::Predict(a) => cli::predict::run(a),
+        Command::Calibrate(a) => cli::calibrate::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

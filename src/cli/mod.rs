@@ -1,6 +1,7 @@
 //! One file per subcommand: its clap arguments and a `run` that calls the
 //! library. `main.rs` only dispatches.
 
+pub mod calibrate;
 pub mod check;
 pub mod common;
 pub mod fit;

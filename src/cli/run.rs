@@ -51,8 +51,34 @@ pub fn run(args: RunArgs) -> Result<()> {
     }
     let fits = pipeline::fit_all(&study, &out, &points, &records, &FitOverrides::default())?;
     pipeline::print_fits(&fits);
-    let report =
-        crate::report::markdown::write_report(&study, &out, &sim.describe(), &records, &fits, &[])?;
+    let mut sections = Vec::new();
+    if study.calibration.is_some() {
+        let models: Vec<_> = fits.iter().filter_map(|(_, f)| f.as_ref().ok()).cloned().collect();
+        // A calibration that cannot be made is reported, not allowed to lose the report.
+        sections.push(
+            match crate::calibrate::calibrate(&study, &models, Some(sim.as_ref()), &out, args.quiet) {
+                Ok(c) => {
+                    c.print();
+                    c.section()
+                }
+                Err(e) => {
+                    println!("calibration not done: {e:#}");
+                    crate::report::markdown::Section {
+                        title: "Calibration".into(),
+                        body: format!("Not done: {e:#}"),
+                    }
+                }
+            },
+        );
+    }
+    let report = crate::report::markdown::write_report(
+        &study,
+        &out,
+        &sim.describe(),
+        &records,
+        &fits,
+        &sections,
+    )?;
     println!(
         "report: {} ({:.1} s)",
         report.display(),

@@ -1,0 +1,240 @@
+//! The confirmation: the simulator run at the calibrated point and compared
+//! with the surrogates' predictions.
+//!
+//! A stochastic simulator is run with several seeds (the study's
+//! `confirm_runs`, default 3; 1 for a deterministic one), each seed
+//! `run_seed(study seed, CONFIRM_INDEX + k)`, distinct from every design
+//! run's. Each finished run is saved under `calibration/confirm/` and reused
+//! when the stage runs again at the same point with the same seed (a DEM
+//! confirmation can take minutes). A run that fails, such as a replay table
+//! holding no run at the point, is reported as "cannot confirm" with its
+//! reason; no value is ever made up for it.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::fit::FittedModel;
+use crate::pipeline::run_seed;
+use crate::sim::{RunRequest, Simulator, Status};
+use crate::store::{RUN_SCHEMA, RunRecord, Store};
+use crate::study::Study;
+
+/// Index of the first confirmation run: beyond any design, so its seed
+/// differs from every design run's.
+pub const CONFIRM_INDEX: usize = 1 << 20;
+
+/// One target compared.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ConfirmRow {
+    pub response: String,
+    pub target: f64,
+    pub predicted: f64,
+    /// Prediction interval of one new run at the point.
+    pub pi: (f64, f64),
+    /// Mean of the finished runs' values.
+    pub simulated: Option<f64>,
+    /// Every finished run's value.
+    pub values: Vec<f64>,
+    /// 100 (simulated − predicted)/predicted.
+    pub deviation_pct: Option<f64>,
+    /// 100 (simulated − target)/target.
+    pub deviation_from_target_pct: Option<f64>,
+    /// Does the mean lie inside the prediction interval?
+    pub inside_pi: Option<bool>,
+    /// Runs whose value lies inside the prediction interval.
+    pub runs_inside_pi: usize,
+    pub note: String,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ConfirmStatus {
+    /// Every target's simulated value lies inside its prediction interval.
+    Confirmed,
+    /// The runs finished and at least one target lies outside its interval.
+    NotConfirmed,
+    /// No run gave values (the reason says why).
+    CannotConfirm,
+    /// The stage was not asked to run the simulator.
+    NotRun,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Confirmation {
+    pub status: ConfirmStatus,
+    pub reason: Option<String>,
+    pub simulator: Option<String>,
+    /// The runs made (or reused), with seeds and outcomes.
+    pub runs: Vec<RunRecord>,
+    pub rows: Vec<ConfirmRow>,
+}
+
+impl Confirmation {
+    pub fn not_run(reason: &str) -> Self {
+        Confirmation {
+            status: ConfirmStatus::NotRun,
+            reason: Some(reason.to_string()),
+            simulator: None,
+            runs: vec![],
+            rows: vec![],
+        }
+    }
+
+    pub fn headline(&self) -> String {
+        match self.status {
+            ConfirmStatus::Confirmed => format!(
+                "confirmed: every target's simulated value lies inside its prediction interval ({} run(s))",
+                self.runs.len()
+            ),
+            ConfirmStatus::NotConfirmed => format!(
+                "not confirmed: a simulated value lies outside its prediction interval ({} run(s))",
+                self.runs.len()
+            ),
+            ConfirmStatus::CannotConfirm => format!(
+                "cannot confirm: {}",
+                self.reason.as_deref().unwrap_or("no run gave values")
+            ),
+            ConfirmStatus::NotRun => format!(
+                "not run: {}",
+                self.reason.as_deref().unwrap_or("no simulator")
+            ),
+        }
+    }
+}
+
+fn stored(path: &Path) -> Option<RunRecord> {
+    let text = std::fs::read_to_string(path).ok()?;
+    let rec: RunRecord = serde_json::from_str(&text).ok()?;
+    (rec.schema == RUN_SCHEMA).then_some(rec)
+}
+
+/// Run the simulator at `point` and compare with the models of the targets
+/// (`target_models[i]` for `study`'s target i) at prediction level `level`.
+pub fn confirm(
+    study: &Study,
+    sim: &dyn Simulator,
+    point: &[f64],
+    target_models: &[&FittedModel],
+    level: f64,
+    out: &Path,
+) -> std::io::Result<Confirmation> {
+    let Some(cal) = &study.calibration else {
+        return Ok(Confirmation::not_run("the study has no [calibration]"));
+    };
+    let n_runs = cal
+        .confirm_runs
+        .unwrap_or(if sim.stochastic() { 3 } else { 1 })
+        .max(1);
+    let names = study.factor_names();
+    let responses: Vec<String> = study.responses.iter().map(|r| r.name.clone()).collect();
+    let dir = out.join("calibration").join("confirm");
+    let mut runs = Vec::new();
+    for k in 0..n_runs {
+        let index = CONFIRM_INDEX + k;
+        let seed = run_seed(study.seed, index);
+        let path = dir.join(format!("run-{}.json", k + 1));
+        if let Some(rec) = stored(&path)
+            && rec.seed == seed
+            && Store::matches(&rec, &names, point)
+            && rec.result.status == Status::Done
+        {
+            runs.push(rec);
+            continue;
+        }
+        let work = dir.join(format!("run-{}", k + 1));
+        let label = format!("confirm-{}", k + 1);
+        let req = RunRequest {
+            index,
+            run: &label,
+            values: point,
+            factor_names: &names,
+            seed,
+            work_dir: &work,
+            responses: &responses,
+        };
+        let result = sim.run(&req);
+        let rec = RunRecord {
+            schema: RUN_SCHEMA.into(),
+            index,
+            run: label,
+            values: names.iter().cloned().zip(point.iter().copied()).collect(),
+            seed,
+            simulator: sim.describe(),
+            result,
+        };
+        let text = serde_json::to_string_pretty(&rec).map_err(std::io::Error::other)?;
+        crate::store::atomic::write_atomic(&path, text.as_bytes())?;
+        runs.push(rec);
+    }
+    let done: Vec<&RunRecord> = runs
+        .iter()
+        .filter(|r| r.result.status == Status::Done)
+        .collect();
+    let failures: Vec<String> = runs
+        .iter()
+        .filter_map(|r| r.result.failure.as_ref().map(|f| format!("{}: {f}", r.run)))
+        .collect();
+    let mut rows = Vec::new();
+    for (t, m) in cal.targets.iter().zip(target_models) {
+        let p = m.predict_with_intervals(point, level);
+        let mut values = Vec::new();
+        let mut why: BTreeMap<String, String> = BTreeMap::new();
+        for r in &done {
+            match r.result.value(&t.response) {
+                Ok(v) if v.is_finite() => values.push(v),
+                Ok(v) => {
+                    why.insert(r.run.clone(), format!("non-finite value {v}"));
+                }
+                Err(e) => {
+                    why.insert(r.run.clone(), e);
+                }
+            }
+        }
+        let simulated =
+            (!values.is_empty()).then(|| values.iter().sum::<f64>() / values.len() as f64);
+        let inside = |v: f64| v >= p.pi.0 && v <= p.pi.1;
+        let mut note: Vec<String> = why.iter().map(|(k, v)| format!("{k}: {v}")).collect();
+        if done.is_empty() {
+            note.extend(failures.iter().cloned());
+        }
+        rows.push(ConfirmRow {
+            response: t.response.clone(),
+            target: t.value,
+            predicted: p.value,
+            pi: p.pi,
+            simulated,
+            deviation_pct: simulated.map(|s| 100.0 * (s - p.value) / p.value),
+            deviation_from_target_pct: simulated.map(|s| 100.0 * (s - t.value) / t.value),
+            inside_pi: simulated.map(inside),
+            runs_inside_pi: values.iter().filter(|v| inside(**v)).count(),
+            values,
+            note: note.join("; "),
+        });
+    }
+    let (status, reason) = if rows.iter().all(|r| r.simulated.is_none()) {
+        let reason = if failures.is_empty() {
+            "the runs gave no value for any target".to_string()
+        } else {
+            failures.join("; ")
+        };
+        (ConfirmStatus::CannotConfirm, Some(reason))
+    } else if rows.iter().all(|r| r.inside_pi == Some(true)) {
+        (ConfirmStatus::Confirmed, None)
+    } else if rows.iter().any(|r| r.simulated.is_none()) {
+        (
+            ConfirmStatus::NotConfirmed,
+            Some("some targets have no simulated value".to_string()),
+        )
+    } else {
+        (ConfirmStatus::NotConfirmed, None)
+    };
+    Ok(Confirmation {
+        status,
+        reason,
+        simulator: Some(sim.describe()),
+        runs,
+        rows,
+    })
+}
