@@ -26,6 +26,8 @@ enum Command {
     Predict(cli::predict::PredictArgs),
     /// Redraw the charts from stored results.
     Plot(cli::plot::PlotArgs),
+    /// Invert the saved models against the study's targets and confirm.
+    Calibrate(cli::calibrate::CalibrateArgs),
 }
 
 fn main() {
@@ -36,6 +38,7 @@ fn main() {
         Command::Fit(a) => cli::fit::run(a),
         Command::Predict(a) => cli::predict::run(a),
         Command::Plot(a) => cli::plot::run(a),
+        Command::Calibrate(a) => cli::calibrate::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");
