@@ -65,7 +65,7 @@ pub fn partial_residual_points(
 }
 
 const PANEL_W: u32 = 420;
-const PANEL_H: u32 = 330;
+const PANEL_H: u32 = 380;
 
 /// Columns of the panel grid: a row for up to 3 factors, 2 × 2 for 4, then 3 wide.
 fn columns(n: usize) -> usize {
@@ -108,14 +108,24 @@ pub fn adjusted_response_graph(input: &AdjustedInput) -> Result<String, ChartErr
     let width = cols as u32 * PANEL_W + 2 * MARGIN;
 
     let mut notes = input.notes.clone();
-    for (p, t) in input.panels.iter().zip(&panels) {
-        if t.hidden > 0 {
+    let runs = |n: usize| format!("{n} run{}", if n == 1 { "" } else { "s" });
+    // A blocked run lacks its response in every panel alike: one note then.
+    if panels.iter().all(|t| t.hidden == panels[0].hidden) {
+        if panels[0].hidden > 0 {
             notes.push(format!(
-                "{}: {} run{} without a response (blocked or missing), not shown.",
-                p.factor_label,
-                t.hidden,
-                if t.hidden == 1 { "" } else { "s" }
+                "{} without a response (blocked or missing), not shown.",
+                runs(panels[0].hidden)
             ));
+        }
+    } else {
+        for (p, t) in input.panels.iter().zip(&panels) {
+            if t.hidden > 0 {
+                notes.push(format!(
+                    "{}: {} without a response (blocked or missing), not shown.",
+                    p.factor_label,
+                    runs(t.hidden)
+                ));
+            }
         }
     }
     let legend = vec![
@@ -168,6 +178,7 @@ pub fn adjusted_response_graph(input: &AdjustedInput) -> Result<String, ChartErr
                 },
                 x_desc,
                 y_desc: y_desc.clone(),
+                min_y_area: 0,
             };
             let cell = cell.margin(4, 8, 4, 8);
             let mut chart = style::xy_panel(&cell, &spec)?;

@@ -130,9 +130,9 @@ fn draw(input: &DiagnosticsInput, kinds: &[Kind]) -> Result<String, ChartError> 
     check(input)?;
     let width = kinds.len() as u32 * PANEL_W + 2 * MARGIN;
     let mut notes = vec![format!(
-        "Response: {}. {} runs in the fit.",
+        "Response: {}. {} in the fit.",
         input.response_label,
-        input.runs.len()
+        style::count(input.runs.len(), "run")
     )];
     notes.extend(omitted_note(&input.omitted));
     let mut legend = vec![LegendEntry::new(Swatch::Marker(BLUE), "run")];
@@ -231,6 +231,7 @@ fn panel(
         x_scale: AxisScale::Linear,
         x_desc,
         y_desc,
+        min_y_area: 0,
     };
     let mut chart = style::xy_panel(area, &spec)?;
     let reference: Vec<(f64, f64)> = match kind {

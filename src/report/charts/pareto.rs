@@ -124,9 +124,9 @@ pub fn pareto_graph(input: &ParetoInput) -> Result<String, ChartError> {
         ""
     };
     let notes = vec![format!(
-        "Response: {}. {} terms; dashed line{}: significance threshold {}{}.",
+        "Response: {}. {}; dashed line{}: significance threshold {}{}.",
         input.response_label,
-        n,
+        style::count(n, "term"),
         if input.order == ParetoOrder::Signed {
             "s"
         } else {

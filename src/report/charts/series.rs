@@ -54,7 +54,11 @@ pub fn mass_flow_per_window(
             what: format!("flow window {window_s} s must be > 0"),
         });
     }
-    if time_s.windows(2).any(|w| !(w[1] > w[0])) || time_s.iter().any(|t| !t.is_finite()) {
+    if time_s
+        .windows(2)
+        .any(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater))
+        || time_s.iter().any(|t| !t.is_finite())
+    {
         return Err(ChartError::Invalid {
             chart: CHART,
             what: "sample times must be finite and strictly increasing".into(),
@@ -79,6 +83,9 @@ pub fn mass_flow_per_window(
         .map(|(&t, &m)| m - at(t - window_s))
         .collect())
 }
+
+/// One panel: its axis description and each run's (t, value) series, if any.
+type Quantity<'a> = (String, Vec<Option<&'a [(f64, f64)]>>);
 
 /// A run ready to draw: (t, value) per quantity.
 struct Prepared {
@@ -120,7 +127,7 @@ fn prepare(run: &RunSeries, window: f64) -> Result<Prepared, ChartError> {
 }
 
 const PANEL_W: u32 = 900;
-const PANEL_H: u32 = 250;
+const PANEL_H: u32 = 300;
 
 /// Draws the time series of `input` as an SVG document: discharged mass and
 /// mass flow, and kinetic energy when any run records it.
@@ -137,7 +144,7 @@ pub fn time_series_graph(input: &SeriesInput) -> Result<String, ChartError> {
         .map(|r| prepare(r, input.flow_window_s))
         .collect::<Result<_, _>>()?;
     let window_ms = input.flow_window_s * 1000.0;
-    let mut quantities: Vec<(String, Vec<Option<&[(f64, f64)]>>)> = vec![
+    let mut quantities: Vec<Quantity> = vec![
         (
             "discharged mass (g)".into(),
             runs.iter().map(|r| Some(r.mass.as_slice())).collect(),
@@ -164,6 +171,20 @@ pub fn time_series_graph(input: &SeriesInput) -> Result<String, ChartError> {
     if !empty.is_empty() {
         notes.push(format!("No samples, not shown: {}.", empty.join(", ")));
     }
+    if quantities.len() == 3 {
+        let no_energy: Vec<&str> = input
+            .runs
+            .iter()
+            .filter(|r| r.kinetic_energy_mj.is_none() && !r.time_s.is_empty())
+            .map(|r| r.label.as_str())
+            .collect();
+        if !no_energy.is_empty() {
+            notes.push(format!(
+                "No kinetic energy recorded: {}.",
+                no_energy.join(", ")
+            ));
+        }
+    }
     let legend: Vec<LegendEntry> = input
         .runs
         .iter()
@@ -186,22 +207,38 @@ pub fn time_series_graph(input: &SeriesInput) -> Result<String, ChartError> {
         let (_, body) = root.split_vertically(top_h);
         let body = body.margin(0, MARGIN, MARGIN, MARGIN);
         let cells = body.split_evenly((quantities.len(), 1));
-        for ((desc, per_run), cell) in quantities.iter().zip(cells.iter()) {
-            let y_range = style::padded_range(
-                per_run
-                    .iter()
-                    .flatten()
-                    .flat_map(|s| s.iter().map(|p| p.1))
-                    .chain([0.0]),
-                0.05,
-            );
-            let spec = PanelSpec {
+        let specs: Vec<PanelSpec> = quantities
+            .iter()
+            .map(|(desc, per_run)| PanelSpec {
                 caption: None,
                 x_range,
-                y_range,
+                y_range: style::padded_range(
+                    per_run
+                        .iter()
+                        .flatten()
+                        .flat_map(|s| s.iter().map(|p| p.1))
+                        .chain([0.0]),
+                    0.05,
+                ),
                 x_scale: AxisScale::Linear,
                 x_desc: "time (s)".into(),
                 y_desc: desc.clone(),
+                min_y_area: 0,
+            })
+            .collect();
+        // Stacked panels share the time axis: line their plots up.
+        let cell_h = cells
+            .first()
+            .map_or(0, |c| c.dim_in_pixel().1.saturating_sub(8));
+        let y_area = specs
+            .iter()
+            .map(|s| style::panel_y_area(s, cell_h))
+            .max()
+            .unwrap_or(0);
+        for (((_, per_run), cell), spec) in quantities.iter().zip(cells.iter()).zip(specs) {
+            let spec = PanelSpec {
+                min_y_area: y_area,
+                ..spec
             };
             let cell = cell.margin(4, 4, 4, 4);
             let mut chart = style::xy_panel(&cell, &spec)?;

@@ -124,6 +124,11 @@ fn trim_zeros(s: &str) -> &str {
     }
 }
 
+/// "1 run", "3 runs": a count with its noun.
+pub fn count(n: usize, noun: &str) -> String {
+    format!("{n} {noun}{}", if n == 1 { "" } else { "s" })
+}
+
 /// Tick label of a log10-transformed axis: the value in natural units.
 pub fn fmt_log_tick(log10_value: f64) -> String {
     fmt_num(10f64.powf(log10_value))
@@ -324,6 +329,8 @@ pub struct PanelSpec {
     pub x_scale: AxisScale,
     pub x_desc: String,
     pub y_desc: String,
+    /// Narrowest y label area, to line up stacked panels (0: as needed).
+    pub min_y_area: u32,
 }
 
 /// The tick labels plotters will draw for `n` key points of `range`.
@@ -371,6 +378,26 @@ fn fitting_label_count(range: (f64, f64), length: f64, scale: AxisScale, max_n: 
     2
 }
 
+/// (x label area height, plot height, number of y labels) of a panel `h` high.
+fn vertical_layout(spec: &PanelSpec, h: u32) -> (u32, f64, usize) {
+    let x_area = (line_height(TICK_PX) + f64::from(2 * TICK_MARK) + 4.0 + line_height(LABEL_PX))
+        .ceil() as u32;
+    let caption_h = if spec.caption.is_some() {
+        line_height(LABEL_PX) as u32 + 8
+    } else {
+        0
+    };
+    let plot_h = f64::from(h.saturating_sub(x_area + caption_h + 8));
+    (x_area, plot_h, y_label_count(plot_h))
+}
+
+/// Width of the y label area [`xy_panel`] gives `spec` in a panel `h` pixels
+/// high; stacked panels take the largest so that their plots line up.
+pub fn panel_y_area(spec: &PanelSpec, h: u32) -> u32 {
+    let (_, _, n_y) = vertical_layout(spec, h);
+    y_label_area_width(spec.y_range, n_y)
+}
+
 /// Chart context of one panel drawn over plotters' default mesh.
 pub type Panel<'a, 'b> =
     ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
@@ -382,16 +409,8 @@ pub fn xy_panel<'a, 'b>(
     spec: &PanelSpec,
 ) -> Result<Panel<'a, 'b>, ChartError> {
     let (w, h) = area.dim_in_pixel();
-    let x_area = (line_height(TICK_PX) + f64::from(2 * TICK_MARK) + 4.0 + line_height(LABEL_PX))
-        .ceil() as u32;
-    let caption_h = if spec.caption.is_some() {
-        line_height(LABEL_PX) as u32 + 8
-    } else {
-        0
-    };
-    let plot_h = f64::from(h.saturating_sub(x_area + caption_h + 8));
-    let n_y = y_label_count(plot_h);
-    let y_area = y_label_area_width(spec.y_range, n_y);
+    let (x_area, plot_h, n_y) = vertical_layout(spec, h);
+    let y_area = panel_y_area(spec, h).max(spec.min_y_area);
     let right = 16u32;
     let plot_w = f64::from(w.saturating_sub(y_area + right));
     let n_x = fitting_label_count(spec.x_range, plot_w, spec.x_scale, 8);

@@ -1,0 +1,774 @@
+//! Renders every chart type from synthetic inputs and checks what a reader
+//! relies on: the text is there and large enough, the plot area holds drawn
+//! content (rasterised with resvg), nothing lies outside the canvas, labels do
+//! not collide, and the same input gives the same bytes. The extremes of
+//! issue 6 (one term, a zero effect, 80 terms, a log-scale factor, a blocked
+//! run) each render. `cargo test --test charts_render -- --ignored` writes the
+//! example SVGs under `figures/chart_examples/`.
+
+use std::path::Path;
+
+use repose::report::charts::*;
+
+// ---------------------------------------------------------------- SVG reading
+
+/// One SVG element as plotters writes it: tag, attributes, text content.
+#[derive(Debug, Clone)]
+struct Elem {
+    tag: String,
+    attrs: Vec<(String, String)>,
+    text: String,
+}
+
+impl Elem {
+    fn attr(&self, name: &str) -> Option<&str> {
+        self.attrs
+            .iter()
+            .find(|(k, _)| k == name)
+            .map(|(_, v)| v.as_str())
+    }
+    fn num(&self, name: &str) -> f64 {
+        self.attr(name)
+            .and_then(|v| v.trim_end_matches("px").parse().ok())
+            .unwrap_or_else(|| panic!("<{}> lacks numeric {name}: {:?}", self.tag, self.attrs))
+    }
+    fn points(&self) -> Vec<(f64, f64)> {
+        self.attr("points")
+            .unwrap_or("")
+            .split_whitespace()
+            .map(|p| {
+                let (x, y) = p.split_once(',').expect("x,y pair");
+                (x.parse().unwrap(), y.parse().unwrap())
+            })
+            .collect()
+    }
+}
+
+fn unescape(s: &str) -> String {
+    s.replace("&lt;", "<")
+        .replace("&gt;", ">")
+        .replace("&quot;", "\"")
+        .replace("&apos;", "'")
+        .replace("&amp;", "&")
+}
+
+/// A small scanner for the flat SVG plotters writes (no nesting beyond <svg>).
+fn elements(svg: &str) -> Vec<Elem> {
+    let mut out = vec![];
+    let mut rest = svg;
+    while let Some(start) = rest.find('<') {
+        rest = &rest[start + 1..];
+        if rest.starts_with('/') || rest.starts_with('?') || rest.starts_with('!') {
+            continue;
+        }
+        let end = rest.find('>').expect("tag is closed");
+        let head = &rest[..end];
+        let self_closing = head.ends_with('/');
+        let head = head.trim_end_matches('/');
+        let (tag, mut attr_text) = head.split_once(char::is_whitespace).unwrap_or((head, ""));
+        let mut attrs = vec![];
+        while let Some(eq) = attr_text.find("=\"") {
+            let name = attr_text[..eq].trim().to_string();
+            let after = &attr_text[eq + 2..];
+            let close = after.find('"').expect("attribute closed");
+            attrs.push((name, unescape(&after[..close])));
+            attr_text = &after[close + 1..];
+        }
+        rest = &rest[end + 1..];
+        let mut text = String::new();
+        if tag == "text" && !self_closing {
+            let close = rest.find("</text>").expect("text closed");
+            text = unescape(rest[..close].trim());
+            rest = &rest[close..];
+        }
+        out.push(Elem {
+            tag: tag.to_string(),
+            attrs,
+            text,
+        });
+    }
+    out
+}
+
+fn canvas_size(svg: &str) -> (f64, f64) {
+    let root = elements(svg)
+        .into_iter()
+        .find(|e| e.tag == "svg")
+        .expect("svg root");
+    (root.num("width"), root.num("height"))
+}
+
+/// Axis-aligned box (x0, y0, x1, y1).
+type BBox = (f64, f64, f64, f64);
+
+/// Generous estimate of where a `<text>` element's glyphs fall: 0.55 em per
+/// character (sans-serif average), ascent 0.75 em, descent 0.22 em, after
+/// plotters' anchor, `dy` and rotation.
+fn text_box(e: &Elem) -> BBox {
+    let (x, y) = (e.num("x"), e.num("y"));
+    let fs = e.num("font-size");
+    let w = e.text.chars().count() as f64 * 0.55 * fs;
+    let (u0, u1) = match e.attr("text-anchor").unwrap_or("start") {
+        "middle" => (-w / 2.0, w / 2.0),
+        "end" => (-w, 0.0),
+        _ => (0.0, w),
+    };
+    let baseline = match e.attr("dy").unwrap_or("0") {
+        "0.76em" => 0.76 * fs,
+        "0.5ex" => 0.25 * fs,
+        "-0.5ex" => -0.25 * fs,
+        other => panic!("unexpected dy {other}"),
+    };
+    let (v0, v1) = (baseline - 0.75 * fs, baseline + 0.22 * fs);
+    let angle = e
+        .attr("transform")
+        .map(|t| {
+            t.trim_start_matches("rotate(")
+                .split(',')
+                .next()
+                .unwrap()
+                .trim()
+                .parse::<f64>()
+                .unwrap()
+        })
+        .unwrap_or(0.0);
+    let corners = [(u0, v0), (u1, v0), (u0, v1), (u1, v1)].map(|(u, v)| {
+        let (s, c) = angle.to_radians().sin_cos();
+        (x + u * c - v * s, y + u * s + v * c)
+    });
+    let xs = corners.map(|p| p.0);
+    let ys = corners.map(|p| p.1);
+    (
+        xs.iter().cloned().fold(f64::INFINITY, f64::min),
+        ys.iter().cloned().fold(f64::INFINITY, f64::min),
+        xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+        ys.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+    )
+}
+
+fn element_box(e: &Elem) -> Option<BBox> {
+    let from_points = |p: &[(f64, f64)]| {
+        if p.is_empty() {
+            return None;
+        }
+        let f = |g: fn(f64, f64) -> f64, s: f64, sel: fn(&(f64, f64)) -> f64| {
+            p.iter().map(sel).fold(s, g)
+        };
+        Some((
+            f(f64::min, f64::INFINITY, |q| q.0),
+            f(f64::min, f64::INFINITY, |q| q.1),
+            f(f64::max, f64::NEG_INFINITY, |q| q.0),
+            f(f64::max, f64::NEG_INFINITY, |q| q.1),
+        ))
+    };
+    match e.tag.as_str() {
+        "rect" => {
+            let (x, y) = (e.num("x"), e.num("y"));
+            Some((x, y, x + e.num("width"), y + e.num("height")))
+        }
+        "line" => from_points(&[(e.num("x1"), e.num("y1")), (e.num("x2"), e.num("y2"))]),
+        "polyline" | "polygon" => from_points(&e.points()),
+        "circle" => {
+            let (x, y, r) = (e.num("cx"), e.num("cy"), e.num("r"));
+            Some((x - r, y - r, x + r, y + r))
+        }
+        "text" => Some(text_box(e)),
+        "svg" => None,
+        other => panic!("unexpected element <{other}>"),
+    }
+}
+
+fn overlap(a: BBox, b: BBox) -> f64 {
+    let w = a.2.min(b.2) - a.0.max(b.0);
+    let h = a.3.min(b.3) - a.1.max(b.1);
+    if w > 0.0 && h > 0.0 { w * h } else { 0.0 }
+}
+
+// ------------------------------------------------------------------- checks
+
+/// Everything every chart must satisfy; `must_say` lists texts (title, axis
+/// descriptions, legend entries) that must appear in some `<text>` element.
+fn check_chart(name: &str, svg: &str, must_say: &[&str]) {
+    let (w, h) = canvas_size(svg);
+    let elems = elements(svg);
+    let texts: Vec<&Elem> = elems.iter().filter(|e| e.tag == "text").collect();
+
+    // Text present and at least 12 px.
+    for s in must_say {
+        assert!(
+            texts.iter().any(|t| t.text.contains(s)),
+            "{name}: no text holds {s:?}; texts: {:?}",
+            texts.iter().map(|t| &t.text).collect::<Vec<_>>()
+        );
+    }
+    for t in &texts {
+        assert!(
+            t.num("font-size") >= 12.0,
+            "{name}: {:?} is smaller than 12 px",
+            t.text
+        );
+    }
+
+    // Nothing outside the canvas (strokes may reach 1.5 px past a coordinate).
+    for e in &elems {
+        if let Some(b) = element_box(e) {
+            let tol = 1.5;
+            assert!(
+                b.0 >= -tol && b.1 >= -tol && b.2 <= w + tol && b.3 <= h + tol,
+                "{name}: <{}> {:?} at {b:?} leaves the {w}×{h} canvas",
+                e.tag,
+                e.text
+            );
+        }
+    }
+
+    // No two texts collide (1 px² of anti-aliasing slack).
+    for (i, a) in texts.iter().enumerate() {
+        for b in &texts[i + 1..] {
+            let o = overlap(text_box(a), text_box(b));
+            assert!(
+                o <= 1.0,
+                "{name}: {:?} and {:?} overlap by {o:.1} px²",
+                a.text,
+                b.text
+            );
+        }
+    }
+
+    // Rasterised: the drawing (without text, resvg is built without fonts)
+    // stays on the canvas and the lower part of the chart, where the plots
+    // are, holds coloured data pixels, not just grey axes and grid.
+    let tree = resvg::usvg::Tree::from_str(svg, &resvg::usvg::Options::default())
+        .unwrap_or_else(|e| panic!("{name}: usvg cannot parse the SVG: {e}"));
+    let bb = tree.root().abs_stroke_bounding_box();
+    assert!(
+        bb.left() >= -1.5
+            && bb.top() >= -1.5
+            && bb.right() <= w as f32 + 1.5
+            && bb.bottom() <= h as f32 + 1.5,
+        "{name}: rendered drawing {bb:?} leaves the canvas"
+    );
+    let mut pixmap = resvg::tiny_skia::Pixmap::new(w as u32, h as u32).unwrap();
+    resvg::render(
+        &tree,
+        resvg::tiny_skia::Transform::identity(),
+        &mut pixmap.as_mut(),
+    );
+    let pw = w as usize;
+    let first_row = (h as usize) * 3 / 10;
+    let coloured = pixmap.pixels()[first_row * pw..]
+        .iter()
+        .filter(|p| {
+            let (r, g, b) = (p.red() as i32, p.green() as i32, p.blue() as i32);
+            p.alpha() > 0 && r.max(g).max(b) - r.min(g).min(b) > 40
+        })
+        .count();
+    assert!(
+        coloured > 150,
+        "{name}: only {coloured} coloured pixels in the plot area"
+    );
+}
+
+fn check_deterministic<T: Clone>(name: &str, input: &T, draw: impl Fn(&T) -> String) {
+    let a = draw(input);
+    let b = draw(&input.clone());
+    assert_eq!(a, b, "{name}: same input, different bytes");
+}
+
+// ----------------------------------------------------------------- fixtures
+
+/// A smooth deterministic stand-in for noise.
+fn wiggle(i: usize) -> f64 {
+    ((i as f64) * 2.399_963).sin() * 0.5 + ((i as f64) * 0.7).cos() * 0.3
+}
+
+fn pareto_typical() -> ParetoInput {
+    let terms = [
+        "μs", "μr", "e", "Y", "ρ", "μs·μr", "μs·e", "μs·Y", "μs·ρ", "μr·e", "μr·Y", "μr·ρ", "e·Y",
+        "e·ρ", "Y·ρ", "μs²", "μr²", "e²", "Y²", "ρ²",
+    ];
+    ParetoInput {
+        title: "Pareto graph of effects: angle of repose".into(),
+        response_label: "angle of repose (°)".into(),
+        effects: terms
+            .iter()
+            .enumerate()
+            .map(|(i, t)| {
+                (
+                    t.to_string(),
+                    9.0 * wiggle(i) + if i < 2 { 6.0 } else { 0.0 },
+                )
+            })
+            .collect(),
+        threshold: 2.306,
+        value_kind: EffectKind::TValue,
+        order: ParetoOrder::Signed,
+    }
+}
+
+fn pareto_one_term() -> ParetoInput {
+    ParetoInput {
+        title: "Pareto graph of effects: one-term model".into(),
+        response_label: "bulk density (kg/m³)".into(),
+        effects: vec![("μs".into(), -4.2)],
+        threshold: 2.0,
+        value_kind: EffectKind::StandardisedEffect,
+        order: ParetoOrder::Signed,
+    }
+}
+
+fn pareto_with_zero() -> ParetoInput {
+    ParetoInput {
+        title: "Pareto graph of effects: a term with no effect".into(),
+        response_label: "discharge time (s)".into(),
+        effects: vec![
+            ("μs".into(), 3.5),
+            ("μr".into(), 0.0),
+            ("μs·μr".into(), -1.0),
+        ],
+        threshold: 2.571,
+        value_kind: EffectKind::TValue,
+        order: ParetoOrder::Signed,
+    }
+}
+
+fn pareto_80(order: ParetoOrder) -> ParetoInput {
+    ParetoInput {
+        title: "Pareto graph of effects: 80 terms".into(),
+        response_label: "angle of repose (°)".into(),
+        effects: (0..80)
+            .map(|i| {
+                (
+                    format!("x{}·x{}", i / 9 + 1, i % 9 + 1),
+                    6.0 * wiggle(i + 3),
+                )
+            })
+            .collect(),
+        threshold: 1.99,
+        value_kind: EffectKind::TValue,
+        order,
+    }
+}
+
+/// A hand-built surface y = 30 + 4 μs − 2 μr² + 3 log10(Y/1e7), with one run
+/// blocked (no response) and deterministic scatter.
+fn adjusted_input() -> AdjustedInput {
+    let mu_s: Vec<f64> = (0..15).map(|i| 0.2 + 0.05 * (i % 5) as f64).collect();
+    let mu_r: Vec<f64> = (0..15).map(|i| 0.05 + 0.1 * ((i / 5) % 3) as f64).collect();
+    let young: Vec<f64> = (0..15)
+        .map(|i| 10f64.powf(6.0 + 0.5 * (i % 7) as f64))
+        .collect();
+    let resid: Vec<f64> = (0..15)
+        .map(|i| if i == 6 { f64::NAN } else { 0.8 * wiggle(i) })
+        .collect();
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let (m_s, m_r) = (mean(&mu_s), mean(&mu_r));
+    let m_ly = mean(&young.iter().map(|y| y.log10()).collect::<Vec<_>>());
+    let f_s = move |x: f64| 30.0 + 4.0 * x - 2.0 * m_r * m_r + 3.0 * (m_ly - 7.0);
+    let f_r = move |x: f64| 30.0 + 4.0 * m_s - 2.0 * x * x + 3.0 * (m_ly - 7.0);
+    let f_y = move |x: f64| 30.0 + 4.0 * m_s - 2.0 * m_r * m_r + 3.0 * (x.log10() - 7.0);
+    let grid = |lo: f64, hi: f64, log: bool| -> Vec<f64> {
+        (0..=20)
+            .map(|i| {
+                let t = i as f64 / 20.0;
+                if log {
+                    10f64.powf(lo.log10() + t * (hi.log10() - lo.log10()))
+                } else {
+                    lo + t * (hi - lo)
+                }
+            })
+            .collect()
+    };
+    let panel = |label: &str, x: &[f64], f: &dyn Fn(f64) -> f64, lo: f64, hi: f64, log: bool| {
+        let xs = grid(lo, hi, log);
+        AdjustedPanel {
+            factor_label: label.into(),
+            log_x: log,
+            points: partial_residual_points(x, f, &resid).unwrap(),
+            line: xs.iter().map(|&x| (x, f(x))).collect(),
+            band: xs.iter().map(|&x| (x, f(x) - 0.6, f(x) + 0.6)).collect(),
+        }
+    };
+    AdjustedInput {
+        title: "Adjusted response graph: angle of repose".into(),
+        response_label: "angle of repose (°)".into(),
+        panels: vec![
+            panel("sliding friction μs (-)", &mu_s, &f_s, 0.2, 0.4, false),
+            panel("rolling friction μr (-)", &mu_r, &f_r, 0.05, 0.25, false),
+            panel("Young's modulus Y (Pa)", &young, &f_y, 1e6, 1e9, true),
+        ],
+        notes: vec!["Band: 95 % confidence of the model's mean.".into()],
+    }
+}
+
+fn diagnostics_input() -> DiagnosticsInput {
+    DiagnosticsInput {
+        title: "Diagnostics: angle of repose".into(),
+        response_label: "angle of repose (°)".into(),
+        runs: (0..17)
+            .map(|i| {
+                let obs = 28.0 + 0.8 * i as f64;
+                FittedRun {
+                    id: format!("{}", i + 1),
+                    observed: obs,
+                    fitted: obs + 0.9 * wiggle(i),
+                }
+            })
+            .collect(),
+        omitted: vec![
+            OmittedRun {
+                id: "18".into(),
+                reason: "blocked".into(),
+            },
+            OmittedRun {
+                id: "19".into(),
+                reason: "missing".into(),
+            },
+        ],
+    }
+}
+
+fn series_input() -> SeriesInput {
+    let run = |k: usize, total: f64, tau: f64, with_energy: bool| {
+        let t: Vec<f64> = (0..=160).map(|i| i as f64 * 0.0125).collect();
+        let m: Vec<f64> = t.iter().map(|t| total * (1.0 - (-t / tau).exp())).collect();
+        let e: Vec<f64> = t
+            .iter()
+            .map(|t| 40.0 * (t / tau) * (-t / tau).exp())
+            .collect();
+        RunSeries {
+            label: format!("run {k}"),
+            time_s: t,
+            discharged_mass_g: m,
+            mass_flow_g: None,
+            kinetic_energy_mj: with_energy.then_some(e),
+        }
+    };
+    SeriesInput {
+        title: "Discharge of three runs".into(),
+        runs: vec![
+            run(1, 50.0, 0.4, true),
+            run(2, 48.0, 0.6, true),
+            run(3, 45.0, 0.9, false),
+        ],
+        flow_window_s: 0.025,
+    }
+}
+
+// -------------------------------------------------------------------- tests
+
+#[test]
+fn pareto_graph_renders_with_its_text() {
+    let input = pareto_typical();
+    let svg = pareto_graph(&input).unwrap();
+    check_chart(
+        "pareto",
+        &svg,
+        &[
+            "Pareto graph of effects: angle of repose",
+            "t value",
+            "model term",
+            "μs·μr",
+            "μr²",
+            "threshold ±2.306",
+            "positive, significant",
+            "angle of repose (°)",
+        ],
+    );
+    check_deterministic("pareto", &input, |i| pareto_graph(i).unwrap());
+}
+
+#[test]
+fn pareto_bars_run_from_largest_positive_to_largest_negative() {
+    let input = pareto_typical();
+    let svg = pareto_graph(&input).unwrap();
+    // Term names are drawn left to right in bar order.
+    let mut drawn: Vec<(f64, String)> = elements(&svg)
+        .into_iter()
+        .filter(|e| e.tag == "text" && input.effects.iter().any(|(n, _)| *n == e.text))
+        .map(|e| (e.num("x"), e.text))
+        .collect();
+    drawn.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let value = |n: &str| input.effects.iter().find(|(m, _)| m == n).unwrap().1;
+    let values: Vec<f64> = drawn.iter().map(|(_, n)| value(n)).collect();
+    assert_eq!(values.len(), input.effects.len());
+    assert!(values.windows(2).all(|w| w[0] >= w[1]), "{values:?}");
+    assert!(values[0] > 0.0 && *values.last().unwrap() < 0.0);
+}
+
+#[test]
+fn pareto_extremes_render() {
+    let one = pareto_graph(&pareto_one_term()).unwrap();
+    check_chart(
+        "pareto one term",
+        &one,
+        &["μs", "standardised effect", "negative, significant"],
+    );
+
+    let zero = pareto_graph(&pareto_with_zero()).unwrap();
+    check_chart("pareto zero effect", &zero, &["μr", "μs·μr"]);
+    // The zero bar is still marked: a cap line at the zero level over its slot.
+    let zero_caps = elements(&zero)
+        .into_iter()
+        .filter(|e| e.tag == "polyline" && e.attr("stroke-width") == Some("2"))
+        .filter(|e| {
+            let p = e.points();
+            p.len() == 2 && p[0].1 == p[1].1 && (p[1].0 - p[0].0) > 10.0 && (p[1].0 - p[0].0) < 60.0
+        })
+        .count();
+    assert!(
+        zero_caps >= 3,
+        "every bar, the zero one included, has its cap"
+    );
+
+    for order in [ParetoOrder::Signed, ParetoOrder::Magnitude] {
+        let input = pareto_80(order);
+        let svg = pareto_graph(&input).unwrap();
+        check_chart("pareto 80 terms", &svg, &["x1·x1", "x9·x8", "80 terms"]);
+        let names = elements(&svg)
+            .into_iter()
+            .filter(|e| e.tag == "text" && e.text.starts_with('x') && e.text.contains('·'))
+            .count();
+        assert_eq!(names, 80, "every term is named");
+    }
+}
+
+#[test]
+fn adjusted_response_graph_renders() {
+    let input = adjusted_input();
+    let svg = adjusted_response_graph(&input).unwrap();
+    check_chart(
+        "adjusted",
+        &svg,
+        &[
+            "Adjusted response graph",
+            "sliding friction μs (-)",
+            "Young's modulus Y (Pa), log scale",
+            "adjusted angle of repose (°)",
+            "95 % confidence band",
+            "1 run without a response (blocked or missing), not shown",
+        ],
+    );
+    // The log axis is labelled in natural units: decades of Pa appear.
+    let texts: Vec<String> = elements(&svg).into_iter().map(|e| e.text).collect();
+    assert!(
+        texts.iter().any(|t| t == "1e7") && texts.iter().any(|t| t == "1e8"),
+        "{texts:?}"
+    );
+    check_deterministic("adjusted", &input, |i| adjusted_response_graph(i).unwrap());
+}
+
+/// Distance from `p` to the polyline `line`.
+fn distance_to(line: &[(f64, f64)], p: (f64, f64)) -> f64 {
+    line.windows(2)
+        .map(|s| {
+            let (a, b) = (s[0], s[1]);
+            let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+            let len2 = dx * dx + dy * dy;
+            let t = if len2 == 0.0 {
+                0.0
+            } else {
+                (((p.0 - a.0) * dx + (p.1 - a.1) * dy) / len2).clamp(0.0, 1.0)
+            };
+            ((a.0 + t * dx - p.0).powi(2) + (a.1 + t * dy - p.1).powi(2)).sqrt()
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// For y = a + b·x1 + c·x2 exactly, fitted by itself, the residuals are 0 and
+/// the adjusted points of x1 are a + b·x1 + c·mean(x2): they lie on x1's
+/// effect line. Checked on the drawn SVG (circle centres against the drawn
+/// line, in pixels), and the check is shown to catch points off the line.
+#[test]
+fn adjusted_points_of_an_exactly_linear_model_lie_on_the_effect_line() {
+    let (a, b, c) = (10.0, 3.0, -2.0);
+    let x1: Vec<f64> = (0..9).map(|i| (i % 3) as f64).collect();
+    let x2: Vec<f64> = (0..9).map(|i| (i / 3) as f64 * 0.5).collect();
+    let y: Vec<f64> = x1.iter().zip(&x2).map(|(p, q)| a + b * p + c * q).collect();
+    let fitted = y.clone(); // the model is the truth, so it fits exactly
+    let residuals: Vec<f64> = y.iter().zip(&fitted).map(|(o, f)| o - f).collect();
+    let mean_x2 = x2.iter().sum::<f64>() / x2.len() as f64;
+    let effect = |x: f64| a + b * x + c * mean_x2;
+
+    let draw = |res: &[f64]| {
+        let input = AdjustedInput {
+            title: "exactly linear".into(),
+            response_label: "y (-)".into(),
+            panels: vec![AdjustedPanel {
+                factor_label: "x1 (-)".into(),
+                log_x: false,
+                points: partial_residual_points(&x1, effect, res).unwrap(),
+                line: vec![(0.0, effect(0.0)), (2.0, effect(2.0))],
+                band: vec![
+                    (0.0, effect(0.0) - 1.0, effect(0.0) + 1.0),
+                    (2.0, effect(2.0) - 1.0, effect(2.0) + 1.0),
+                ],
+            }],
+            notes: vec![],
+        };
+        adjusted_response_graph(&input).unwrap()
+    };
+    // Data points are the circles drawn at 0.85 opacity (the legend's marker
+    // is opaque); the effect line is the sloped 2 px blue polyline.
+    let offsets = |svg: &str| -> Vec<f64> {
+        let elems = elements(svg);
+        let line = elems
+            .iter()
+            .filter(|e| {
+                e.tag == "polyline"
+                    && e.attr("stroke").map(|s| s.eq_ignore_ascii_case("#0072B2")) == Some(true)
+            })
+            .map(|e| e.points())
+            .find(|p| p.len() >= 2 && p[0].1 != p[p.len() - 1].1)
+            .expect("sloped effect line");
+        elems
+            .iter()
+            .filter(|e| e.tag == "circle" && e.attr("opacity") == Some("0.85"))
+            .map(|e| distance_to(&line, (e.num("cx"), e.num("cy"))))
+            .collect()
+    };
+
+    let on = offsets(&draw(&residuals));
+    assert_eq!(on.len(), 9, "one point per run");
+    // plotters rounds coordinates to whole pixels: half a pixel on each end.
+    assert!(on.iter().all(|d| *d <= 1.5), "{on:?}");
+
+    let shifted: Vec<f64> = (0..9).map(|i| if i == 4 { 2.0 } else { 0.0 }).collect();
+    let off = offsets(&draw(&shifted));
+    assert!(
+        off.iter().any(|d| *d > 10.0),
+        "a residual of 2 moves its point off the line: {off:?}"
+    );
+}
+
+#[test]
+fn diagnostic_charts_render_and_name_the_blocked_runs() {
+    let input = diagnostics_input();
+    let note = "2 runs not shown: 18 (blocked), 19 (missing).";
+    let all = diagnostics_graph(&input).unwrap();
+    check_chart(
+        "diagnostics",
+        &all,
+        &[
+            "Predicted against observed",
+            "Residuals against fitted",
+            "Normal quantile plot of residuals",
+            "observed angle of repose (°)",
+            "standard normal quantile (-)",
+            "1:1 line",
+            note,
+        ],
+    );
+    for (name, svg) in [
+        ("pred-obs", predicted_vs_observed_graph(&input).unwrap()),
+        ("resid", residuals_vs_fitted_graph(&input).unwrap()),
+        ("qq", normal_quantile_graph(&input).unwrap()),
+    ] {
+        check_chart(name, &svg, &[note, "run"]);
+    }
+    check_deterministic("diagnostics", &input, |i| diagnostics_graph(i).unwrap());
+
+    // A single run still draws (no SD for the normal line; it is flat).
+    let mut one = input.clone();
+    one.runs.truncate(1);
+    check_chart(
+        "diagnostics one run",
+        &diagnostics_graph(&one).unwrap(),
+        &["1 run in the fit"],
+    );
+}
+
+#[test]
+fn time_series_chart_renders() {
+    let input = series_input();
+    let svg = time_series_graph(&input).unwrap();
+    check_chart(
+        "series",
+        &svg,
+        &[
+            "Discharge of three runs",
+            "discharged mass (g)",
+            "mass flow (g per 25 ms)",
+            "kinetic energy (mJ)",
+            "time (s)",
+            "run 1",
+            "run 3",
+            "No kinetic energy recorded: run 3.",
+        ],
+    );
+    check_deterministic("series", &input, |i| time_series_graph(i).unwrap());
+
+    // A run without samples is named in a note, the others still draw.
+    let mut gap = input.clone();
+    gap.runs.push(RunSeries {
+        label: "run 4".into(),
+        time_s: vec![],
+        discharged_mass_g: vec![],
+        mass_flow_g: None,
+        kinetic_energy_mj: None,
+    });
+    check_chart(
+        "series gap",
+        &time_series_graph(&gap).unwrap(),
+        &["No samples, not shown: run 4."],
+    );
+}
+
+#[test]
+fn inconsistent_inputs_are_errors_not_panics() {
+    let mut s = series_input();
+    s.runs[0].discharged_mass_g.pop();
+    assert!(time_series_graph(&s).is_err());
+    let mut d = diagnostics_input();
+    d.runs[0].observed = f64::NAN;
+    let msg = diagnostics_graph(&d).unwrap_err().to_string();
+    assert!(msg.contains("run 1"), "{msg}");
+    let mut a = adjusted_input();
+    a.panels[2].points[0].0 = -1.0;
+    assert!(adjusted_response_graph(&a).is_err());
+}
+
+/// Writes the example charts; run with `-- --ignored`.
+#[test]
+#[ignore]
+fn write_chart_examples() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("figures/chart_examples");
+    std::fs::create_dir_all(&dir).unwrap();
+    let charts = [
+        (
+            "pareto_typical.svg",
+            pareto_graph(&pareto_typical()).unwrap(),
+        ),
+        (
+            "pareto_one_term.svg",
+            pareto_graph(&pareto_one_term()).unwrap(),
+        ),
+        (
+            "pareto_zero_effect.svg",
+            pareto_graph(&pareto_with_zero()).unwrap(),
+        ),
+        (
+            "pareto_80_terms.svg",
+            pareto_graph(&pareto_80(ParetoOrder::Signed)).unwrap(),
+        ),
+        (
+            "pareto_80_terms_magnitude.svg",
+            pareto_graph(&pareto_80(ParetoOrder::Magnitude)).unwrap(),
+        ),
+        (
+            "adjusted_response.svg",
+            adjusted_response_graph(&adjusted_input()).unwrap(),
+        ),
+        (
+            "diagnostics.svg",
+            diagnostics_graph(&diagnostics_input()).unwrap(),
+        ),
+        (
+            "time_series.svg",
+            time_series_graph(&series_input()).unwrap(),
+        ),
+    ];
+    for (name, svg) in charts {
+        write_svg(&dir.join(name), &svg).unwrap();
+    }
+}
