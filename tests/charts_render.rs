@@ -401,6 +401,20 @@ fn adjusted_input() -> AdjustedInput {
     }
 }
 
+/// The adjusted fixture with Y squeezed into 2e6 … 5e6 Pa (less than a
+/// decade on its log axis) and five panels, so the grid has two rows.
+fn narrow_log_input() -> AdjustedInput {
+    let mut narrow = adjusted_input();
+    let squeeze = |x: f64| 2e6 + (x.log10() - 6.0) * 1e6;
+    let p = &mut narrow.panels[2];
+    p.points.iter_mut().for_each(|q| q.0 = squeeze(q.0));
+    p.line.iter_mut().for_each(|q| q.0 = squeeze(q.0));
+    p.band.iter_mut().for_each(|q| q.0 = squeeze(q.0));
+    narrow.panels.push(narrow.panels[0].clone());
+    narrow.panels.push(narrow.panels[1].clone());
+    narrow
+}
+
 fn diagnostics_input() -> DiagnosticsInput {
     DiagnosticsInput {
         title: "Diagnostics: angle of repose".into(),
@@ -556,6 +570,27 @@ fn adjusted_response_graph_renders() {
         "{texts:?}"
     );
     check_deterministic("adjusted", &input, |i| adjusted_response_graph(i).unwrap());
+
+    // A log factor spanning less than a decade, and five panels (two rows).
+    let svg = adjusted_response_graph(&narrow_log_input()).unwrap();
+    check_chart(
+        "adjusted narrow log",
+        &svg,
+        &["Young's modulus Y (Pa), log scale"],
+    );
+    let ticks: Vec<String> = elements(&svg)
+        .into_iter()
+        .filter(|e| e.tag == "text" && e.text.ends_with("e6"))
+        .map(|e| e.text)
+        .collect();
+    assert!(
+        ticks.len() >= 3,
+        "round ticks on a narrow log axis: {ticks:?}"
+    );
+    assert!(
+        ticks.iter().all(|t| t.len() <= 5),
+        "no long mantissas: {ticks:?}"
+    );
 }
 
 /// Distance from `p` to the polyline `line`.
@@ -728,6 +763,26 @@ fn inconsistent_inputs_are_errors_not_panics() {
     assert!(adjusted_response_graph(&a).is_err());
 }
 
+/// The checker itself catches text off the canvas and colliding labels.
+#[test]
+#[should_panic(expected = "leaves the")]
+fn checker_catches_text_off_the_canvas() {
+    let svg = r#"<svg width="100" height="50" viewBox="0 0 100 50" xmlns="http://www.w3.org/2000/svg">
+<text x="90" y="10" dy="0.76em" text-anchor="start" font-family="sans-serif" font-size="13">too far right</text>
+</svg>"#;
+    check_chart("bad", svg, &[]);
+}
+
+#[test]
+#[should_panic(expected = "overlap")]
+fn checker_catches_colliding_text() {
+    let svg = r#"<svg width="300" height="50" viewBox="0 0 300 50" xmlns="http://www.w3.org/2000/svg">
+<text x="10" y="10" dy="0.76em" text-anchor="start" font-family="sans-serif" font-size="13">first label</text>
+<text x="40" y="12" dy="0.76em" text-anchor="start" font-family="sans-serif" font-size="13">second</text>
+</svg>"#;
+    check_chart("bad", svg, &[]);
+}
+
 /// Writes the example charts; run with `-- --ignored`.
 #[test]
 #[ignore]
@@ -758,6 +813,10 @@ fn write_chart_examples() {
         (
             "adjusted_response.svg",
             adjusted_response_graph(&adjusted_input()).unwrap(),
+        ),
+        (
+            "adjusted_response_narrow_log.svg",
+            adjusted_response_graph(&narrow_log_input()).unwrap(),
         ),
         (
             "diagnostics.svg",

@@ -436,6 +436,13 @@ pub fn xy_panel<'a, 'b>(
     )?;
     let x_fmt = |v: &f64| spec.x_scale.format(*v);
     let y_fmt = |v: &f64| fmt_num(*v);
+    // plotters places log10 ticks evenly in the exponent (3.162e6 …); a log
+    // axis gets its own ticks at round natural values instead, drawn below.
+    let log_ticks = match spec.x_scale {
+        AxisScale::Log10 => Some(log_ticks(spec.x_range, plot_w)),
+        AxisScale::Linear => None,
+    };
+    let n_x = if log_ticks.is_some() { 0 } else { n_x };
     chart
         .configure_mesh()
         .x_labels(n_x)
@@ -451,7 +458,85 @@ pub fn xy_panel<'a, 'b>(
         .axis_style(INK.stroke_width(1))
         .set_all_tick_mark_size(TICK_MARK)
         .draw()?;
+    if let Some(ticks) = log_ticks {
+        let (x0, y0) = area.get_base_pixel();
+        let (_, y_px) = chart.plotting_area().get_pixel_range();
+        let bottom = y_px.end - 1 - y0;
+        let label_style = font(TICK_PX).pos(Pos::new(HPos::Center, VPos::Top));
+        for t in ticks {
+            chart.draw_series(std::iter::once(PathElement::new(
+                vec![(t, spec.y_range.0), (t, spec.y_range.1)],
+                GRID.stroke_width(1),
+            )))?;
+            let (px, _) = chart.backend_coord(&(t, spec.y_range.0));
+            let px = px - x0;
+            area.draw(&PathElement::new(
+                vec![(px, bottom), (px, bottom + TICK_MARK)],
+                INK.stroke_width(1),
+            ))?;
+            area.draw_text(&fmt_log_tick(t), &label_style, (px, bottom + 2 * TICK_MARK))?;
+        }
+    }
     Ok(chart)
+}
+
+/// Ticks (as log10 values) of a log axis over the log10 range `r` drawn
+/// `length` pixels long: decades when at least three fit in the range, else
+/// 1-2-5 steps, else round steps in natural units; thinned until the labels
+/// keep 16 px apart.
+pub fn log_ticks(r: (f64, f64), length: f64) -> Vec<f64> {
+    let (lo, hi) = (r.0.min(r.1), r.0.max(r.1));
+    let fits = |t: &[f64]| {
+        let widest = t
+            .iter()
+            .map(|v| text_width(&fmt_log_tick(*v), TICK_PX))
+            .fold(0.0, f64::max);
+        t.len() as f64 * (widest + 16.0) <= length
+    };
+    let thin = |t: Vec<f64>| -> Vec<f64> {
+        let mut step = 1;
+        loop {
+            let kept: Vec<f64> = t.iter().copied().step_by(step).collect();
+            if kept.len() <= 2 || fits(&kept) {
+                return kept;
+            }
+            step += 1;
+        }
+    };
+    let at = |mults: &[f64]| -> Vec<f64> {
+        let mut t = vec![];
+        for k in (lo.floor() as i32)..=(hi.ceil() as i32) {
+            for m in mults {
+                let v = k as f64 + m.log10();
+                if v >= lo - 1e-9 && v <= hi + 1e-9 {
+                    t.push(v);
+                }
+            }
+        }
+        t
+    };
+    let decades = at(&[1.0]);
+    if decades.len() >= 3 {
+        return thin(decades);
+    }
+    let steps = at(&[1.0, 2.0, 5.0]);
+    if steps.len() >= 3 {
+        return thin(steps);
+    }
+    // Less than a factor of 5 wide: round values in natural units.
+    let natural = (10f64.powf(lo), 10f64.powf(hi));
+    for n in (2..=8).rev() {
+        let t: Vec<f64> = RangedCoordf64::from(natural.0..natural.1)
+            .key_points(n)
+            .into_iter()
+            .filter(|v| *v > 0.0)
+            .map(f64::log10)
+            .collect();
+        if t.len() <= 2 || fits(&t) {
+            return t;
+        }
+    }
+    vec![]
 }
 
 /// Splits a polyline at non-finite points so gaps in the data stay gaps.
@@ -505,6 +590,31 @@ mod tests {
         assert!(text_width(&t, TICK_PX) <= 100.0);
         assert!(t.ends_with('…'));
         assert_eq!(fit_text("short", TICK_PX, 100.0), "short");
+    }
+
+    #[test]
+    fn log_ticks_fall_on_round_values() {
+        let nat = |t: Vec<f64>| -> Vec<String> { t.into_iter().map(fmt_log_tick).collect() };
+        // Three decades: the decades.
+        assert_eq!(
+            nat(log_ticks((6.0, 9.0), 400.0)),
+            ["1e6", "1e7", "1e8", "1e9"]
+        );
+        // One decade: 1-2-5.
+        assert_eq!(nat(log_ticks((0.0, 1.0), 400.0)), ["1", "2", "5", "10"]);
+        // 2e6 … 5e6: round natural steps, all inside the range.
+        let t = log_ticks((2e6f64.log10(), 5e6f64.log10()), 400.0);
+        assert!(t.len() >= 3, "{t:?}");
+        for v in &t {
+            let x = 10f64.powf(*v);
+            assert!((2e6 - 1.0..=5e6 + 1.0).contains(&x), "{x}");
+            assert!(
+                (x / 5e5 - (x / 5e5).round()).abs() < 1e-6,
+                "{x} is a multiple of 5e5"
+            );
+        }
+        // Twelve decades in a short axis are thinned.
+        assert!(log_ticks((-6.0, 6.0), 150.0).len() < 13);
     }
 
     #[test]
