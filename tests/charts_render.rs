@@ -733,6 +733,27 @@ fn time_series_chart_renders() {
     );
     check_deterministic("series", &input, |i| time_series_graph(i).unwrap());
 
+    // Nine runs: the colours repeat from run 8 on, dashed so that runs 1 and 8 differ.
+    let mut many = input.clone();
+    for k in 4..=9 {
+        let mut r = many.runs[k % 3].clone();
+        r.label = format!("run {k}");
+        r.discharged_mass_g
+            .iter_mut()
+            .for_each(|m| *m *= 1.0 - 0.04 * k as f64);
+        many.runs.push(r);
+    }
+    let svg = time_series_graph(&many).unwrap();
+    check_chart("series nine runs", &svg, &["run 9"]);
+    let blue_dashes = elements(&svg)
+        .into_iter()
+        .filter(|e| e.tag == "polyline" && e.attr("stroke") == Some("#0072B2"))
+        .count();
+    assert!(
+        blue_dashes > 20,
+        "run 8 is drawn dashed ({blue_dashes} dashes)"
+    );
+
     // A run without samples is named in a note, the others still draw.
     let mut gap = input.clone();
     gap.runs.push(RunSeries {

@@ -189,7 +189,15 @@ pub fn time_series_graph(input: &SeriesInput) -> Result<String, ChartError> {
         .runs
         .iter()
         .enumerate()
-        .map(|(i, r)| LegendEntry::new(Swatch::Line(style::series_colour(i)), r.label.clone()))
+        .map(|(i, r)| {
+            let c = style::series_colour(i);
+            let swatch = if style::series_dashed(i) {
+                Swatch::Dashed(c)
+            } else {
+                Swatch::Line(c)
+            };
+            LegendEntry::new(swatch, r.label.clone())
+        })
         .collect();
     let width = PANEL_W + 2 * MARGIN;
     let title_h = MARGIN + style::line_height(style::TITLE_PX) as u32;
@@ -252,6 +260,13 @@ pub fn time_series_graph(input: &SeriesInput) -> Result<String, ChartError> {
                             3,
                             colour.filled(),
                         )))?;
+                    } else if style::series_dashed(i) {
+                        chart.draw_series(DashedLineSeries::new(
+                            seg,
+                            8,
+                            4,
+                            colour.stroke_width(2),
+                        ))?;
                     } else {
                         chart.draw_series(LineSeries::new(seg, colour.stroke_width(2)))?;
                     }

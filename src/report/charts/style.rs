@@ -3,7 +3,7 @@
 //!
 //! Sizes are given in the pixels a viewer draws at 100 % zoom. plotters writes
 //! `font-size = size / 1.24` into the SVG, so [`font`] scales back up by 1.24;
-//! the smallest text (ticks, notes) is 13 px.
+//! the smallest text (ticks, notes) is 14 px.
 
 use plotters::coord::Shift;
 use plotters::coord::ranged1d::Ranged;
@@ -18,11 +18,11 @@ pub const FONT: &str = "sans-serif";
 /// Chart title, bold.
 pub const TITLE_PX: f64 = 20.0;
 /// Axis descriptions and panel captions.
-pub const LABEL_PX: f64 = 15.0;
+pub const LABEL_PX: f64 = 16.0;
 /// Tick labels, term names, legend entries.
-pub const TICK_PX: f64 = 13.0;
+pub const TICK_PX: f64 = 14.0;
 /// Notes under the title (omitted runs, threshold).
-pub const NOTE_PX: f64 = 13.0;
+pub const NOTE_PX: f64 = 14.0;
 /// plotters divides the requested size by this when it writes `font-size`.
 const PLOTTERS_FONT_SCALE: f64 = 1.24;
 /// Average advance of a sans-serif glyph in em, taken generously (DejaVu Sans
@@ -55,20 +55,45 @@ pub const BLACK_INK: RGBColor = RGBColor(0, 0, 0);
 pub const PALE_BLUE: RGBColor = RGBColor(166, 206, 227);
 pub const PALE_VERMILION: RGBColor = RGBColor(244, 190, 160);
 
+const SERIES_CYCLE: [RGBColor; 7] = [BLUE, VERMILION, GREEN, PURPLE, ORANGE, SKY, BLACK_INK];
+
 /// Colour of the `i`-th series of a multi-series chart (cycles after 7).
 pub fn series_colour(i: usize) -> RGBColor {
-    const CYCLE: [RGBColor; 7] = [BLUE, VERMILION, GREEN, PURPLE, ORANGE, SKY, BLACK_INK];
-    CYCLE[i % CYCLE.len()]
+    SERIES_CYCLE[i % SERIES_CYCLE.len()]
+}
+
+/// Whether the `i`-th series is dashed: the second round of colours is, so
+/// that runs 1 and 8 stay apart.
+pub fn series_dashed(i: usize) -> bool {
+    (i / SERIES_CYCLE.len()) % 2 == 1
+}
+
+/// The size to ask plotters for so that it writes `font-size` = `px` exactly
+/// (px · 1.24 / 1.24 can miss by one ulp, which would print as 13.000000000000002).
+fn plotters_size(px: f64) -> f64 {
+    let mut s = px * PLOTTERS_FONT_SCALE;
+    for _ in 0..16 {
+        let back = s / PLOTTERS_FONT_SCALE;
+        if back == px {
+            break;
+        }
+        s = if back < px {
+            s.next_up()
+        } else {
+            s.next_down()
+        };
+    }
+    s
 }
 
 /// Text style of `px` pixels (as drawn), in the chart's ink colour.
 pub fn font(px: f64) -> TextStyle<'static> {
-    (FONT, px * PLOTTERS_FONT_SCALE).into_font().color(&INK)
+    (FONT, plotters_size(px)).into_font().color(&INK)
 }
 
 /// Bold text style of `px` pixels.
 pub fn bold_font(px: f64) -> TextStyle<'static> {
-    (FONT, px * PLOTTERS_FONT_SCALE, FontStyle::Bold)
+    (FONT, plotters_size(px), FontStyle::Bold)
         .into_font()
         .color(&INK)
 }
@@ -572,6 +597,13 @@ mod tests {
         assert_eq!(fmt_num(3.162_277_66e6), "3.162e6");
         assert_eq!(fmt_num(0.0005), "5e-4");
         assert_eq!(fmt_log_tick(2.0), "100");
+    }
+
+    #[test]
+    fn font_sizes_come_out_whole() {
+        for px in [TITLE_PX, LABEL_PX, TICK_PX, NOTE_PX] {
+            assert_eq!(plotters_size(px) / PLOTTERS_FONT_SCALE, px);
+        }
     }
 
     #[test]
