@@ -209,31 +209,7 @@ fn check_chart(name: &str, svg: &str, must_say: &[&str]) {
         );
     }
 
-    // Nothing outside the canvas (strokes may reach 1.5 px past a coordinate).
-    for e in &elems {
-        if let Some(b) = element_box(e) {
-            let tol = 1.5;
-            assert!(
-                b.0 >= -tol && b.1 >= -tol && b.2 <= w + tol && b.3 <= h + tol,
-                "{name}: <{}> {:?} at {b:?} leaves the {w}×{h} canvas",
-                e.tag,
-                e.text
-            );
-        }
-    }
-
-    // No two texts collide (1 px² of anti-aliasing slack).
-    for (i, a) in texts.iter().enumerate() {
-        for b in &texts[i + 1..] {
-            let o = overlap(text_box(a), text_box(b));
-            assert!(
-                o <= 1.0,
-                "{name}: {:?} and {:?} overlap by {o:.1} px²",
-                a.text,
-                b.text
-            );
-        }
-    }
+    check_layout(name, svg);
 
     // Rasterised: the drawing (without text, resvg is built without fonts)
     // stays on the canvas and the lower part of the chart, where the plots
@@ -267,6 +243,40 @@ fn check_chart(name: &str, svg: &str, must_say: &[&str]) {
         coloured > 150,
         "{name}: only {coloured} coloured pixels in the plot area"
     );
+}
+
+/// Geometry checks on the SVG text: every element inside the canvas, no two
+/// texts overlapping.
+fn check_layout(name: &str, svg: &str) {
+    let (w, h) = canvas_size(svg);
+    let elems = elements(svg);
+    let texts: Vec<&Elem> = elems.iter().filter(|e| e.tag == "text").collect();
+
+    // Nothing outside the canvas (strokes may reach 1.5 px past a coordinate).
+    for e in &elems {
+        if let Some(b) = element_box(e) {
+            let tol = 1.5;
+            assert!(
+                b.0 >= -tol && b.1 >= -tol && b.2 <= w + tol && b.3 <= h + tol,
+                "{name}: <{}> {:?} at {b:?} leaves the {w}×{h} canvas",
+                e.tag,
+                e.text
+            );
+        }
+    }
+
+    // No two texts collide (1 px² of anti-aliasing slack).
+    for (i, a) in texts.iter().enumerate() {
+        for b in &texts[i + 1..] {
+            let o = overlap(text_box(a), text_box(b));
+            assert!(
+                o <= 1.0,
+                "{name}: {:?} and {:?} overlap by {o:.1} px²",
+                a.text,
+                b.text
+            );
+        }
+    }
 }
 
 fn check_deterministic<T: Clone>(name: &str, input: &T, draw: impl Fn(&T) -> String) {
@@ -782,6 +792,70 @@ fn inconsistent_inputs_are_errors_not_panics() {
     let mut a = adjusted_input();
     a.panels[2].points[0].0 = -1.0;
     assert!(adjusted_response_graph(&a).is_err());
+}
+
+/// Any term count, names of any length, zeros, ties and one dominant term:
+/// the Pareto graph stays on its canvas with no colliding labels. Seeded, so
+/// every run checks the same cases.
+#[test]
+fn pareto_stays_legible_for_arbitrary_models() {
+    use proptest::prelude::*;
+    use proptest::test_runner::{Config, RngSeed, TestRunner};
+    let mut runner = TestRunner::new(Config {
+        cases: 48,
+        rng_seed: RngSeed::Fixed(6),
+        failure_persistence: None,
+        ..Config::default()
+    });
+    let term = (
+        "[a-zμ]{1,3}(·[a-zμ]{1,3}){0,3}²?",
+        prop_oneof![Just(0.0), -50.0..50.0f64, -1e4..1e4f64],
+    );
+    let model = (
+        proptest::collection::vec(term, 1..=90),
+        0.0..5.0f64,
+        any::<bool>(),
+    );
+    runner
+        .run(&model, |(effects, threshold, signed)| {
+            let input = ParetoInput {
+                title: "arbitrary".into(),
+                response_label: "r (-)".into(),
+                effects,
+                threshold,
+                value_kind: EffectKind::TValue,
+                order: if signed {
+                    ParetoOrder::Signed
+                } else {
+                    ParetoOrder::Magnitude
+                },
+            };
+            let svg = pareto_graph(&input).unwrap();
+            check_layout("pareto arbitrary", &svg);
+            Ok(())
+        })
+        .unwrap();
+}
+
+#[test]
+fn exact_fit_and_long_names_still_draw() {
+    // Zero residuals everywhere: the residual axes open around 0.
+    let mut d = diagnostics_input();
+    d.runs.iter_mut().for_each(|r| r.fitted = r.observed);
+    check_chart(
+        "diagnostics exact fit",
+        &diagnostics_graph(&d).unwrap(),
+        &["Residuals against fitted"],
+    );
+    // Term names longer than any slot are rotated and shortened, never cut by the canvas.
+    let mut p = pareto_with_zero();
+    p.effects[0].0 = "a very long term name from a study with verbose factor names".repeat(2);
+    let svg = pareto_graph(&p).unwrap();
+    check_chart("pareto long names", &svg, &["a very long term name"]);
+    assert!(
+        elements(&svg).iter().any(|e| e.text.ends_with('…')),
+        "shortened with an ellipsis"
+    );
 }
 
 /// The checker itself catches text off the canvas and colliding labels.
