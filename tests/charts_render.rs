@@ -800,13 +800,7 @@ fn inconsistent_inputs_are_errors_not_panics() {
 #[test]
 fn pareto_stays_legible_for_arbitrary_models() {
     use proptest::prelude::*;
-    use proptest::test_runner::{Config, RngSeed, TestRunner};
-    let mut runner = TestRunner::new(Config {
-        cases: 48,
-        rng_seed: RngSeed::Fixed(6),
-        failure_persistence: None,
-        ..Config::default()
-    });
+    let mut runner = seeded_runner(48);
     let term = (
         "[a-zμ]{1,3}(·[a-zμ]{1,3}){0,3}²?",
         prop_oneof![Just(0.0), -50.0..50.0f64, -1e4..1e4f64],
@@ -832,6 +826,101 @@ fn pareto_stays_legible_for_arbitrary_models() {
             };
             let svg = pareto_graph(&input).unwrap();
             check_layout("pareto arbitrary", &svg);
+            Ok(())
+        })
+        .unwrap();
+}
+
+fn seeded_runner(cases: u32) -> proptest::test_runner::TestRunner {
+    use proptest::test_runner::{Config, RngSeed, TestRunner};
+    TestRunner::new(Config {
+        cases,
+        rng_seed: RngSeed::Fixed(6),
+        failure_persistence: None,
+        ..Config::default()
+    })
+}
+
+/// Scales from 1e-4 to 1e8, offsets, log and linear factors, blocked runs:
+/// the adjusted response graph and the diagnostics stay on their canvas with
+/// no colliding labels.
+#[test]
+fn panels_stay_legible_at_any_scale() {
+    use proptest::prelude::*;
+    let scale = prop_oneof![Just(1e-4), Just(1.0), Just(1e3), Just(1e8)];
+    let case = (
+        scale.clone(),
+        -1e3..1e3f64,
+        scale,
+        1usize..=6,
+        any::<bool>(),
+        proptest::collection::vec((0.0..1.0f64, -1.0..1.0f64), 1..30),
+    );
+    seeded_runner(40)
+        .run(&case, |(xs, x0, ys, n_panels, blocked, runs)| {
+            let panel = |k: usize| {
+                let log = k % 2 == 1;
+                let x = |u: f64| {
+                    if log {
+                        xs * 10f64.powf(3.0 * u)
+                    } else {
+                        x0 + xs * u
+                    }
+                };
+                let y = |u: f64| ys * (u - 0.5) * (k as f64 + 1.0);
+                AdjustedPanel {
+                    factor_label: format!("factor {k} (unit)"),
+                    log_x: log,
+                    points: runs
+                        .iter()
+                        .enumerate()
+                        .map(|(i, &(u, e))| {
+                            (
+                                x(u),
+                                if blocked && i == 0 {
+                                    f64::NAN
+                                } else {
+                                    y(u) + ys * 0.1 * e
+                                },
+                            )
+                        })
+                        .collect(),
+                    line: (0..=10)
+                        .map(|i| (x(i as f64 / 10.0), y(i as f64 / 10.0)))
+                        .collect(),
+                    band: (0..=10)
+                        .map(|i| {
+                            let u = i as f64 / 10.0;
+                            (x(u), y(u) - 0.1 * ys, y(u) + 0.1 * ys)
+                        })
+                        .collect(),
+                }
+            };
+            let input = AdjustedInput {
+                title: "arbitrary".into(),
+                response_label: "response (unit)".into(),
+                panels: (0..n_panels).map(panel).collect(),
+                notes: vec![],
+            };
+            check_layout(
+                "adjusted arbitrary",
+                &adjusted_response_graph(&input).unwrap(),
+            );
+            let d = DiagnosticsInput {
+                title: "arbitrary".into(),
+                response_label: "response (unit)".into(),
+                runs: runs
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &(u, e))| FittedRun {
+                        id: i.to_string(),
+                        observed: x0 * ys + ys * u,
+                        fitted: x0 * ys + ys * (u + 0.1 * e),
+                    })
+                    .collect(),
+                omitted: vec![],
+            };
+            check_layout("diagnostics arbitrary", &diagnostics_graph(&d).unwrap());
             Ok(())
         })
         .unwrap();

@@ -171,6 +171,10 @@ pub fn padded_range(values: impl IntoIterator<Item = f64>, pad: f64) -> (f64, f6
         return (0.0, 1.0);
     }
     let span = hi - lo;
+    if !span.is_finite() {
+        // Values near ±f64::MAX: padding would overflow to infinity.
+        return (lo, hi);
+    }
     if span <= f64::EPSILON * lo.abs().max(1.0) * 16.0 {
         // One value: open a window of ±10 % (or ±0.5 around zero).
         let half = if lo.abs() > 0.0 { lo.abs() * 0.1 } else { 0.5 };
@@ -445,20 +449,26 @@ pub fn xy_panel<'a, 'b>(
     let x_desc = fit_text(&spec.x_desc, LABEL_PX, x_desc_room);
     let y_desc = fit_text(&spec.y_desc, LABEL_PX, y_desc_room);
 
-    let mut builder = ChartBuilder::on(area);
-    builder
+    // The caption is drawn here rather than by plotters, whose caption sits
+    // flush on the plot where the top tick label reaches up into it.
+    let caption_h = match &spec.caption {
+        Some(caption) => {
+            let shown = fit_text(caption, LABEL_PX, f64::from(w) - 8.0);
+            let style = bold_font(LABEL_PX).pos(Pos::new(HPos::Center, VPos::Top));
+            area.draw_text(&shown, &style, ((w / 2) as i32, 0))?;
+            line_height(LABEL_PX) as u32 + 8
+        }
+        None => 0,
+    };
+    let mut chart = ChartBuilder::on(area)
         .margin_right(right)
-        .margin_top(8)
+        .margin_top(caption_h + 8)
         .x_label_area_size(x_area)
-        .y_label_area_size(y_area);
-    if let Some(caption) = &spec.caption {
-        let shown = fit_text(caption, LABEL_PX, f64::from(w) - 8.0);
-        builder.caption(shown, bold_font(LABEL_PX));
-    }
-    let mut chart = builder.build_cartesian_2d(
-        spec.x_range.0..spec.x_range.1,
-        spec.y_range.0..spec.y_range.1,
-    )?;
+        .y_label_area_size(y_area)
+        .build_cartesian_2d(
+            spec.x_range.0..spec.x_range.1,
+            spec.y_range.0..spec.y_range.1,
+        )?;
     let x_fmt = |v: &f64| spec.x_scale.format(*v);
     let y_fmt = |v: &f64| fmt_num(*v);
     // plotters places log10 ticks evenly in the exponent (3.162e6 …); a log
