@@ -200,7 +200,7 @@ pub fn parse_formula(formula: &str, names: &[String]) -> Result<Vec<Term>, Formu
         None => (formula, 0),
     };
     let mut terms = vec![Term::intercept(k)];
-    let mut push = |t: Term, terms: &mut Vec<Term>| {
+    let push = |t: Term, terms: &mut Vec<Term>| {
         if !terms.contains(&t) {
             terms.push(t);
         }
