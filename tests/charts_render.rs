@@ -927,6 +927,22 @@ fn panels_stay_legible_at_any_scale() {
 }
 
 #[test]
+fn long_axis_descriptions_wrap_instead_of_being_cut() {
+    let mut d = diagnostics_input();
+    d.response_label = "mass flow rate of the discharge (g per 25 ms)".into();
+    let svg = diagnostics_graph(&d).unwrap();
+    check_chart(
+        "diagnostics long label",
+        &svg,
+        &["predicted mass flow rate", "of the discharge (g per 25 ms)"],
+    );
+    assert!(
+        !elements(&svg).iter().any(|e| e.text.ends_with('…')),
+        "two lines hold the whole description"
+    );
+}
+
+#[test]
 fn exact_fit_and_long_names_still_draw() {
     // Zero residuals everywhere: the residual axes open around 0.
     let mut d = diagnostics_input();

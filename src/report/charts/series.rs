@@ -235,12 +235,11 @@ pub fn time_series_graph(input: &SeriesInput) -> Result<String, ChartError> {
             })
             .collect();
         // Stacked panels share the time axis: line their plots up.
-        let cell_h = cells
-            .first()
-            .map_or(0, |c| c.dim_in_pixel().1.saturating_sub(8));
+        // Each cell loses 4 px of margin on every side before its panel.
+        let (cell_w, cell_h) = cells.first().map_or((0, 0), |c| c.dim_in_pixel());
         let y_area = specs
             .iter()
-            .map(|s| style::panel_y_area(s, cell_h))
+            .map(|s| style::panel_y_area(s, cell_w.saturating_sub(8), cell_h.saturating_sub(8)))
             .max()
             .unwrap_or(0);
         for (((_, per_run), cell), spec) in quantities.iter().zip(cells.iter()).zip(specs) {

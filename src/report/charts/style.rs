@@ -407,24 +407,87 @@ fn fitting_label_count(range: (f64, f64), length: f64, scale: AxisScale, max_n: 
     2
 }
 
-/// (x label area height, plot height, number of y labels) of a panel `h` high.
-fn vertical_layout(spec: &PanelSpec, h: u32) -> (u32, f64, usize) {
-    let x_area = (line_height(TICK_PX) + f64::from(2 * TICK_MARK) + 4.0 + line_height(LABEL_PX))
-        .ceil() as u32;
+/// Where everything of a panel goes, decided before plotters draws.
+struct Layout {
+    caption_h: u32,
+    x_area: u32,
+    y_area: u32,
+    right: u32,
+    n_x: usize,
+    n_y: usize,
+    plot_w: f64,
+    x_desc: Vec<String>,
+    y_desc: Vec<String>,
+}
+
+/// Splits `text` into at most two lines that fit `max` pixels, breaking at
+/// the space that best balances them; what still does not fit is shortened.
+pub fn wrap_text(text: &str, px: f64, max: f64) -> Vec<String> {
+    if text_width(text, px) <= max {
+        return vec![text.to_string()];
+    }
+    let chars: Vec<char> = text.chars().collect();
+    let best = chars
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| **c == ' ')
+        .map(|(i, _)| i)
+        .min_by_key(|&i| (i as i64 * 2 - chars.len() as i64).abs());
+    match best {
+        Some(i) => {
+            let first: String = chars[..i].iter().collect();
+            let second: String = chars[i + 1..].iter().collect();
+            vec![fit_text(&first, px, max), fit_text(&second, px, max)]
+        }
+        None => vec![fit_text(text, px, max)],
+    }
+}
+
+/// Lays out a panel `w` × `h`: the x description may take two lines, which
+/// costs plot height, which may change the y ticks and so the y area width.
+fn layout(spec: &PanelSpec, w: u32, h: u32) -> Layout {
     let caption_h = if spec.caption.is_some() {
         line_height(LABEL_PX) as u32 + 8
     } else {
         0
     };
-    let plot_h = f64::from(h.saturating_sub(x_area + caption_h + 8));
-    (x_area, plot_h, y_label_count(plot_h))
+    let right = 16u32;
+    let desc_h = line_height(LABEL_PX);
+    let ticks_h = line_height(TICK_PX) + f64::from(2 * TICK_MARK) + 4.0;
+    let mut x_lines = 1usize;
+    loop {
+        let x_area = (ticks_h + desc_h * x_lines as f64).ceil() as u32;
+        let plot_h = f64::from(h.saturating_sub(x_area + caption_h + 8));
+        let n_y = y_label_count(plot_h);
+        let y_desc = wrap_text(&spec.y_desc, LABEL_PX, plot_h);
+        let y_area = (f64::from(y_label_area_width(spec.y_range, n_y))
+            + desc_h * (y_desc.len() as f64 - 1.0))
+            .ceil() as u32;
+        let y_area = y_area.max(spec.min_y_area);
+        let plot_w = f64::from(w.saturating_sub(y_area + right));
+        let x_desc = wrap_text(&spec.x_desc, LABEL_PX, plot_w);
+        if x_desc.len() > x_lines {
+            x_lines = x_desc.len();
+            continue;
+        }
+        return Layout {
+            caption_h,
+            x_area,
+            y_area,
+            right,
+            n_x: fitting_label_count(spec.x_range, plot_w, spec.x_scale, 8),
+            n_y,
+            plot_w,
+            x_desc,
+            y_desc,
+        };
+    }
 }
 
-/// Width of the y label area [`xy_panel`] gives `spec` in a panel `h` pixels
-/// high; stacked panels take the largest so that their plots line up.
-pub fn panel_y_area(spec: &PanelSpec, h: u32) -> u32 {
-    let (_, _, n_y) = vertical_layout(spec, h);
-    y_label_area_width(spec.y_range, n_y)
+/// Width of the y label area [`xy_panel`] gives `spec` in a panel `w` × `h`;
+/// stacked panels take the largest so that their plots line up.
+pub fn panel_y_area(spec: &PanelSpec, w: u32, h: u32) -> u32 {
+    layout(spec, w, h).y_area
 }
 
 /// Chart context of one panel drawn over plotters' default mesh.
@@ -438,33 +501,21 @@ pub fn xy_panel<'a, 'b>(
     spec: &PanelSpec,
 ) -> Result<Panel<'a, 'b>, ChartError> {
     let (w, h) = area.dim_in_pixel();
-    let (x_area, plot_h, n_y) = vertical_layout(spec, h);
-    let y_area = panel_y_area(spec, h).max(spec.min_y_area);
-    let right = 16u32;
-    let plot_w = f64::from(w.saturating_sub(y_area + right));
-    let n_x = fitting_label_count(spec.x_range, plot_w, spec.x_scale, 8);
-
-    let y_desc_room = plot_h;
-    let x_desc_room = plot_w;
-    let x_desc = fit_text(&spec.x_desc, LABEL_PX, x_desc_room);
-    let y_desc = fit_text(&spec.y_desc, LABEL_PX, y_desc_room);
+    let lay = layout(spec, w, h);
+    let (n_y, plot_w) = (lay.n_y, lay.plot_w);
 
     // The caption is drawn here rather than by plotters, whose caption sits
     // flush on the plot where the top tick label reaches up into it.
-    let caption_h = match &spec.caption {
-        Some(caption) => {
-            let shown = fit_text(caption, LABEL_PX, f64::from(w) - 8.0);
-            let style = bold_font(LABEL_PX).pos(Pos::new(HPos::Center, VPos::Top));
-            area.draw_text(&shown, &style, ((w / 2) as i32, 0))?;
-            line_height(LABEL_PX) as u32 + 8
-        }
-        None => 0,
-    };
+    if let Some(caption) = &spec.caption {
+        let shown = fit_text(caption, LABEL_PX, f64::from(w) - 8.0);
+        let style = bold_font(LABEL_PX).pos(Pos::new(HPos::Center, VPos::Top));
+        area.draw_text(&shown, &style, ((w / 2) as i32, 0))?;
+    }
     let mut chart = ChartBuilder::on(area)
-        .margin_right(right)
-        .margin_top(caption_h + 8)
-        .x_label_area_size(x_area)
-        .y_label_area_size(y_area)
+        .margin_right(lay.right)
+        .margin_top(lay.caption_h + 8)
+        .x_label_area_size(lay.x_area)
+        .y_label_area_size(lay.y_area)
         .build_cartesian_2d(
             spec.x_range.0..spec.x_range.1,
             spec.y_range.0..spec.y_range.1,
@@ -477,7 +528,7 @@ pub fn xy_panel<'a, 'b>(
         AxisScale::Log10 => Some(log_ticks(spec.x_range, plot_w)),
         AxisScale::Linear => None,
     };
-    let n_x = if log_ticks.is_some() { 0 } else { n_x };
+    let n_x = if log_ticks.is_some() { 0 } else { lay.n_x };
     chart
         .configure_mesh()
         .x_labels(n_x)
@@ -485,18 +536,33 @@ pub fn xy_panel<'a, 'b>(
         .x_label_formatter(&x_fmt)
         .y_label_formatter(&y_fmt)
         .label_style(font(TICK_PX))
-        .axis_desc_style(font(LABEL_PX))
-        .x_desc(x_desc)
-        .y_desc(y_desc)
         .bold_line_style(GRID.stroke_width(1))
         .light_line_style(TRANSPARENT)
         .axis_style(INK.stroke_width(1))
         .set_all_tick_mark_size(TICK_MARK)
         .draw()?;
+
+    // Axis descriptions, one or two lines each: x centred under the tick
+    // labels, y rotated at the outer edge reading upwards, first line outermost.
+    let (x0, y0) = area.get_base_pixel();
+    let (x_px, y_px) = chart.plotting_area().get_pixel_range();
+    let bottom = y_px.end - 1 - y0;
+    let desc_h = line_height(LABEL_PX) as i32;
+    let x_mid = (x_px.start + x_px.end) / 2 - x0;
+    let y_mid = (y_px.start + y_px.end) / 2 - y0;
+    let x_top = bottom + 2 * TICK_MARK + line_height(TICK_PX) as i32 + 4;
+    let x_style = font(LABEL_PX).pos(Pos::new(HPos::Center, VPos::Top));
+    for (i, line) in lay.x_desc.iter().enumerate() {
+        area.draw_text(line, &x_style, (x_mid, x_top + i as i32 * desc_h))?;
+    }
+    let y_style = font(LABEL_PX)
+        .transform(FontTransform::Rotate270)
+        .pos(Pos::new(HPos::Center, VPos::Top));
+    for (i, line) in lay.y_desc.iter().enumerate() {
+        area.draw_text(line, &y_style, (i as i32 * desc_h, y_mid))?;
+    }
+
     if let Some(ticks) = log_ticks {
-        let (x0, y0) = area.get_base_pixel();
-        let (_, y_px) = chart.plotting_area().get_pixel_range();
-        let bottom = y_px.end - 1 - y0;
         let label_style = font(TICK_PX).pos(Pos::new(HPos::Center, VPos::Top));
         for t in ticks {
             chart.draw_series(std::iter::once(PathElement::new(
@@ -657,6 +723,18 @@ mod tests {
         }
         // Twelve decades in a short axis are thinned.
         assert!(log_ticks((-6.0, 6.0), 150.0).len() < 13);
+    }
+
+    #[test]
+    fn long_descriptions_wrap_onto_two_balanced_lines() {
+        let text = "residual mass flow rate (g per 25 ms)";
+        assert_eq!(wrap_text(text, LABEL_PX, 1000.0), [text]);
+        let lines = wrap_text(text, LABEL_PX, 250.0);
+        assert_eq!(lines, ["residual mass flow", "rate (g per 25 ms)"]);
+        // No space to break at: shortened instead.
+        let one = wrap_text(&"x".repeat(100), LABEL_PX, 250.0);
+        assert_eq!(one.len(), 1);
+        assert!(one[0].ends_with('…'));
     }
 
     #[test]
