@@ -3,7 +3,7 @@
 //!
 //! Sizes are given in the pixels a viewer draws at 100 % zoom. plotters writes
 //! `font-size = size / 1.24` into the SVG, so [`font`] scales back up by 1.24;
-//! the smallest text (ticks, notes) is 13 px.
+//! the smallest text (ticks, notes) is 14 px.
 
 use plotters::coord::Shift;
 use plotters::coord::ranged1d::Ranged;
@@ -18,11 +18,11 @@ pub const FONT: &str = "sans-serif";
 /// Chart title, bold.
 pub const TITLE_PX: f64 = 20.0;
 /// Axis descriptions and panel captions.
-pub const LABEL_PX: f64 = 15.0;
+pub const LABEL_PX: f64 = 16.0;
 /// Tick labels, term names, legend entries.
-pub const TICK_PX: f64 = 13.0;
+pub const TICK_PX: f64 = 14.0;
 /// Notes under the title (omitted runs, threshold).
-pub const NOTE_PX: f64 = 13.0;
+pub const NOTE_PX: f64 = 14.0;
 /// plotters divides the requested size by this when it writes `font-size`.
 const PLOTTERS_FONT_SCALE: f64 = 1.24;
 /// Average advance of a sans-serif glyph in em, taken generously (DejaVu Sans
@@ -55,20 +55,45 @@ pub const BLACK_INK: RGBColor = RGBColor(0, 0, 0);
 pub const PALE_BLUE: RGBColor = RGBColor(166, 206, 227);
 pub const PALE_VERMILION: RGBColor = RGBColor(244, 190, 160);
 
+const SERIES_CYCLE: [RGBColor; 7] = [BLUE, VERMILION, GREEN, PURPLE, ORANGE, SKY, BLACK_INK];
+
 /// Colour of the `i`-th series of a multi-series chart (cycles after 7).
 pub fn series_colour(i: usize) -> RGBColor {
-    const CYCLE: [RGBColor; 7] = [BLUE, VERMILION, GREEN, PURPLE, ORANGE, SKY, BLACK_INK];
-    CYCLE[i % CYCLE.len()]
+    SERIES_CYCLE[i % SERIES_CYCLE.len()]
+}
+
+/// Whether the `i`-th series is dashed: the second round of colours is, so
+/// that runs 1 and 8 stay apart.
+pub fn series_dashed(i: usize) -> bool {
+    (i / SERIES_CYCLE.len()) % 2 == 1
+}
+
+/// The size to ask plotters for so that it writes `font-size` = `px` exactly
+/// (px · 1.24 / 1.24 can miss by one ulp, which would print as 13.000000000000002).
+fn plotters_size(px: f64) -> f64 {
+    let mut s = px * PLOTTERS_FONT_SCALE;
+    for _ in 0..16 {
+        let back = s / PLOTTERS_FONT_SCALE;
+        if back == px {
+            break;
+        }
+        s = if back < px {
+            s.next_up()
+        } else {
+            s.next_down()
+        };
+    }
+    s
 }
 
 /// Text style of `px` pixels (as drawn), in the chart's ink colour.
 pub fn font(px: f64) -> TextStyle<'static> {
-    (FONT, px * PLOTTERS_FONT_SCALE).into_font().color(&INK)
+    (FONT, plotters_size(px)).into_font().color(&INK)
 }
 
 /// Bold text style of `px` pixels.
 pub fn bold_font(px: f64) -> TextStyle<'static> {
-    (FONT, px * PLOTTERS_FONT_SCALE, FontStyle::Bold)
+    (FONT, plotters_size(px), FontStyle::Bold)
         .into_font()
         .color(&INK)
 }
@@ -124,6 +149,11 @@ fn trim_zeros(s: &str) -> &str {
     }
 }
 
+/// "1 run", "3 runs": a count with its noun.
+pub fn count(n: usize, noun: &str) -> String {
+    format!("{n} {noun}{}", if n == 1 { "" } else { "s" })
+}
+
 /// Tick label of a log10-transformed axis: the value in natural units.
 pub fn fmt_log_tick(log10_value: f64) -> String {
     fmt_num(10f64.powf(log10_value))
@@ -141,6 +171,10 @@ pub fn padded_range(values: impl IntoIterator<Item = f64>, pad: f64) -> (f64, f6
         return (0.0, 1.0);
     }
     let span = hi - lo;
+    if !span.is_finite() {
+        // Values near ±f64::MAX: padding would overflow to infinity.
+        return (lo, hi);
+    }
     if span <= f64::EPSILON * lo.abs().max(1.0) * 16.0 {
         // One value: open a window of ±10 % (or ±0.5 around zero).
         let half = if lo.abs() > 0.0 { lo.abs() * 0.1 } else { 0.5 };
@@ -324,6 +358,8 @@ pub struct PanelSpec {
     pub x_scale: AxisScale,
     pub x_desc: String,
     pub y_desc: String,
+    /// Narrowest y label area, to line up stacked panels (0: as needed).
+    pub min_y_area: u32,
 }
 
 /// The tick labels plotters will draw for `n` key points of `range`.
@@ -371,6 +407,89 @@ fn fitting_label_count(range: (f64, f64), length: f64, scale: AxisScale, max_n: 
     2
 }
 
+/// Where everything of a panel goes, decided before plotters draws.
+struct Layout {
+    caption_h: u32,
+    x_area: u32,
+    y_area: u32,
+    right: u32,
+    n_x: usize,
+    n_y: usize,
+    plot_w: f64,
+    x_desc: Vec<String>,
+    y_desc: Vec<String>,
+}
+
+/// Splits `text` into at most two lines that fit `max` pixels, breaking at
+/// the space that best balances them; what still does not fit is shortened.
+pub fn wrap_text(text: &str, px: f64, max: f64) -> Vec<String> {
+    if text_width(text, px) <= max {
+        return vec![text.to_string()];
+    }
+    let chars: Vec<char> = text.chars().collect();
+    let best = chars
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| **c == ' ')
+        .map(|(i, _)| i)
+        .min_by_key(|&i| (i as i64 * 2 - chars.len() as i64).abs());
+    match best {
+        Some(i) => {
+            let first: String = chars[..i].iter().collect();
+            let second: String = chars[i + 1..].iter().collect();
+            vec![fit_text(&first, px, max), fit_text(&second, px, max)]
+        }
+        None => vec![fit_text(text, px, max)],
+    }
+}
+
+/// Lays out a panel `w` × `h`: the x description may take two lines, which
+/// costs plot height, which may change the y ticks and so the y area width.
+fn layout(spec: &PanelSpec, w: u32, h: u32) -> Layout {
+    let caption_h = if spec.caption.is_some() {
+        line_height(LABEL_PX) as u32 + 8
+    } else {
+        0
+    };
+    let right = 16u32;
+    let desc_h = line_height(LABEL_PX);
+    let ticks_h = line_height(TICK_PX) + f64::from(2 * TICK_MARK) + 4.0;
+    let mut x_lines = 1usize;
+    loop {
+        let x_area = (ticks_h + desc_h * x_lines as f64).ceil() as u32;
+        let plot_h = f64::from(h.saturating_sub(x_area + caption_h + 8));
+        let n_y = y_label_count(plot_h);
+        let y_desc = wrap_text(&spec.y_desc, LABEL_PX, plot_h);
+        let y_area = (f64::from(y_label_area_width(spec.y_range, n_y))
+            + desc_h * (y_desc.len() as f64 - 1.0))
+            .ceil() as u32;
+        let y_area = y_area.max(spec.min_y_area);
+        let plot_w = f64::from(w.saturating_sub(y_area + right));
+        let x_desc = wrap_text(&spec.x_desc, LABEL_PX, plot_w);
+        if x_desc.len() > x_lines {
+            x_lines = x_desc.len();
+            continue;
+        }
+        return Layout {
+            caption_h,
+            x_area,
+            y_area,
+            right,
+            n_x: fitting_label_count(spec.x_range, plot_w, spec.x_scale, 8),
+            n_y,
+            plot_w,
+            x_desc,
+            y_desc,
+        };
+    }
+}
+
+/// Width of the y label area [`xy_panel`] gives `spec` in a panel `w` × `h`;
+/// stacked panels take the largest so that their plots line up.
+pub fn panel_y_area(spec: &PanelSpec, w: u32, h: u32) -> u32 {
+    layout(spec, w, h).y_area
+}
+
 /// Chart context of one panel drawn over plotters' default mesh.
 pub type Panel<'a, 'b> =
     ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
@@ -382,41 +501,34 @@ pub fn xy_panel<'a, 'b>(
     spec: &PanelSpec,
 ) -> Result<Panel<'a, 'b>, ChartError> {
     let (w, h) = area.dim_in_pixel();
-    let x_area = (line_height(TICK_PX) + f64::from(2 * TICK_MARK) + 4.0 + line_height(LABEL_PX))
-        .ceil() as u32;
-    let caption_h = if spec.caption.is_some() {
-        line_height(LABEL_PX) as u32 + 8
-    } else {
-        0
-    };
-    let plot_h = f64::from(h.saturating_sub(x_area + caption_h + 8));
-    let n_y = y_label_count(plot_h);
-    let y_area = y_label_area_width(spec.y_range, n_y);
-    let right = 16u32;
-    let plot_w = f64::from(w.saturating_sub(y_area + right));
-    let n_x = fitting_label_count(spec.x_range, plot_w, spec.x_scale, 8);
+    let lay = layout(spec, w, h);
+    let (n_y, plot_w) = (lay.n_y, lay.plot_w);
 
-    let y_desc_room = plot_h;
-    let x_desc_room = plot_w;
-    let x_desc = fit_text(&spec.x_desc, LABEL_PX, x_desc_room);
-    let y_desc = fit_text(&spec.y_desc, LABEL_PX, y_desc_room);
-
-    let mut builder = ChartBuilder::on(area);
-    builder
-        .margin_right(right)
-        .margin_top(8)
-        .x_label_area_size(x_area)
-        .y_label_area_size(y_area);
+    // The caption is drawn here rather than by plotters, whose caption sits
+    // flush on the plot where the top tick label reaches up into it.
     if let Some(caption) = &spec.caption {
         let shown = fit_text(caption, LABEL_PX, f64::from(w) - 8.0);
-        builder.caption(shown, bold_font(LABEL_PX));
+        let style = bold_font(LABEL_PX).pos(Pos::new(HPos::Center, VPos::Top));
+        area.draw_text(&shown, &style, ((w / 2) as i32, 0))?;
     }
-    let mut chart = builder.build_cartesian_2d(
-        spec.x_range.0..spec.x_range.1,
-        spec.y_range.0..spec.y_range.1,
-    )?;
+    let mut chart = ChartBuilder::on(area)
+        .margin_right(lay.right)
+        .margin_top(lay.caption_h + 8)
+        .x_label_area_size(lay.x_area)
+        .y_label_area_size(lay.y_area)
+        .build_cartesian_2d(
+            spec.x_range.0..spec.x_range.1,
+            spec.y_range.0..spec.y_range.1,
+        )?;
     let x_fmt = |v: &f64| spec.x_scale.format(*v);
     let y_fmt = |v: &f64| fmt_num(*v);
+    // plotters places log10 ticks evenly in the exponent (3.162e6 …); a log
+    // axis gets its own ticks at round natural values instead, drawn below.
+    let log_ticks = match spec.x_scale {
+        AxisScale::Log10 => Some(log_ticks(spec.x_range, plot_w)),
+        AxisScale::Linear => None,
+    };
+    let n_x = if log_ticks.is_some() { 0 } else { lay.n_x };
     chart
         .configure_mesh()
         .x_labels(n_x)
@@ -424,15 +536,108 @@ pub fn xy_panel<'a, 'b>(
         .x_label_formatter(&x_fmt)
         .y_label_formatter(&y_fmt)
         .label_style(font(TICK_PX))
-        .axis_desc_style(font(LABEL_PX))
-        .x_desc(x_desc)
-        .y_desc(y_desc)
         .bold_line_style(GRID.stroke_width(1))
         .light_line_style(TRANSPARENT)
         .axis_style(INK.stroke_width(1))
         .set_all_tick_mark_size(TICK_MARK)
         .draw()?;
+
+    // Axis descriptions, one or two lines each: x centred under the tick
+    // labels, y rotated at the outer edge reading upwards, first line outermost.
+    let (x0, y0) = area.get_base_pixel();
+    let (x_px, y_px) = chart.plotting_area().get_pixel_range();
+    let bottom = y_px.end - 1 - y0;
+    let desc_h = line_height(LABEL_PX) as i32;
+    let x_mid = (x_px.start + x_px.end) / 2 - x0;
+    let y_mid = (y_px.start + y_px.end) / 2 - y0;
+    let x_top = bottom + 2 * TICK_MARK + line_height(TICK_PX) as i32 + 4;
+    let x_style = font(LABEL_PX).pos(Pos::new(HPos::Center, VPos::Top));
+    for (i, line) in lay.x_desc.iter().enumerate() {
+        area.draw_text(line, &x_style, (x_mid, x_top + i as i32 * desc_h))?;
+    }
+    let y_style = font(LABEL_PX)
+        .transform(FontTransform::Rotate270)
+        .pos(Pos::new(HPos::Center, VPos::Top));
+    for (i, line) in lay.y_desc.iter().enumerate() {
+        area.draw_text(line, &y_style, (i as i32 * desc_h, y_mid))?;
+    }
+
+    if let Some(ticks) = log_ticks {
+        let label_style = font(TICK_PX).pos(Pos::new(HPos::Center, VPos::Top));
+        for t in ticks {
+            chart.draw_series(std::iter::once(PathElement::new(
+                vec![(t, spec.y_range.0), (t, spec.y_range.1)],
+                GRID.stroke_width(1),
+            )))?;
+            let (px, _) = chart.backend_coord(&(t, spec.y_range.0));
+            let px = px - x0;
+            area.draw(&PathElement::new(
+                vec![(px, bottom), (px, bottom + TICK_MARK)],
+                INK.stroke_width(1),
+            ))?;
+            area.draw_text(&fmt_log_tick(t), &label_style, (px, bottom + 2 * TICK_MARK))?;
+        }
+    }
     Ok(chart)
+}
+
+/// Ticks (as log10 values) of a log axis over the log10 range `r` drawn
+/// `length` pixels long: decades when at least three fit in the range, else
+/// 1-2-5 steps, else round steps in natural units; thinned until the labels
+/// keep 16 px apart.
+pub fn log_ticks(r: (f64, f64), length: f64) -> Vec<f64> {
+    let (lo, hi) = (r.0.min(r.1), r.0.max(r.1));
+    let fits = |t: &[f64]| {
+        let widest = t
+            .iter()
+            .map(|v| text_width(&fmt_log_tick(*v), TICK_PX))
+            .fold(0.0, f64::max);
+        t.len() as f64 * (widest + 16.0) <= length
+    };
+    let thin = |t: Vec<f64>| -> Vec<f64> {
+        let mut step = 1;
+        loop {
+            let kept: Vec<f64> = t.iter().copied().step_by(step).collect();
+            if kept.len() <= 2 || fits(&kept) {
+                return kept;
+            }
+            step += 1;
+        }
+    };
+    let at = |mults: &[f64]| -> Vec<f64> {
+        let mut t = vec![];
+        for k in (lo.floor() as i32)..=(hi.ceil() as i32) {
+            for m in mults {
+                let v = k as f64 + m.log10();
+                if v >= lo - 1e-9 && v <= hi + 1e-9 {
+                    t.push(v);
+                }
+            }
+        }
+        t
+    };
+    let decades = at(&[1.0]);
+    if decades.len() >= 3 {
+        return thin(decades);
+    }
+    let steps = at(&[1.0, 2.0, 5.0]);
+    if steps.len() >= 3 {
+        return thin(steps);
+    }
+    // Less than a factor of 5 wide: round values in natural units.
+    let natural = (10f64.powf(lo), 10f64.powf(hi));
+    for n in (2..=8).rev() {
+        let t: Vec<f64> = RangedCoordf64::from(natural.0..natural.1)
+            .key_points(n)
+            .into_iter()
+            .filter(|v| *v > 0.0)
+            .map(f64::log10)
+            .collect();
+        if t.len() <= 2 || fits(&t) {
+            return t;
+        }
+    }
+    vec![]
 }
 
 /// Splits a polyline at non-finite points so gaps in the data stay gaps.
@@ -471,6 +676,13 @@ mod tests {
     }
 
     #[test]
+    fn font_sizes_come_out_whole() {
+        for px in [TITLE_PX, LABEL_PX, TICK_PX, NOTE_PX] {
+            assert_eq!(plotters_size(px) / PLOTTERS_FONT_SCALE, px);
+        }
+    }
+
+    #[test]
     fn ranges_are_never_empty() {
         assert_eq!(padded_range([], 0.05), (0.0, 1.0));
         assert_eq!(padded_range([0.0, 0.0], 0.05), (-0.5, 0.5));
@@ -486,6 +698,43 @@ mod tests {
         assert!(text_width(&t, TICK_PX) <= 100.0);
         assert!(t.ends_with('…'));
         assert_eq!(fit_text("short", TICK_PX, 100.0), "short");
+    }
+
+    #[test]
+    fn log_ticks_fall_on_round_values() {
+        let nat = |t: Vec<f64>| -> Vec<String> { t.into_iter().map(fmt_log_tick).collect() };
+        // Three decades: the decades.
+        assert_eq!(
+            nat(log_ticks((6.0, 9.0), 400.0)),
+            ["1e6", "1e7", "1e8", "1e9"]
+        );
+        // One decade: 1-2-5.
+        assert_eq!(nat(log_ticks((0.0, 1.0), 400.0)), ["1", "2", "5", "10"]);
+        // 2e6 … 5e6: round natural steps, all inside the range.
+        let t = log_ticks((2e6f64.log10(), 5e6f64.log10()), 400.0);
+        assert!(t.len() >= 3, "{t:?}");
+        for v in &t {
+            let x = 10f64.powf(*v);
+            assert!((2e6 - 1.0..=5e6 + 1.0).contains(&x), "{x}");
+            assert!(
+                (x / 5e5 - (x / 5e5).round()).abs() < 1e-6,
+                "{x} is a multiple of 5e5"
+            );
+        }
+        // Twelve decades in a short axis are thinned.
+        assert!(log_ticks((-6.0, 6.0), 150.0).len() < 13);
+    }
+
+    #[test]
+    fn long_descriptions_wrap_onto_two_balanced_lines() {
+        let text = "residual mass flow rate (g per 25 ms)";
+        assert_eq!(wrap_text(text, LABEL_PX, 1000.0), [text]);
+        let lines = wrap_text(text, LABEL_PX, 250.0);
+        assert_eq!(lines, ["residual mass flow", "rate (g per 25 ms)"]);
+        // No space to break at: shortened instead.
+        let one = wrap_text(&"x".repeat(100), LABEL_PX, 250.0);
+        assert_eq!(one.len(), 1);
+        assert!(one[0].ends_with('…'));
     }
 
     #[test]
