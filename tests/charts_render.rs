@@ -943,6 +943,31 @@ fn long_axis_descriptions_wrap_instead_of_being_cut() {
 }
 
 #[test]
+fn many_omitted_runs_are_all_named_on_wrapped_note_lines() {
+    let mut d = diagnostics_input();
+    d.omitted = (100..140)
+        .map(|i| OmittedRun {
+            id: format!("run {i}"),
+            reason: "blocked".into(),
+        })
+        .collect();
+    let svg = predicted_vs_observed_graph(&d).unwrap();
+    check_chart("diagnostics many omitted", &svg, &["40 runs not shown"]);
+    let notes: String = elements(&svg)
+        .iter()
+        .filter(|e| e.tag == "text")
+        .map(|e| e.text.clone())
+        .collect::<Vec<_>>()
+        .join(" ");
+    for i in 100..140 {
+        assert!(
+            notes.contains(&format!("run {i} (blocked)")),
+            "run {i} is named"
+        );
+    }
+}
+
+#[test]
 fn exact_fit_and_long_names_still_draw() {
     // Zero residuals everywhere: the residual axes open around 0.
     let mut d = diagnostics_input();

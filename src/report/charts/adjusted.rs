@@ -140,7 +140,7 @@ pub fn adjusted_response_graph(input: &AdjustedInput) -> Result<String, ChartErr
         LegendEntry::new(Swatch::Band(BLUE), "95 % confidence band"),
     ];
     let title_h = MARGIN + style::line_height(style::TITLE_PX) as u32;
-    let notes_h = notes.len() as u32 * style::line_height(style::NOTE_PX) as u32;
+    let notes_h = style::notes_height(&notes, width);
     let legend_h = style::legend_height(&legend, width);
     let top_h = title_h + notes_h + 4 + legend_h + 6;
     let height = top_h + rows as u32 * PANEL_H + MARGIN;

@@ -147,7 +147,7 @@ fn draw(input: &DiagnosticsInput, kinds: &[Kind]) -> Result<String, ChartError> 
         ));
     }
     let title_h = MARGIN + style::line_height(style::TITLE_PX) as u32;
-    let notes_h = notes.len() as u32 * style::line_height(style::NOTE_PX) as u32;
+    let notes_h = style::notes_height(&notes, width);
     let legend_h = style::legend_height(&legend, width);
     let top_h = title_h + notes_h + 4 + legend_h + 6;
     let height = top_h + PANEL_H + MARGIN;

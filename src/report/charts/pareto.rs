@@ -136,7 +136,7 @@ pub fn pareto_graph(input: &ParetoInput) -> Result<String, ChartError> {
         fmt_num(thr)
     )];
     let title_h = MARGIN + line_height(style::TITLE_PX) as u32;
-    let notes_h = notes.len() as u32 * line_height(style::NOTE_PX) as u32;
+    let notes_h = style::notes_height(&notes, width);
     let legend_h = style::legend_height(&legend, width);
     let top_h = title_h + notes_h + 4 + legend_h + 6;
     let height = top_h + 8 + PLOT_H + x_area + MARGIN;

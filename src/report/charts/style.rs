@@ -194,22 +194,58 @@ pub fn draw_title(area: &DrawingArea<SVGBackend, Shift>, text: &str) -> Result<u
     Ok(MARGIN + line_height(TITLE_PX) as u32)
 }
 
-/// Draws note lines (left aligned) starting at `top` and returns the height used.
+/// `text` broken at spaces into lines of at most `max` pixels; a word
+/// longer than a line is shortened with an ellipsis.
+pub fn wrap_lines(text: &str, px: f64, max: f64) -> Vec<String> {
+    let mut lines = vec![];
+    let mut current = String::new();
+    for word in text.split(' ') {
+        let candidate = if current.is_empty() {
+            word.to_string()
+        } else {
+            format!("{current} {word}")
+        };
+        if current.is_empty() || text_width(&candidate, px) <= max {
+            current = candidate;
+        } else {
+            lines.push(fit_text(&current, px, max));
+            current = word.to_string();
+        }
+    }
+    lines.push(fit_text(&current, px, max));
+    lines
+}
+
+/// The note lines of a chart `width` pixels wide, each note wrapped.
+fn note_lines(notes: &[String], width: u32) -> Vec<String> {
+    let max = f64::from(width) - 2.0 * f64::from(MARGIN);
+    notes
+        .iter()
+        .flat_map(|n| wrap_lines(n, NOTE_PX, max))
+        .collect()
+}
+
+/// Height [`draw_notes`] takes for `notes` in a chart `width` pixels wide.
+pub fn notes_height(notes: &[String], width: u32) -> u32 {
+    note_lines(notes, width).len() as u32 * line_height(NOTE_PX) as u32
+}
+
+/// Draws notes (left aligned, wrapped to the chart's width) starting at
+/// `top` and returns the height used.
 pub fn draw_notes(
     area: &DrawingArea<SVGBackend, Shift>,
     notes: &[String],
     top: u32,
 ) -> Result<u32, ChartError> {
     let (w, _) = area.dim_in_pixel();
-    let max = f64::from(w) - 2.0 * f64::from(MARGIN);
     let style = font(NOTE_PX).pos(Pos::new(HPos::Left, VPos::Top));
     let step = line_height(NOTE_PX) as u32;
-    for (i, note) in notes.iter().enumerate() {
-        let shown = fit_text(note, NOTE_PX, max);
+    let lines = note_lines(notes, w);
+    for (i, line) in lines.iter().enumerate() {
         let y = top + i as u32 * step;
-        area.draw_text(&shown, &style, (MARGIN as i32, y as i32))?;
+        area.draw_text(line, &style, (MARGIN as i32, y as i32))?;
     }
-    Ok(notes.len() as u32 * step)
+    Ok(lines.len() as u32 * step)
 }
 
 /// What a legend entry's swatch looks like.
@@ -735,6 +771,16 @@ mod tests {
         let one = wrap_text(&"x".repeat(100), LABEL_PX, 250.0);
         assert_eq!(one.len(), 1);
         assert!(one[0].ends_with('…'));
+    }
+
+    #[test]
+    fn notes_wrap_at_spaces() {
+        let lines = wrap_lines("aaa bbb ccc ddd", TICK_PX, text_width("aaa bbb", TICK_PX));
+        assert_eq!(lines, ["aaa bbb", "ccc ddd"]);
+        assert_eq!(wrap_lines("short", TICK_PX, 500.0), ["short"]);
+        let long = wrap_lines(&"y".repeat(80), TICK_PX, 100.0);
+        assert_eq!(long.len(), 1);
+        assert!(long[0].ends_with('…'));
     }
 
     #[test]
