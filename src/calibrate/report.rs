@@ -59,7 +59,10 @@ pub struct Solution {
 
 impl Solution {
     pub fn value(&self, factor: &str) -> Option<f64> {
-        self.point.iter().find(|p| p.name == factor).map(|p| p.value)
+        self.point
+            .iter()
+            .find(|p| p.name == factor)
+            .map(|p| p.value)
     }
 }
 
@@ -238,7 +241,11 @@ impl CalibrationReport {
                         .find(|p| p.factor == f.name)
                         .map(|p| (p.low, p.high))
                 });
-                (f.name.clone(), chosen.value(&f.name).unwrap_or(f64::NAN), iv)
+                (
+                    f.name.clone(),
+                    chosen.value(&f.name).unwrap_or(f64::NAN),
+                    iv,
+                )
             })
             .collect()
     }
@@ -251,11 +258,7 @@ impl CalibrationReport {
         let _ = writeln!(
             s,
             "Objective: {}. Bounds: {}. {} starts (Latin hypercube, seed {}), {} distinct minima. Files: [calibration.json](calibration/calibration.json), [solutions.csv](calibration/solutions.csv), [confirmation.csv](calibration/confirmation.csv).\n",
-            self.objective_description,
-            self.bounds,
-            self.starts,
-            self.seed,
-            self.minima_found
+            self.objective_description, self.bounds, self.starts, self.seed, self.minima_found
         );
         if !self.fixed.is_empty() {
             let _ = writeln!(
@@ -311,8 +314,11 @@ impl CalibrationReport {
                 g(r.ci.1),
                 g(r.pi.0),
                 g(r.pi.1),
-                r.calibrated_interval
-                    .map_or("–".into(), |(a, b)| format!("{} to {}", g(a), g(b)))
+                r.calibrated_interval.map_or("–".into(), |(a, b)| format!(
+                    "{} to {}",
+                    g(a),
+                    g(b)
+                ))
             );
         }
         let _ = writeln!(
@@ -332,7 +338,11 @@ impl CalibrationReport {
                 .collect::<Vec<_>>()
                 .join(" | ")
         );
-        let _ = writeln!(s, "|{}", "---|".repeat(4 + names.len() + self.targets.len()));
+        let _ = writeln!(
+            s,
+            "|{}",
+            "---|".repeat(4 + names.len() + self.targets.len())
+        );
         for sol in self.solutions.iter().take(10) {
             let _ = writeln!(
                 s,
@@ -353,17 +363,9 @@ impl CalibrationReport {
                     .join(" | ")
             );
         }
-        let _ = writeln!(
-            s,
-            "\n**Confirmation**: {}.\n",
-            self.confirmation.headline()
-        );
+        let _ = writeln!(s, "\n**Confirmation**: {}.\n", self.confirmation.headline());
         if !self.confirmation.rows.is_empty()
-            && self
-                .confirmation
-                .rows
-                .iter()
-                .any(|r| r.simulated.is_some())
+            && self.confirmation.rows.iter().any(|r| r.simulated.is_some())
         {
             let _ = writeln!(
                 s,
@@ -414,8 +416,11 @@ impl CalibrationReport {
                 r.response,
                 g(r.predicted),
                 format!("{} to {}", g(r.pi.0), g(r.pi.1)),
-                r.calibrated_interval
-                    .map_or("–".into(), |(a, b)| format!("{} to {}", g(a), g(b)))
+                r.calibrated_interval.map_or("–".into(), |(a, b)| format!(
+                    "{} to {}",
+                    g(a),
+                    g(b)
+                ))
             );
         }
         println!(
@@ -442,15 +447,16 @@ impl CalibrationReport {
             );
         }
         println!("confirmation: {}", self.confirmation.headline());
-        if self
-            .confirmation
-            .rows
-            .iter()
-            .any(|r| r.simulated.is_some())
-        {
+        if self.confirmation.rows.iter().any(|r| r.simulated.is_some()) {
             println!(
                 "{:<18} {:>9} {:>10} {:>22} {:>10} {:>10} {:>7}",
-                "target", "value", "predicted", "prediction interval", "simulated", "dev. %", "inside"
+                "target",
+                "value",
+                "predicted",
+                "prediction interval",
+                "simulated",
+                "dev. %",
+                "inside"
             );
             for r in &self.confirmation.rows {
                 println!(
