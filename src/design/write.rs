@@ -1,0 +1,69 @@
+//! Writing a design: `design.csv` (natural and coded units) and
+//! `design_report.json`, each written to a temporary file and renamed, so a
+//! reader never sees half a file.
+
+use super::{Design, DesignError, DesignReport};
+use crate::study::Factor;
+use std::path::Path;
+
+/// Write `dir/design.csv` and `dir/design_report.json` (creating `dir`).
+///
+/// `design.csv` has a `run` column (1-based), one column per factor in
+/// natural units, then one per factor in coded units (`<name>_coded`).
+pub fn write_design(
+    dir: &Path,
+    factors: &[Factor],
+    design: &Design,
+    report: &DesignReport,
+) -> Result<(), DesignError> {
+    let io = |path: &Path, e: &dyn std::fmt::Display| DesignError::Write {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    };
+    std::fs::create_dir_all(dir).map_err(|e| io(dir, &e))?;
+
+    let csv_path = dir.join("design.csv");
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut header = vec!["run".to_string()];
+    header.extend(factors.iter().map(|f| f.name.clone()));
+    header.extend(factors.iter().map(|f| format!("{}_coded", f.name)));
+    w.write_record(&header).map_err(|e| io(&csv_path, &e))?;
+    for (i, (nat, cod)) in design.natural.iter().zip(&design.coded).enumerate() {
+        let mut rec = vec![(i + 1).to_string()];
+        // Shortest representation that reads back to the same f64.
+        rec.extend(nat.iter().map(|v| format!("{v}")));
+        rec.extend(cod.iter().map(|v| format!("{v}")));
+        w.write_record(&rec).map_err(|e| io(&csv_path, &e))?;
+    }
+    let bytes = w.into_inner().map_err(|e| io(&csv_path, &e))?;
+    write_atomic(&csv_path, &bytes).map_err(|e| io(&csv_path, &e))?;
+
+    let json_path = dir.join("design_report.json");
+    let names: Vec<String> = factors.iter().map(|f| f.name.clone()).collect();
+    let mut value = serde_json::to_value(report).map_err(|e| io(&json_path, &e))?;
+    if let serde_json::Value::Object(map) = &mut value {
+        let term_names: Vec<String> = report.terms.iter().map(|t| t.name(&names)).collect();
+        let vif: serde_json::Map<String, serde_json::Value> = term_names
+            .iter()
+            .zip(&report.vif)
+            .filter_map(|(n, v)| v.map(|v| (n.clone(), serde_json::json!(v))))
+            .collect();
+        map.insert("vif".into(), serde_json::Value::Object(vif));
+        map.insert("terms".into(), serde_json::json!(term_names));
+        map.insert("factors".into(), serde_json::json!(names));
+        map.insert("origin".into(), serde_json::json!(design.origin));
+        map.insert(
+            "log_base".into(),
+            serde_json::json!("log_det_xtx is a natural logarithm, coded units (-1..+1)"),
+        );
+    }
+    let text = serde_json::to_string_pretty(&value).map_err(|e| io(&json_path, &e))?;
+    write_atomic(&json_path, format!("{text}\n").as_bytes()).map_err(|e| io(&json_path, &e))?;
+    Ok(())
+}
+
+fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, bytes)?;
+    std::fs::rename(&tmp, path)
+}
