@@ -72,7 +72,10 @@ fn report_of_the_published_designs_matches_numpy() {
         let r = report(&coded, &full_quadratic(factors.len()));
         let close = |got: f64, key: &str| {
             let w = want[key].as_f64().unwrap();
-            assert!((got - w).abs() <= 1e-9 * w.abs().max(1.0), "{name} {key}: {got} vs {w}");
+            assert!(
+                (got - w).abs() <= 1e-9 * w.abs().max(1.0),
+                "{name} {key}: {got} vs {w}"
+            );
         };
         assert_eq!(r.n, want["n"].as_u64().unwrap() as usize);
         assert_eq!(r.p, want["p"].as_u64().unwrap() as usize);
@@ -108,10 +111,18 @@ fn check_beats(factors: Vec<Factor>, n: usize, target: f64, published_value: f64
         d.origin
     );
     assert_eq!(r.n, n);
-    assert!(ld >= published_value, "{ld} is below the published {published_value}");
+    assert!(
+        ld >= published_value,
+        "{ld} is below the published {published_value}"
+    );
     assert!(ld >= target, "{ld} is below the target {target}");
     // The design's rows are candidates: every coded value a level.
-    assert!(d.coded.iter().flatten().all(|c| [-1.0, 0.0, 1.0].contains(c)));
+    assert!(
+        d.coded
+            .iter()
+            .flatten()
+            .all(|c| [-1.0, 0.0, 1.0].contains(c))
+    );
 }
 
 #[test]
@@ -155,8 +166,14 @@ fn identical_for_any_thread_count() {
 
 #[test]
 fn refuses_fewer_runs_than_terms() {
-    let err = design::generate(&d_opt(20), &spherolac(), &full_quadratic(5), 1, Path::new("."))
-        .unwrap_err();
+    let err = design::generate(
+        &d_opt(20),
+        &spherolac(),
+        &full_quadratic(5),
+        1,
+        Path::new("."),
+    )
+    .unwrap_err();
     assert_eq!(err, DesignError::TooFewRuns { n: 20, p: 21 });
     assert_eq!(
         err.to_string(),
@@ -241,7 +258,10 @@ fn n_equal_to_the_candidate_count_takes_every_candidate() {
     assert_eq!((r.n, r.distinct_points), (27, 27));
     assert!(!r.singular);
     let err = design::generate(&d_opt(28), &f, &terms, 1, Path::new(".")).unwrap_err();
-    assert!(matches!(err, DesignError::TooManyRuns { available: 27, .. }), "{err}");
+    assert!(
+        matches!(err, DesignError::TooManyRuns { available: 27, .. }),
+        "{err}"
+    );
 }
 
 #[test]
@@ -255,13 +275,20 @@ fn a_factorial_in_natural_order_still_gives_a_non_singular_design() {
     let mut text = String::from("mu_r,mu_s,e,log_y,d_um\n");
     let nat = design::factorial::full_factorial_coded(&factors);
     for r in &nat {
-        let v: Vec<String> = factors.iter().zip(r).map(|(f, &c)| f.from_coded(c).to_string()).collect();
+        let v: Vec<String> = factors
+            .iter()
+            .zip(r)
+            .map(|(f, &c)| f.from_coded(c).to_string())
+            .collect();
         text.push_str(&v.join(","));
         text.push('\n');
     }
     std::fs::write(dir.path().join("ff.csv"), text).unwrap();
     let first: Vec<Vec<f64>> = nat[..21].to_vec();
-    assert!(report(&first, &terms).singular, "the premise: natural order is singular");
+    assert!(
+        report(&first, &terms).singular,
+        "the premise: natural order is singular"
+    );
     let spec = SamplerSpec::DOptimal {
         n: 21,
         starts: Some(5),
@@ -296,7 +323,10 @@ fn keeps_runs_adds_centre_points_and_excludes_candidates() {
     assert_eq!(d.coded.len(), 63);
     assert_eq!(&d.coded[..53], &kept[..]);
     let added = &d.natural[53..60];
-    assert!(added.iter().all(|x| !(x[5] > 60000.0 && x[1] > 0.7)), "{added:?}");
+    assert!(
+        added.iter().all(|x| !(x[5] > 60000.0 && x[1] > 0.7)),
+        "{added:?}"
+    );
     let r = report(&d.coded, &terms);
     assert!(r.centre_points >= 3, "{}", r.centre_points);
     let base = report(&kept, &terms).log_det_xtx.unwrap();
@@ -327,7 +357,10 @@ fn a_bad_exclusion_is_located() {
     let err = design::generate(&spec, &spherolac(), &full_quadratic(5), 1, Path::new("."))
         .unwrap_err()
         .to_string();
-    assert!(err.contains("column 15") && err.contains("friction"), "{err}");
+    assert!(
+        err.contains("column 15") && err.contains("friction"),
+        "{err}"
+    );
 }
 
 /// Benchmark of issue 3: 53 runs, 6 factors, 729 candidates, 28 terms,
@@ -336,17 +369,85 @@ fn a_bad_exclusion_is_located() {
 #[test]
 #[ignore]
 fn bench_six_factors_53_runs() {
+    use repose::design::bench::process_cpu_seconds;
     let factors = inhalac();
     let terms = full_quadratic(6);
     let mut times = Vec::new();
     for seed in 0..5 {
-        let t0 = std::time::Instant::now();
+        let (c0, t0) = (process_cpu_seconds(), std::time::Instant::now());
         let d = design::generate(&d_opt(53), &factors, &terms, seed, Path::new(".")).unwrap();
         let secs = t0.elapsed().as_secs_f64();
+        let cpu = process_cpu_seconds().zip(c0).map(|(b, a)| b - a);
         let r = report(&d.coded, &terms);
-        println!("seed {seed}: log det {:.4}, {secs:.3} s", r.log_det_xtx.unwrap());
-        times.push(secs);
+        println!(
+            "seed {seed}: log det {:.4}, D-eff {:.4}, wall {secs:.3} s, cpu {cpu:?} s",
+            r.log_det_xtx.unwrap(),
+            r.d_efficiency.unwrap()
+        );
+        times.push((secs, cpu.unwrap_or(f64::NAN)));
     }
-    times.sort_by(f64::total_cmp);
-    println!("median wall time {:.3} s on {} threads", times[2], rayon::current_num_threads());
+    times.sort_by(|a, b| a.0.total_cmp(&b.0));
+    println!(
+        "median wall time {:.3} s (cpu {:.2} s) on {} threads",
+        times[2].0,
+        times[2].1,
+        rayon::current_num_threads()
+    );
+}
+
+/// Distribution of the starts' local optima and time, for tuning:
+/// `cargo test --release --test design_d_optimal explore -- --ignored --nocapture`
+#[test]
+#[ignore]
+fn explore_starts() {
+    use repose::design::d_optimal::{Exchange, Fill};
+    use repose::design::factorial::full_factorial_coded;
+    use repose::fit::terms::model_row;
+    for (factors, n) in [(spherolac(), 40), (inhalac(), 53)] {
+        let terms = full_quadratic(factors.len());
+        let cands: Vec<Vec<f64>> = full_factorial_coded(&factors)
+            .iter()
+            .map(|x| model_row(&terms, x))
+            .collect();
+        for fill in [Fill::Random, Fill::Greedy] {
+            let mut ex = Exchange::new(&cands, &[], terms.len(), n);
+            ex.fill = fill;
+            let t0 = std::time::Instant::now();
+            let r = ex.all_starts(100, 1);
+            let secs = t0.elapsed().as_secs_f64();
+            let mut v: Vec<f64> = r.iter().flatten().map(|x| x.0).collect();
+            v.sort_by(|a, b| b.total_cmp(a));
+            println!(
+                "n {n} {fill:?}: {secs:.3} s, best {:.4}, 5th {:.4}, median {:.4}, worst {:.4}",
+                v[0],
+                v[4],
+                v[v.len() / 2],
+                v[v.len() - 1]
+            );
+        }
+        for (starts, chains, rounds, kick) in [
+            (100, 4, 30, 4),
+            (100, 4, 30, 2),
+            (100, 4, 30, 8),
+            (50, 4, 60, 4),
+            (100, 2, 60, 4),
+            (100, 8, 15, 4),
+        ] {
+            let mut ex = Exchange::new(&cands, &[], terms.len(), n);
+            ex.polish_chains = chains;
+            ex.polish_rounds = rounds;
+            ex.kick = kick;
+            let mut lds = Vec::new();
+            let t0 = std::time::Instant::now();
+            for seed in 0..8 {
+                lds.push(ex.best_of(starts, seed).unwrap().log_det);
+            }
+            let secs = t0.elapsed().as_secs_f64() / 8.0;
+            lds.sort_by(f64::total_cmp);
+            println!(
+                "n {n} starts {starts} chains {chains} rounds {rounds} kick {kick}: {secs:.3} s/run, worst {:.4}, median {:.4}, best {:.4}",
+                lds[0], lds[4], lds[7]
+            );
+        }
+    }
 }

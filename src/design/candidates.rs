@@ -144,13 +144,14 @@ pub fn candidate_set(
         })?;
         let before = coded.len();
         coded.retain(|c| {
-            let nat: Vec<f64> = factors.iter().zip(c).map(|(f, &x)| f.from_coded(x)).collect();
+            let nat: Vec<f64> = factors
+                .iter()
+                .zip(c)
+                .map(|(f, &x)| f.from_coded(x))
+                .collect();
             !cond.matches(&nat)
         });
-        what.push_str(&format!(
-            ", {} excluded by `{text}`",
-            before - coded.len()
-        ));
+        what.push_str(&format!(", {} excluded by `{text}`", before - coded.len()));
     }
     let before = coded.len();
     dedupe(&mut coded);

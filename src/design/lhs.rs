@@ -272,10 +272,13 @@ pub fn latin_hypercube(s: &LhsSettings) -> Hypercube {
     let (best_start, (value, cols)) = results
         .into_iter()
         .enumerate()
-        .fold(None, |best: Option<(usize, (f64, Vec<Vec<f64>>))>, (i, r)| match best {
-            Some((bi, b)) if b.0 <= r.0 => Some((bi, b)),
-            _ => Some((i, r)),
-        })
+        .fold(
+            None,
+            |best: Option<(usize, (f64, Vec<Vec<f64>>))>, (i, r)| match best {
+                Some((bi, b)) if b.0 <= r.0 => Some((bi, b)),
+                _ => Some((i, r)),
+            },
+        )
         .expect("at least one chain");
     let points = (0..s.n)
         .map(|i| cols.iter().map(|c| c[i]).collect())
@@ -364,7 +367,10 @@ fn ese<C: SwapCriterion>(
                 let v = crit.value();
                 if v < best_val {
                     best_val = v;
-                    best_cols.iter_mut().zip(cols.iter()).for_each(|(b, c)| b.copy_from_slice(c));
+                    best_cols
+                        .iter_mut()
+                        .zip(cols.iter())
+                        .for_each(|(b, c)| b.copy_from_slice(c));
                     n_imp += 1;
                 }
             }
@@ -385,11 +391,15 @@ fn ese<C: SwapCriterion>(
             threshold *= 0.9;
         }
     }
-    cols.iter_mut().zip(&best_cols).for_each(|(c, b)| c.copy_from_slice(b));
+    cols.iter_mut()
+        .zip(&best_cols)
+        .for_each(|(c, b)| c.copy_from_slice(b));
     // Recompute exactly rather than trust the running sums.
     let exact = match s.criterion {
         LhsCriterion::Cd => {
-            let pts: Vec<Vec<f64>> = (0..n).map(|i| cols.iter().map(|c| c[i]).collect()).collect();
+            let pts: Vec<Vec<f64>> = (0..n)
+                .map(|i| cols.iter().map(|c| c[i]).collect())
+                .collect();
             super::spacefill::centered_l2_discrepancy(&pts)
         }
         LhsCriterion::Maximin => PhiP::new(cols).value(),
@@ -422,9 +432,15 @@ mod tests {
             let before = c.value();
             let dv = c.delta(&cols, k, i, j);
             c.apply(&mut cols, k, i, j);
-            let pts: Vec<Vec<f64>> = (0..n).map(|r| cols.iter().map(|cc| cc[r]).collect()).collect();
+            let pts: Vec<Vec<f64>> = (0..n)
+                .map(|r| cols.iter().map(|cc| cc[r]).collect())
+                .collect();
             let direct = centered_l2_discrepancy(&pts);
-            assert!((c.value() - direct).abs() < 1e-12, "{} vs {direct}", c.value());
+            assert!(
+                (c.value() - direct).abs() < 1e-12,
+                "{} vs {direct}",
+                c.value()
+            );
             assert!((before + dv - direct).abs() < 1e-12);
         }
     }

@@ -6,6 +6,7 @@
 //! [`Design`]; `report` rates any design for a model; `write_design` writes
 //! both.
 
+pub mod bench;
 pub mod candidates;
 pub mod condition;
 pub mod d_optimal;
@@ -43,7 +44,13 @@ impl Design {
     pub fn from_coded(coded: Vec<Vec<f64>>, factors: &[Factor], origin: String) -> Self {
         let natural = coded
             .iter()
-            .map(|r| factors.iter().zip(r).map(|(f, &c)| f.from_coded(c)).collect())
+            .map(|r| {
+                factors
+                    .iter()
+                    .zip(r)
+                    .map(|(f, &c)| f.from_coded(c))
+                    .collect()
+            })
             .collect();
         Design {
             coded,
@@ -98,7 +105,9 @@ pub enum DesignError {
         p: usize,
         hint: String,
     },
-    #[error("no candidate points are left ({detail}); loosen the exclusion or give more candidates")]
+    #[error(
+        "no candidate points are left ({detail}); loosen the exclusion or give more candidates"
+    )]
     NoCandidates { detail: String },
     #[error(
         "the full factorial has {count} runs, more than the {max} a candidate set may have; give fewer levels or a candidate table"
@@ -127,7 +136,9 @@ pub enum DesignError {
         min: usize,
         value: usize,
     },
-    #[error("no start found a non-singular design ({detail}); this should not happen, please report it")]
+    #[error(
+        "no start found a non-singular design ({detail}); this should not happen, please report it"
+    )]
     NoDesign { detail: String },
     #[error("{path}: {message}")]
     Table { path: String, message: String },
@@ -356,14 +367,7 @@ fn d_optimal_design(
         });
     }
 
-    let flat_c: Vec<f64> = cand_rows.concat();
-    let flat_f: Vec<f64> = fixed_rows.concat();
-    let problem = d_optimal::Exchange {
-        candidates: &flat_c,
-        fixed: &flat_f,
-        p,
-        n_free,
-    };
+    let problem = d_optimal::Exchange::new(&cand_rows, &fixed_rows, p, n_free);
     let found = if n_free == 0 {
         problem
             .log_det_of(&[])
@@ -434,7 +438,10 @@ fn aliased_error(
         }
     }
     let detail = if listed.len() == 1 {
-        format!("{} is a linear combination of the terms before it", listed[0])
+        format!(
+            "{} is a linear combination of the terms before it",
+            listed[0]
+        )
     } else {
         format!(
             "{} are linear combinations of the terms before them",

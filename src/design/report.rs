@@ -153,3 +153,80 @@ fn vif(rows: &[Vec<f64>], terms: &[Term]) -> Vec<Option<f64>> {
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fit::terms::{full_quadratic, interaction_model, linear_model};
+
+    fn two_level_factorial(k: usize) -> Vec<Vec<f64>> {
+        (0..1usize << k)
+            .map(|m| {
+                (0..k)
+                    .map(|i| if m >> i & 1 == 1 { 1.0 } else { -1.0 })
+                    .collect()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn orthogonal_two_level_factorial_is_fully_efficient() {
+        // 2^3 with intercept, linear and interactions: X'X = 8 I (p = 7),
+        // so log det = 7 ln 8, D-efficiency 1, every VIF 1, κ(X) = 1.
+        let d = two_level_factorial(3);
+        let terms = interaction_model(3);
+        let r = report(&d, &terms);
+        assert_eq!((r.n, r.p, r.rank), (8, 7, 7));
+        assert!((r.log_det_xtx.unwrap() - 7.0 * 8f64.ln()).abs() < 1e-12);
+        assert!((r.d_efficiency.unwrap() - 1.0).abs() < 1e-12);
+        assert!((r.max_vif.unwrap() - 1.0).abs() < 1e-12);
+        assert!((r.condition_number.unwrap() - 1.0).abs() < 1e-12);
+        assert_eq!(r.vif[0], None);
+        assert_eq!(r.centre_points, 0);
+        // Corners of the unit cube: nearest neighbours at distance 1.
+        assert!((r.min_distance.unwrap() - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn centre_points_count_and_a_singular_design_gives_no_nan() {
+        let mut d = two_level_factorial(2);
+        d.push(vec![0.0, 0.0]);
+        d.push(vec![0.0, 0.0]);
+        // Squares of a two-level design plus centres: x1² and x2² are equal
+        // columns, so the quadratic model is singular.
+        let r = report(&d, &full_quadratic(2));
+        assert_eq!((r.n, r.centre_points, r.distinct_points), (6, 2, 5));
+        assert!(r.singular);
+        assert_eq!(r.rank, 5);
+        assert_eq!(r.log_det_xtx, None);
+        assert_eq!(r.max_vif, None);
+        assert_eq!(r.min_distance, Some(0.0));
+        let json = serde_json::to_string(&r).unwrap();
+        assert!(json.contains("\"log_det_xtx\":null"), "{json}");
+        // The linear model on the same runs: X'X = diag(6, 4, 4).
+        let r = report(&d, &linear_model(2));
+        assert!((r.log_det_xtx.unwrap() - 96f64.ln()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn vif_of_a_correlated_pair() {
+        // Two correlated columns: with an intercept, VIF = 1/(1 − r²).
+        let d = vec![
+            vec![-1.0, -1.0],
+            vec![-1.0, 1.0],
+            vec![1.0, 1.0],
+            vec![1.0, 1.0],
+            vec![0.5, -1.0],
+        ];
+        let r = report(&d, &linear_model(2));
+        let x1: Vec<f64> = d.iter().map(|r| r[0]).collect();
+        let x2: Vec<f64> = d.iter().map(|r| r[1]).collect();
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        let (m1, m2) = (mean(&x1), mean(&x2));
+        let sxy: f64 = x1.iter().zip(&x2).map(|(a, b)| (a - m1) * (b - m2)).sum();
+        let sxx: f64 = x1.iter().map(|a| (a - m1).powi(2)).sum();
+        let syy: f64 = x2.iter().map(|b| (b - m2).powi(2)).sum();
+        let corr2 = sxy * sxy / (sxx * syy);
+        assert!((r.max_vif.unwrap() - 1.0 / (1.0 - corr2)).abs() < 1e-10);
+    }
+}

@@ -67,7 +67,12 @@ mod tests {
 
     #[test]
     fn min_distance_of_a_square() {
-        let p = vec![vec![0.0, 0.0], vec![1.0, 0.0], vec![0.0, 1.0], vec![1.0, 1.0]];
+        let p = vec![
+            vec![0.0, 0.0],
+            vec![1.0, 0.0],
+            vec![0.0, 1.0],
+            vec![1.0, 1.0],
+        ];
         assert_eq!(min_distance(&p), Some(1.0));
         assert_eq!(min_distance(&p[..1]), None);
     }

@@ -104,10 +104,15 @@ mod tests {
             }
         );
         let s: SamplerSpec =
-            toml::from_str("kind = \"latin_hypercube\"\nn = 20\ncriterion = \"maximin\"\n").unwrap();
+            toml::from_str("kind = \"latin_hypercube\"\nn = 20\ncriterion = \"maximin\"\n")
+                .unwrap();
         assert!(matches!(
             s,
-            SamplerSpec::LatinHypercube { n: 20, criterion: Some(LhsCriterion::Maximin), .. }
+            SamplerSpec::LatinHypercube {
+                n: 20,
+                criterion: Some(LhsCriterion::Maximin),
+                ..
+            }
         ));
     }
 

@@ -67,3 +67,46 @@ fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     std::fs::write(&tmp, bytes)?;
     std::fs::rename(&tmp, path)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::design::report;
+    use crate::fit::terms::full_quadratic;
+    use crate::study::Scale;
+
+    #[test]
+    fn writes_natural_and_coded_columns_and_a_named_report() {
+        let mut y = Factor::new("young", 2.6e7, 2.6e9);
+        y.scale = Scale::Log10;
+        let factors = vec![Factor::new("mu_s", 0.1, 0.85), y];
+        let coded = vec![vec![-1.0, -1.0], vec![1.0, 0.0], vec![0.0, 1.0]];
+        let design = Design::from_coded(coded, &factors, "test".into());
+        let terms = full_quadratic(2);
+        let rep = report(&design.coded, &terms);
+        let dir = tempfile::tempdir().unwrap();
+        write_design(dir.path(), &factors, &design, &rep).unwrap();
+        let mut rdr = csv::Reader::from_path(dir.path().join("design.csv")).unwrap();
+        let header: Vec<String> = rdr.headers().unwrap().iter().map(String::from).collect();
+        assert_eq!(
+            header,
+            ["run", "mu_s", "young", "mu_s_coded", "young_coded"]
+        );
+        let rows: Vec<csv::StringRecord> = rdr.records().map(Result::unwrap).collect();
+        assert_eq!(rows.len(), 3);
+        let young: f64 = rows[1][2].parse().unwrap();
+        assert!(
+            (young / 2.6e8 - 1.0).abs() < 1e-12,
+            "log-scaled centre {young}"
+        );
+        let json: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.path().join("design_report.json")).unwrap(),
+        )
+        .unwrap();
+        // Three runs cannot carry six terms: singular, reported as null.
+        assert_eq!(json["singular"], true);
+        assert!(json["log_det_xtx"].is_null());
+        assert_eq!(json["terms"][3], "mu_s:young");
+        assert_eq!(json["origin"], "test");
+    }
+}
