@@ -32,7 +32,7 @@ fn scipy() -> serde_json::Value {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(64))]
+    #![proptest_config(ProptestConfig { cases: 64, failure_persistence: None, ..ProptestConfig::default() })]
     #[test]
     fn every_column_is_a_permutation_of_the_strata(
         seed in any::<u64>(),

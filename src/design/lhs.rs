@@ -25,8 +25,15 @@ pub struct Hypercube {
 /// values in one column.
 trait SwapCriterion {
     fn value(&self) -> f64;
+    /// A quantity that orders exchanges as their change of value does (and
+    /// is cheaper to compute): runs `i` and `j` exchanging column `k`.
+    fn key(&self, cols: &[Vec<f64>], k: usize, i: usize, j: usize) -> f64;
+    /// The change of value of an exchange whose key is `key`.
+    fn delta_of_key(&self, key: f64) -> f64;
     /// Change of the value if runs `i` and `j` exchange column `k`.
-    fn delta(&self, cols: &[Vec<f64>], k: usize, i: usize, j: usize) -> f64;
+    fn delta(&self, cols: &[Vec<f64>], k: usize, i: usize, j: usize) -> f64 {
+        self.delta_of_key(self.key(cols, k, i, j))
+    }
     /// Make that exchange (in `cols` too).
     fn apply(&mut self, cols: &mut [Vec<f64>], k: usize, i: usize, j: usize);
 }
@@ -110,10 +117,13 @@ impl SwapCriterion for Cd {
         let nf = self.n as f64;
         (13.0f64 / 12.0).powi(self.d as i32) - 2.0 / nf * self.sum_g + self.sum_h / (nf * nf)
     }
-    fn delta(&self, cols: &[Vec<f64>], k: usize, i: usize, j: usize) -> f64 {
+    fn key(&self, cols: &[Vec<f64>], k: usize, i: usize, j: usize) -> f64 {
         let nf = self.n as f64;
         let (dg, dh) = self.parts(&cols[k], i, j);
         -2.0 / nf * dg + dh / (nf * nf)
+    }
+    fn delta_of_key(&self, key: f64) -> f64 {
+        key
     }
     fn apply(&mut self, cols: &mut [Vec<f64>], k: usize, i: usize, j: usize) {
         let n = self.n;
@@ -225,9 +235,12 @@ impl SwapCriterion for PhiP {
     fn value(&self) -> f64 {
         self.sum.max(0.0).powf(1.0 / PHI_P)
     }
-    fn delta(&self, cols: &[Vec<f64>], k: usize, i: usize, j: usize) -> f64 {
-        let ds = self.sum_delta(&cols[k], i, j);
-        (self.sum + ds).max(0.0).powf(1.0 / PHI_P) - self.value()
+    /// The change of Σ d^−p: φ_p is monotone in it, and needs a power.
+    fn key(&self, cols: &[Vec<f64>], k: usize, i: usize, j: usize) -> f64 {
+        self.sum_delta(&cols[k], i, j)
+    }
+    fn delta_of_key(&self, key: f64) -> f64 {
+        (self.sum + key).max(0.0).powf(1.0 / PHI_P) - self.value()
     }
     fn apply(&mut self, cols: &mut [Vec<f64>], k: usize, i: usize, j: usize) {
         let n = self.n;
@@ -354,12 +367,13 @@ fn ese<C: SwapCriterion>(
                 if j >= i {
                     j += 1;
                 }
-                let dv = crit.delta(cols, k, i, j);
-                if best_try.is_none_or(|b| dv < b.0) {
-                    best_try = Some((dv, i, j));
+                let key = crit.key(cols, k, i, j);
+                if best_try.is_none_or(|b| key < b.0) {
+                    best_try = Some((key, i, j));
                 }
             }
-            let (dv, i, j) = best_try.expect("j_tries >= 1");
+            let (key, i, j) = best_try.expect("j_tries >= 1");
+            let dv = crit.delta_of_key(key);
             let u: f64 = rng.random();
             if dv <= threshold * u {
                 crit.apply(cols, k, i, j);

@@ -9,7 +9,7 @@ use std::path::PathBuf;
 /// The default number of random starts of the D-optimal exchange.
 pub const DEFAULT_STARTS: usize = 100;
 /// The default number of outer iterations of the Latin hypercube optimiser.
-pub const DEFAULT_LHS_ITERATIONS: usize = 200;
+pub const DEFAULT_LHS_ITERATIONS: usize = 30;
 /// The default number of independent Latin hypercube optimiser chains.
 pub const DEFAULT_LHS_STARTS: usize = 2;
 
@@ -39,7 +39,7 @@ pub enum SamplerSpec {
         n: usize,
         #[serde(default, skip_serializing_if = "Option::is_none")]
         criterion: Option<LhsCriterion>,
-        /// Outer iterations of the optimiser (default 200; 0 = random LHS).
+        /// Outer iterations of the optimiser (default 30; 0 = random LHS).
         #[serde(default, skip_serializing_if = "Option::is_none")]
         iterations: Option<usize>,
         /// Independent optimiser chains; the best is kept (default 2).
