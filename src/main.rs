@@ -18,6 +18,8 @@ struct Cli {
 enum Command {
     /// Carry a study through every stage (the embedded default without STUDY).
     Run(cli::run::RunArgs),
+    /// Make the study's design and report its efficiency.
+    Design(cli::design::DesignArgs),
     /// Validate a study file without running anything.
     Check(cli::check::CheckArgs),
     /// Refit the responses from stored results.
@@ -35,6 +37,7 @@ fn main() {
     let result = match cli.command {
         Command::Run(a) => cli::run::run(a),
         Command::Check(a) => cli::check::run(a),
+        Command::Design(a) => cli::design::run(a),
         Command::Fit(a) => cli::fit::run(a),
         Command::Predict(a) => cli::predict::run(a),
         Command::Plot(a) => cli::plot::run(a),

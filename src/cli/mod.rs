@@ -4,6 +4,7 @@
 pub mod calibrate;
 pub mod check;
 pub mod common;
+pub mod design;
 pub mod fit;
 pub mod plot;
 pub mod predict;

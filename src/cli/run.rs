@@ -29,7 +29,8 @@ pub fn run(args: RunArgs) -> Result<()> {
     println!("study {} -> {}", study.name, out.display());
     let points = pipeline::design_points(&study)?;
     let store = Store::open(&out)?;
-    pipeline::write_design_csv(&study, &out, &points)?;
+    let design_report = pipeline::write_design_files(&study, &out, &points)?;
+    println!("design: {}", super::design::summary(&design_report));
     let sim = pipeline::build_simulator(&study)?;
     let opts = SimulateOptions {
         retry_failed: args.retry_failed,

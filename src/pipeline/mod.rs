@@ -59,11 +59,64 @@ pub fn design_points(study: &Study) -> Result<Vec<Point>> {
         DesignSpec::Table { runs, points } => {
             Ok(runs.iter().cloned().zip(points.iter().cloned()).collect())
         }
-        DesignSpec::Sampler { kind, .. } => bail!(
-            "{}: [design] kind = \"{kind}\" needs the design samplers, which this build does not include; use kind = \"table\"",
-            study.display_name()
-        ),
+        DesignSpec::Sampler(spec) => {
+            let d = make_design(study, spec)?;
+            Ok(d.natural
+                .iter()
+                .enumerate()
+                .map(|(i, x)| ((i + 1).to_string(), x.clone()))
+                .collect())
+        }
     }
+}
+
+/// Build a sampler's design for the study's model.
+pub fn make_design(
+    study: &Study,
+    spec: &crate::design::SamplerSpec,
+) -> Result<crate::design::Design> {
+    let base = study.resolve(".");
+    crate::design::generate(
+        spec,
+        &study.factors,
+        &study.design_terms(),
+        study.seed,
+        &base,
+    )
+    .map_err(|e| anyhow::anyhow!("{}: [design] {e}", study.display_name()))
+}
+
+/// Write `design.csv` and `design_report.json` (the efficiency report, in
+/// coded units, for the study's model) for any design, sampled or tabled.
+pub fn write_design_files(
+    study: &Study,
+    out: &Path,
+    points: &[Point],
+) -> Result<crate::design::DesignReport> {
+    let coded: Vec<Vec<f64>> = points
+        .iter()
+        .map(|(_, x)| {
+            study
+                .factors
+                .iter()
+                .zip(x)
+                .map(|(f, v)| f.to_coded(*v))
+                .collect()
+        })
+        .collect();
+    let origin = match &study.design {
+        DesignSpec::Table { .. } => "table given in the study".to_string(),
+        DesignSpec::Sampler(spec) => format!("{spec:?}"),
+    };
+    let design = crate::design::Design {
+        coded: coded.clone(),
+        natural: points.iter().map(|p| p.1.clone()).collect(),
+        origin,
+    };
+    let report = crate::design::report(&coded, &study.design_terms());
+    crate::design::write_design(out, &study.factors, &design, &report)
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    Ok(report)
 }
 
 /// The simulator a study names.
@@ -357,31 +410,4 @@ pub fn failures(records: &[Option<RunRecord>]) -> BTreeMap<String, String> {
                 .map(|f| (r.run.clone(), f.clone()))
         })
         .collect()
-}
-
-/// Write `design.csv`: run, then each factor in natural units, then coded.
-pub fn write_design_csv(study: &Study, out: &Path, points: &[Point]) -> Result<PathBuf> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    let mut header = vec!["run".to_string()];
-    header.extend(study.factors.iter().map(|f| f.name.clone()));
-    header.extend(study.factors.iter().map(|f| format!("{}_coded", f.name)));
-    w.write_record(&header)?;
-    for (run, x) in points {
-        let mut row = vec![run.clone()];
-        row.extend(x.iter().map(|v| format!("{v}")));
-        row.extend(
-            study
-                .factors
-                .iter()
-                .zip(x)
-                .map(|(f, v)| format!("{:.6}", f.to_coded(*v))),
-        );
-        w.write_record(&row)?;
-    }
-    let path = out.join("design.csv");
-    crate::store::atomic::write_atomic(
-        &path,
-        &w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?,
-    )?;
-    Ok(path)
 }

@@ -47,8 +47,8 @@ pub enum DesignSpec {
         runs: Vec<String>,
         points: Vec<Vec<f64>>,
     },
-    /// A sampler, read by the design module.
-    Sampler { kind: String, table: toml::Table },
+    /// A sampler (full factorial, Latin hypercube, D-optimal).
+    Sampler(crate::design::SamplerSpec),
 }
 
 #[derive(Clone, Debug)]
@@ -244,6 +244,21 @@ impl Study {
         };
         study.design = validate_design(&loc, &raw.design, &study)?;
         Ok(study)
+    }
+
+    /// The model the design is made for: the union of the responses'
+    /// terms, made hierarchical (the full quadratic unless the study says
+    /// otherwise).
+    pub fn design_terms(&self) -> Vec<Term> {
+        let mut all: Vec<Term> = Vec::new();
+        for r in &self.responses {
+            for t in &r.terms {
+                if !all.contains(t) {
+                    all.push(t.clone());
+                }
+            }
+        }
+        crate::fit::terms::hierarchical_closure(&all)
     }
 
     /// Locate an error in a sub-section that another module deserialises.
@@ -729,10 +744,14 @@ fn validate_design(
         "\"table\", \"full_factorial\", \"latin_hypercube\", \"d_optimal\"",
     )?;
     if kind != "table" {
-        return Ok(DesignSpec::Sampler {
-            kind,
-            table: t.get_ref().clone(),
-        });
+        let spec: crate::design::SamplerSpec = t.get_ref().clone().try_into().map_err(|e: toml::de::Error| {
+            loc.sub_table_error(
+                &[Seg::Key("design")],
+                &e.message().to_string(),
+                "kinds: \"table\", \"full_factorial\", \"latin_hypercube\" (n), \"d_optimal\" (n, starts, candidates, keep, center_points, exclude); see the book's design chapter",
+            )
+        })?;
+        return Ok(DesignSpec::Sampler(spec));
     }
     let d: TableDesignSection = t
         .get_ref()

@@ -1,0 +1,54 @@
+//! `repose design STUDY`: make the study's design and rate it.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+
+use crate::design::DesignReport;
+use crate::pipeline;
+
+#[derive(clap::Args)]
+pub struct DesignArgs {
+    /// The study file (TOML); the embedded default study if omitted.
+    pub study: Option<PathBuf>,
+    /// Output folder (default out/<study name>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// One line: n, p, log det, D-efficiency, VIF, condition, space filling.
+pub fn summary(r: &DesignReport) -> String {
+    let f = |v: Option<f64>, d: usize| v.map_or("–".to_string(), |x| format!("{x:.d$}"));
+    format!(
+        "n = {}, p = {}, ln det(X'X) = {}, D-efficiency = {}, max VIF = {}, condition = {}, min distance = {}, CD2 = {:.5}{}",
+        r.n,
+        r.p,
+        f(r.log_det_xtx, 2),
+        f(r.d_efficiency, 4),
+        f(r.max_vif, 2),
+        f(r.condition_number, 2),
+        f(r.min_distance, 3),
+        r.centered_l2_discrepancy,
+        if r.singular {
+            " — SINGULAR: the model cannot be fitted on this design"
+        } else {
+            ""
+        }
+    )
+}
+
+pub fn run(args: DesignArgs) -> Result<()> {
+    let study = super::common::load_study(args.study.as_deref())?;
+    let out = super::common::out_dir(&study, args.out.as_deref());
+    let t0 = std::time::Instant::now();
+    let points = pipeline::design_points(&study)?;
+    let report = pipeline::write_design_files(&study, &out, &points)?;
+    println!("{}", summary(&report));
+    println!(
+        "wrote {} and {} ({:.2} s)",
+        out.join("design.csv").display(),
+        out.join("design_report.json").display(),
+        t0.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
