@@ -1,0 +1,28 @@
+//! Normal force: Hertz spring with viscoelastic damping (LIGGGHTS `hertz`).
+//!
+//!     S_n = 2 Y* sqrt(R* delta),  k_n = 4/3 Y* sqrt(R* delta)
+//!     g_n = -2 sqrt(5/6) beta sqrt(S_n m*)
+//!     F^n = k_n delta - g_n v_n      (scalar along n, j -> i)
+
+use crate::dem::material::PairProps;
+
+/// Result of the normal law: the scalar normal force and the damping
+/// coefficient (the tangential damping reuses sqrt(S_n m*)).
+#[derive(Clone, Copy, Debug)]
+pub struct NormalOut {
+    pub fn_: f64,
+    /// sqrt(S_n m*) * damp = g_n.
+    pub gn: f64,
+}
+
+/// `sqrt_rd` = sqrt(R* delta); `vn` = (v_i - v_j) . n (negative approaching).
+#[inline(always)]
+pub fn hertz(pp: &PairProps, sqrt_rd: f64, delta: f64, vn: f64, meff: f64) -> NormalOut {
+    let kn = pp.kn_coef * sqrt_rd;
+    let sn = pp.sn_coef * sqrt_rd;
+    let gn = pp.damp * (sn * meff).sqrt();
+    NormalOut {
+        fn_: kn * delta - gn * vn,
+        gn,
+    }
+}

@@ -1,0 +1,244 @@
+//! Materials, per-pair-of-materials coefficients and the precomputed pair
+//! table the contact kernel reads (PHYSICS.md, "Pair properties").
+
+use thiserror::Error;
+
+/// Index of a material in [`crate::dem::SimConfig::materials`]; particles and
+/// walls both carry one.
+pub type MaterialId = usize;
+
+/// Elastic properties and density of one material. Walls use `young` and
+/// `poisson` only.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Material {
+    /// Young's modulus Y (Pa).
+    pub young: f64,
+    /// Poisson's ratio nu.
+    pub poisson: f64,
+    /// Density rho (kg/m³).
+    pub density: f64,
+}
+
+/// Coefficients of one pair of materials (PHYSICS.md: restitution, frictions
+/// and cohesion belong to the pair, not to one material).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct PairCoeffs {
+    /// Coefficient of restitution e, in (0, 1].
+    pub restitution: f64,
+    /// Sliding (static) friction mu_s.
+    pub sliding_friction: f64,
+    /// Rolling friction mu_r (EPSD2).
+    pub rolling_friction: f64,
+    /// Cohesion energy density C (J/m³, SJKR).
+    #[serde(default)]
+    pub cohesion: f64,
+}
+
+/// What is wrong with a material or a pair table.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum MaterialError {
+    #[error("material {id}: {what}")]
+    BadMaterial { id: MaterialId, what: String },
+    #[error("pair ({a}, {b}): {what}")]
+    BadPair {
+        a: MaterialId,
+        b: MaterialId,
+        what: String,
+    },
+    #[error("no coefficients given for the pair of materials ({a}, {b})")]
+    MissingPair { a: MaterialId, b: MaterialId },
+    #[error("material id {0} does not exist")]
+    UnknownMaterial(MaterialId),
+}
+
+/// Everything the kernel needs for one pair of materials, precomputed once.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PairProps {
+    /// 4/3 Y*  (k_n = kn_coef * sqrt(R* delta)).
+    pub kn_coef: f64,
+    /// 2 Y*  (S_n = sn_coef * sqrt(R* delta)).
+    pub sn_coef: f64,
+    /// 8 G*  (S_t = k_t = st_coef * sqrt(R* delta)).
+    pub st_coef: f64,
+    /// -2 sqrt(5/6) beta (>= 0): g_n = damp * sqrt(S_n m*).
+    pub damp: f64,
+    /// sqrt(S_t / S_n) = sqrt(4 G*/Y*): g_t = g_n * this, saving a sqrt.
+    pub t_over_n: f64,
+    pub mu_s: f64,
+    pub mu_r: f64,
+    pub cohesion: f64,
+    /// Whether coefficients were given for this pair.
+    pub defined: bool,
+}
+
+/// beta = ln(e) / sqrt(ln(e)^2 + pi^2) (PHYSICS.md).
+pub fn damping_beta(e: f64) -> f64 {
+    let l = e.ln();
+    l / (l * l + std::f64::consts::PI * std::f64::consts::PI).sqrt()
+}
+
+/// Rayleigh time of a sphere: T_R = pi R sqrt(rho/G) / (0.1631 nu + 0.8766),
+/// G = Y / (2 (1 + nu)) (PHYSICS.md, "Time step").
+pub fn rayleigh_time(radius: f64, density: f64, young: f64, poisson: f64) -> f64 {
+    let g = young / (2.0 * (1.0 + poisson));
+    std::f64::consts::PI * radius * (density / g).sqrt() / (0.1631 * poisson + 0.8766)
+}
+
+impl Material {
+    pub(crate) fn validate(&self, id: MaterialId) -> Result<(), MaterialError> {
+        let bad = |what: &str| {
+            Err(MaterialError::BadMaterial {
+                id,
+                what: what.to_string(),
+            })
+        };
+        if !(self.young.is_finite() && self.young > 0.0) {
+            return bad("Young's modulus must be positive");
+        }
+        if !(self.poisson > -1.0 && self.poisson < 0.5) {
+            return bad("Poisson's ratio must lie in (-1, 0.5)");
+        }
+        if !(self.density.is_finite() && self.density > 0.0) {
+            return bad("density must be positive");
+        }
+        Ok(())
+    }
+}
+
+/// The symmetric n x n table of [`PairProps`], row-major.
+#[derive(Clone, Debug)]
+pub struct PairTable {
+    n: usize,
+    props: Vec<PairProps>,
+}
+
+impl PairTable {
+    /// Build the table from materials and the given pairs (either order).
+    pub fn new(
+        materials: &[Material],
+        pairs: &[(MaterialId, MaterialId, PairCoeffs)],
+    ) -> Result<Self, MaterialError> {
+        for (id, m) in materials.iter().enumerate() {
+            m.validate(id)?;
+        }
+        let n = materials.len();
+        let mut props = vec![PairProps::default(); n * n];
+        for &(a, b, c) in pairs {
+            if a >= n {
+                return Err(MaterialError::UnknownMaterial(a));
+            }
+            if b >= n {
+                return Err(MaterialError::UnknownMaterial(b));
+            }
+            let bad = |what: &str| {
+                Err(MaterialError::BadPair {
+                    a,
+                    b,
+                    what: what.to_string(),
+                })
+            };
+            if !(c.restitution > 0.0 && c.restitution <= 1.0) {
+                return bad("restitution must lie in (0, 1]");
+            }
+            if !(c.sliding_friction >= 0.0 && c.sliding_friction.is_finite()) {
+                return bad("sliding friction must be >= 0");
+            }
+            if !(c.rolling_friction >= 0.0 && c.rolling_friction.is_finite()) {
+                return bad("rolling friction must be >= 0");
+            }
+            if !(c.cohesion >= 0.0 && c.cohesion.is_finite()) {
+                return bad("cohesion energy density must be >= 0");
+            }
+            let (ma, mb) = (&materials[a], &materials[b]);
+            let ystar = 1.0
+                / ((1.0 - ma.poisson * ma.poisson) / ma.young
+                    + (1.0 - mb.poisson * mb.poisson) / mb.young);
+            let gstar = 1.0
+                / (2.0 * (2.0 - ma.poisson) * (1.0 + ma.poisson) / ma.young
+                    + 2.0 * (2.0 - mb.poisson) * (1.0 + mb.poisson) / mb.young);
+            let beta = damping_beta(c.restitution);
+            let p = PairProps {
+                kn_coef: 4.0 / 3.0 * ystar,
+                sn_coef: 2.0 * ystar,
+                st_coef: 8.0 * gstar,
+                damp: -2.0 * (5.0f64 / 6.0).sqrt() * beta,
+                t_over_n: (4.0 * gstar / ystar).sqrt(),
+                mu_s: c.sliding_friction,
+                mu_r: c.rolling_friction,
+                cohesion: c.cohesion,
+                defined: true,
+            };
+            props[a * n + b] = p;
+            props[b * n + a] = p;
+        }
+        Ok(Self { n, props })
+    }
+
+    /// Number of materials.
+    pub fn len(&self) -> usize {
+        self.n
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// Properties of the pair (a, b); both ids must be < len().
+    #[inline(always)]
+    pub fn get(&self, a: usize, b: usize) -> &PairProps {
+        &self.props[a * self.n + b]
+    }
+
+    /// Error unless coefficients exist for (a, b).
+    pub fn require(&self, a: MaterialId, b: MaterialId) -> Result<(), MaterialError> {
+        if a >= self.n {
+            return Err(MaterialError::UnknownMaterial(a));
+        }
+        if b >= self.n {
+            return Err(MaterialError::UnknownMaterial(b));
+        }
+        if self.get(a, b).defined {
+            Ok(())
+        } else {
+            Err(MaterialError::MissingPair { a, b })
+        }
+    }
+
+    pub(crate) fn any(&self, f: impl Fn(&PairProps) -> bool) -> bool {
+        self.props.iter().any(|p| p.defined && f(p))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rayleigh_time_matches_bench_script() {
+        // in.heap_hm prints dt = 0.2 T_R = 5.88956e-6 s for R 0.7 mm,
+        // rho 1536, Y 2.6e7, nu 0.3 (README of /work/shared/bench).
+        let tr = rayleigh_time(0.0007, 1536.0, 2.6e7, 0.3);
+        assert!((0.2 * tr - 5.88956e-6).abs() < 1e-11, "{tr}");
+    }
+
+    #[test]
+    fn beta_of_one_is_zero_and_negative_below() {
+        assert_eq!(damping_beta(1.0), 0.0);
+        // ln(0.5)/sqrt(ln(0.5)^2+pi^2) by hand: -0.693147/3.217150 = -0.215453
+        assert!((damping_beta(0.5) + 0.215453).abs() < 1e-6);
+    }
+
+    #[test]
+    fn missing_pair_is_an_error() {
+        let m = Material {
+            young: 1e7,
+            poisson: 0.3,
+            density: 1000.0,
+        };
+        let t = PairTable::new(&[m, m], &[]).unwrap();
+        assert!(matches!(
+            t.require(0, 1),
+            Err(MaterialError::MissingPair { a: 0, b: 1 })
+        ));
+    }
+}
