@@ -3,18 +3,27 @@
 use clap::{Parser, Subcommand};
 
 #[derive(Parser)]
-#[command(name = "repose", version, about = "Calibrate DEM simulations of powders against angle-of-repose tests")]
+#[command(
+    name = "repose",
+    version,
+    about = "Calibrate DEM simulations of powders against angle-of-repose tests"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
 }
 
 #[derive(Subcommand)]
-enum Command {}
+enum Command {
+    /// Time the DEM solver on the benchmark scenes.
+    Bench(repose::cli::bench::BenchArgs),
+}
 
 fn main() {
     let cli = Cli::parse();
-    let result: anyhow::Result<()> = match cli.command {};
+    let result: anyhow::Result<()> = match cli.command {
+        Command::Bench(a) => repose::cli::bench::run(a),
+    };
     if let Err(e) = result {
         eprintln!("error: {e:#}");
         std::process::exit(1);

@@ -57,7 +57,6 @@ pub struct World {
     pub step: u64,
     pub particle_steps: u64,
     pub rebuilds: u64,
-    pub max_overlap: f64,
     /// (reference mechanical energy, scale) of the energy guard.
     pub energy_ref: Option<(f64, f64)>,
     pub next_id: u64,
@@ -133,7 +132,6 @@ impl World {
             step: 0,
             particle_steps: 0,
             rebuilds: 0,
-            max_overlap: 0.0,
             energy_ref: None,
             next_id: 0,
         }
@@ -262,6 +260,7 @@ impl World {
             Ptr::new(&mut self.p.v),
             Ptr::new(&mut self.p.w),
         );
+        let (vp, wp) = (Ptr::new(&mut self.p.vp), Ptr::new(&mut self.p.wp));
         let (f, t, im, ii, xr) = (
             &self.p.f,
             &self.p.t,
@@ -279,11 +278,12 @@ impl World {
                 for i in rg {
                     // SAFETY: chunks are disjoint ranges of particle indices.
                     let (xi, vi, wi) = unsafe { (x.at(i), v.at(i), w.at(i)) };
-                    *vi += f[i] * (dtf * im[i]);
-                    *wi += t[i] * (dtf * ii[i]);
-                    *xi += *vi * dt;
-                    need |= (*xi - xr[i]).norm_squared() > half_skin2;
-                    bad |= !(xi.x + xi.y + xi.z + wi.x + wi.y + wi.z).is_finite();
+                    let (vpi, wpi) = unsafe { (vp.at(i), wp.at(i)) };
+                    let dv = f[i] * (dtf * im[i]);
+                    let dw = t[i] * (dtf * ii[i]);
+                    let (nd, bd) = first_half(xi, vi, wi, vpi, wpi, dv, dw, dt, &xr[i], half_skin2);
+                    need |= nd;
+                    bad |= bd;
                 }
                 (need, bad)
             },
@@ -299,27 +299,29 @@ impl World {
     }
 
     /// Pair forces into per-pair storage (or, with one thread, straight
-    /// into the particles' sums in the same order). Returns max overlap ratio.
+    /// into the particles' sums in the same order). Returns whether an
+    /// overlap exceeded `limit` times the smaller radius.
     fn pair_forces<T: Tangential, R: Rolling, C: Cohesion>(
         &mut self,
         hist_dt: f64,
         serial: bool,
-    ) -> f64 {
+        limit: f64,
+    ) -> bool {
         let np = self.nl.pairs.len();
-        let p = &self.p;
         let table = &self.table;
         let pairs = &self.nl.pairs;
         if serial {
-            for i in 0..p.len() {
+            for i in 0..self.p.len() {
                 self.p.f[i] = Vec3::zeros();
                 self.p.t[i] = Vec3::zeros();
             }
-            let mut mx: f64 = 0.0;
+            let mut over = false;
+            #[allow(clippy::needless_range_loop)]
             for k in 0..np {
                 let [i, j] = pairs[k];
                 let (i, j) = (i as usize, j as usize);
                 let p = &self.p;
-                if let Some((o, ratio)) = pair_kernel::<T, R, C>(
+                if let Some((o, ov)) = pair_kernel::<T, R, C>(
                     p,
                     table,
                     i,
@@ -327,16 +329,18 @@ impl World {
                     &mut self.nl.hist[k],
                     &mut self.nl.touch[k],
                     hist_dt,
+                    limit,
                 ) {
-                    mx = mx.max(ratio);
+                    over |= ov;
                     self.p.f[i] += o.f;
                     self.p.t[i] += o.ti;
                     self.p.f[j] -= o.f;
                     self.p.t[j] += o.tj;
                 }
             }
-            return mx;
+            return over;
         }
+        let p = &self.p;
         let (hist, touch, out) = (
             Ptr::new(&mut self.nl.hist),
             Ptr::new(&mut self.nl.touch),
@@ -345,58 +349,73 @@ impl World {
         chunks(
             np,
             CHUNK_PAIRS,
-            0.0f64,
+            false,
             |rg| {
-                let mut mx: f64 = 0.0;
+                let mut over = false;
                 for k in rg {
                     let [i, j] = pairs[k];
                     // SAFETY: each pair index k belongs to exactly one chunk.
                     let (h, tc, o) = unsafe { (hist.at(k), touch.at(k), out.at(k)) };
-                    if let Some((f, ratio)) =
-                        pair_kernel::<T, R, C>(p, table, i as usize, j as usize, h, tc, hist_dt)
-                    {
-                        mx = mx.max(ratio);
+                    if let Some((f, ov)) = pair_kernel::<T, R, C>(
+                        p, table, i as usize, j as usize, h, tc, hist_dt, limit,
+                    ) {
+                        over |= ov;
                         *o = f;
                     }
                 }
-                mx
+                over
             },
-            f64::max,
+            |a, b| a | b,
         )
     }
 
     /// Per particle: gather pair forces (unless already summed), wall
-    /// contacts, gravity, and (if `kick`) the second half kick.
-    /// Returns the max wall overlap ratio.
+    /// contacts, gravity, and (if `kick`) the second half kick; with `fuse`
+    /// also the next step's first half kick and drift (the same operations
+    /// in the same order as a separate pass, so results do not depend on it).
+    /// Returns (an overlap beyond `limit`, rebuild needed, non-finite).
+    #[allow(clippy::too_many_arguments)]
     fn particle_pass<T: Tangential, R: Rolling, C: Cohesion>(
         &mut self,
         kick: bool,
+        fuse: bool,
         hist_dt: f64,
         summed: bool,
-    ) -> f64 {
+        limit: f64,
+    ) -> (bool, bool, bool) {
         let n = self.p.len();
-        let dtf = 0.5 * self.dt;
+        let dt = self.dt;
+        let dtf = 0.5 * dt;
+        let half_skin2 = 0.25 * self.skin * self.skin;
         let g = self.gravity;
-        let (fp, tp, vp, wp) = (
+        let (fp, tp, vp, wp, xp) = (
             Ptr::new(&mut self.p.f),
             Ptr::new(&mut self.p.t),
             Ptr::new(&mut self.p.v),
             Ptr::new(&mut self.p.w),
+            Ptr::new(&mut self.p.x),
         );
+        let (vpp, wpp) = (Ptr::new(&mut self.p.vp), Ptr::new(&mut self.p.wp));
         let wcp = Ptr::new(&mut self.wc);
         let p = &self.p;
-        let (x, r, m, im, ii, mat) = (&p.x, &p.r, &p.m, &p.inv_m, &p.inv_i, &p.mat);
+        let (r, m, im, ii, mat) = (&p.r, &p.m, &p.inv_m, &p.inv_i, &p.mat);
         let nl = &self.nl;
+        let xr = &nl.x_ref;
         let (walls, table, wc_start) = (&self.walls, &self.table, &self.wc_start);
         chunks(
             n,
             CHUNK_P,
-            0.0f64,
+            (false, false, false),
             |rg| {
-                let mut mx: f64 = 0.0;
+                let mut over = false;
+                let mut need = false;
+                let mut bad = false;
                 for i in rg {
-                    // SAFETY: particle i and its wall entries belong to this chunk only.
-                    let (fi, ti, vi, wi) = unsafe { (fp.at(i), tp.at(i), vp.at(i), wp.at(i)) };
+                    // SAFETY: particle i and its wall entries belong to this
+                    // chunk only; no shared reference to these arrays is used.
+                    let (fi, ti, vi, wi, xi) =
+                        unsafe { (fp.at(i), tp.at(i), vp.at(i), wp.at(i), xp.at(i)) };
+                    let (vpi, wpi) = unsafe { (vpp.at(i), wpp.at(i)) };
                     let (mut f, mut t) = if summed {
                         (*fi, *ti)
                     } else {
@@ -421,53 +440,78 @@ impl World {
                     };
                     let (s, e) = (wc_start[i] as usize, wc_start[i + 1] as usize);
                     if s < e {
+                        // SAFETY: entries s..e belong to particle i only.
                         let ents = unsafe {
                             std::slice::from_raw_parts_mut(wcp.at(s) as *mut WallContact, e - s)
                         };
+                        let ri = r[i];
+                        let mut wall_force =
+                            |c: &mut WallContact, h: Option<Hit>, f: &mut Vec3, t: &mut Vec3| {
+                                match h {
+                                    None => {
+                                        if c.touch {
+                                            c.touch = false;
+                                            c.hist = ContactHistory::default();
+                                        }
+                                    }
+                                    Some(h) => {
+                                        c.touch = true;
+                                        let pp = table.get(
+                                            mat[i] as usize,
+                                            walls[c.wall as usize].material as usize,
+                                        );
+                                        let geom = ContactGeom {
+                                            en: h.en,
+                                            delta: h.delta,
+                                            reff: ri,
+                                            meff: m[i],
+                                            vr: *vi,
+                                            wi: *wi,
+                                            wj: Vec3::zeros(),
+                                            vr_p: *vpi,
+                                            wi_p: *wpi,
+                                            wj_p: Vec3::zeros(),
+                                            cri: ri - 0.5 * h.delta,
+                                            crj: 0.0,
+                                        };
+                                        let fc = C::wall(pp.cohesion, ri, h.h);
+                                        let o = contact_force::<T, R>(
+                                            &geom,
+                                            pp,
+                                            &mut c.hist,
+                                            fc,
+                                            hist_dt,
+                                        );
+                                        *f += o.f;
+                                        *t += o.ti;
+                                        over |= h.delta > limit * ri;
+                                    }
+                                }
+                            };
+                        // Primitive walls: contact and force at once. Mesh
+                        // triangles: all hits first, then deduplication.
                         let mut any_mesh = false;
                         for c in ents.iter_mut() {
                             let slot = &walls[c.wall as usize];
-                            c.hit = if slot.enabled {
-                                slot.wall.hit(c.sub, &x[i], r[i])
+                            let h = if slot.enabled {
+                                slot.wall.hit(c.sub, xi, ri)
                             } else {
                                 None
                             };
-                            any_mesh |= c.hit.is_some_and(|h| h.feature != Feature::Primitive);
+                            if matches!(slot.wall, Wall::Mesh(_)) {
+                                c.hit = h;
+                                any_mesh = true;
+                            } else {
+                                c.hit = None;
+                                wall_force(c, h, &mut f, &mut t);
+                            }
                         }
                         if any_mesh {
                             dedupe_mesh(ents, walls);
-                        }
-                        for c in ents.iter_mut() {
-                            match c.hit {
-                                None => {
-                                    if c.touch {
-                                        c.touch = false;
-                                        c.hist = ContactHistory::default();
-                                    }
-                                }
-                                Some(h) => {
-                                    c.touch = true;
-                                    let pp = table.get(
-                                        mat[i] as usize,
-                                        walls[c.wall as usize].material as usize,
-                                    );
-                                    let geom = ContactGeom {
-                                        en: h.en,
-                                        delta: h.delta,
-                                        reff: r[i],
-                                        meff: m[i],
-                                        vr: *vi,
-                                        wi: *wi,
-                                        wj: Vec3::zeros(),
-                                        cri: r[i] - 0.5 * h.delta,
-                                        crj: 0.0,
-                                    };
-                                    let fc = C::wall(pp.cohesion, r[i], h.h);
-                                    let o =
-                                        contact_force::<T, R>(&geom, pp, &mut c.hist, fc, hist_dt);
-                                    f += o.f;
-                                    t += o.ti;
-                                    mx = mx.max(h.delta / r[i]);
+                            for c in ents.iter_mut() {
+                                if matches!(walls[c.wall as usize].wall, Wall::Mesh(_)) {
+                                    let h = c.hit;
+                                    wall_force(c, h, &mut f, &mut t);
                                 }
                             }
                         }
@@ -476,13 +520,21 @@ impl World {
                     *fi = f;
                     *ti = t;
                     if kick {
-                        *vi += f * (dtf * im[i]);
-                        *wi += t * (dtf * ii[i]);
+                        let dv = f * (dtf * im[i]);
+                        let dw = t * (dtf * ii[i]);
+                        *vi += dv;
+                        *wi += dw;
+                        if fuse {
+                            let (nd, bd) =
+                                first_half(xi, vi, wi, vpi, wpi, dv, dw, dt, &xr[i], half_skin2);
+                            need |= nd;
+                            bad |= bd;
+                        }
                     }
                 }
-                mx
+                (over, need, bad)
             },
-            f64::max,
+            |a, b| (a.0 | b.0, a.1 | b.1, a.2 | b.2),
         )
     }
 
@@ -498,7 +550,9 @@ impl World {
         }
         for i in 0..self.p.len() {
             for c in &self.wc[self.wc_start[i] as usize..self.wc_start[i + 1] as usize] {
-                if let Some(h) = c.hit
+                let slot = &self.walls[c.wall as usize];
+                if slot.enabled
+                    && let Some(h) = slot.wall.hit(c.sub, &self.p.x[i], self.p.r[i])
                     && h.delta / self.p.r[i] > limit
                 {
                     return Some(i);
@@ -508,15 +562,19 @@ impl World {
         None
     }
 
+    /// Forces of the current state; returns (overlap beyond the guard,
+    /// rebuild needed, non-finite) — the last two only when fused.
     fn evaluate<T: Tangential, R: Rolling, C: Cohesion>(
         &mut self,
         kick: bool,
+        fuse: bool,
         hist_dt: f64,
-    ) -> f64 {
+    ) -> (bool, bool, bool) {
         let serial = rayon::current_num_threads() == 1;
-        let a = self.pair_forces::<T, R, C>(hist_dt, serial);
-        let b = self.particle_pass::<T, R, C>(kick, hist_dt, serial);
-        a.max(b)
+        let limit = self.guards.max_overlap_ratio;
+        let a = self.pair_forces::<T, R, C>(hist_dt, serial, limit);
+        let (b, need, bad) = self.particle_pass::<T, R, C>(kick, fuse, hist_dt, serial, limit);
+        (a | b, need, bad)
     }
 
     /// Advance `n` steps with the model (T, R, C).
@@ -530,40 +588,85 @@ impl World {
             }
             // Set-up evaluation: forces of the current state, history not
             // advanced (as LIGGGHTS' setup does).
-            self.max_overlap = self.evaluate::<T, R, C>(false, 0.0);
+            self.p.vp.clone_from(&self.p.v);
+            self.p.wp.clone_from(&self.p.w);
+            self.evaluate::<T, R, C>(false, false, 0.0);
             self.forces_valid = true;
         }
-        for _ in 0..n {
-            let (need, bad) = self.initial_integrate();
+        if self.energy_ref.is_none() && self.guards.energy_check_every > 0 {
+            self.energy_ref = Some(self.mechanical());
+        }
+        let every = self.guards.energy_check_every;
+        // (rebuild needed, non-finite) of a first half step already done by
+        // the previous step's fused pass.
+        let mut pending: Option<(bool, bool)> = None;
+        for k in 0..n {
+            let (need, bad) = match pending.take() {
+                Some(x) => x,
+                None => self.initial_integrate(),
+            };
             if bad {
                 return Err(self.fail(FailureCause::NotFinite, self.first_non_finite()));
             }
             if need || self.need_rebuild {
                 self.rebuild();
             }
-            self.max_overlap = self.evaluate::<T, R, C>(true, self.dt);
+            // Fuse this step's second half kick with the next step's first,
+            // except at the end of the batch and where the energy guard
+            // reads full-step velocities.
+            let next = self.step + 1;
+            let fuse = k + 1 < n && (every == 0 || !next.is_multiple_of(every));
+            let (over, need, bad) = self.evaluate::<T, R, C>(true, fuse, self.dt);
             self.time += self.dt;
             self.step += 1;
             self.particle_steps += self.p.len() as u64;
-            self.check_guards()?;
+            if fuse {
+                pending = Some((need, bad));
+            }
+            if over {
+                let lim = self.guards.max_overlap_ratio;
+                return Err(self.fail(
+                    FailureCause::Overlap {
+                        ratio: self.max_overlap_ratio(),
+                        limit: lim,
+                    },
+                    self.find_overlap(lim),
+                ));
+            }
+            if !fuse {
+                self.check_guards()?;
+            }
         }
         Ok(())
     }
 
+    /// Largest overlap / radius over current contacts (pairs and walls).
+    pub fn max_overlap_ratio(&self) -> f64 {
+        let mut mx: f64 = 0.0;
+        for k in 0..self.nl.pairs.len() {
+            if self.nl.touch[k] {
+                let [i, j] = self.nl.pairs[k];
+                let (i, j) = (i as usize, j as usize);
+                let d = self.p.r[i] + self.p.r[j] - (self.p.x[i] - self.p.x[j]).norm();
+                mx = mx.max(d / self.p.r[i].min(self.p.r[j]));
+            }
+        }
+        for i in 0..self.p.len() {
+            for c in &self.wc[self.wc_start[i] as usize..self.wc_start[i + 1] as usize] {
+                let slot = &self.walls[c.wall as usize];
+                if c.touch
+                    && slot.enabled
+                    && let Some(h) = slot.wall.hit(c.sub, &self.p.x[i], self.p.r[i])
+                {
+                    mx = mx.max(h.delta / self.p.r[i]);
+                }
+            }
+        }
+        mx
+    }
+
     fn check_guards(&mut self) -> Result<(), SimFailure> {
         let g = self.guards;
-        if !self.max_overlap.is_finite() {
-            return Err(self.fail(FailureCause::NotFinite, self.first_non_finite()));
-        }
-        if self.max_overlap > g.max_overlap_ratio {
-            return Err(self.fail(
-                FailureCause::Overlap {
-                    ratio: self.max_overlap,
-                    limit: g.max_overlap_ratio,
-                },
-                self.find_overlap(g.max_overlap_ratio),
-            ));
-        }
         if g.energy_check_every > 0 && self.step.is_multiple_of(g.energy_check_every) {
             let (e, scale) = self.mechanical();
             if !e.is_finite() {
@@ -593,8 +696,38 @@ impl World {
     }
 }
 
+/// First half kick (dv, dw = dt/2 a) and drift of one particle. Returns
+/// (moved beyond half the skin, non-finite).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn first_half(
+    x: &mut Vec3,
+    v: &mut Vec3,
+    w: &mut Vec3,
+    vp: &mut Vec3,
+    wp: &mut Vec3,
+    dv: Vec3,
+    dw: Vec3,
+    dt: f64,
+    xr: &Vec3,
+    half_skin2: f64,
+) -> (bool, bool) {
+    *v += dv;
+    *w += dw;
+    *x += *v * dt;
+    // Dashpots see the velocity predicted at the end of the step
+    // (v_{n+1/2} + dt/2 a_n) rather than the mid-step one: the damping force
+    // then lags by O(dt^2), not O(dt), which keeps low restitution accurate.
+    *vp = *v + dv;
+    *wp = *w + dw;
+    let need = (*x - xr).norm_squared() > half_skin2;
+    let bad = !(x.x + x.y + x.z + w.x + w.y + w.z).is_finite();
+    (need, bad)
+}
+
 /// Contact of pair (i, j): None when apart (history cleared).
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn pair_kernel<T: Tangential, R: Rolling, C: Cohesion>(
     p: &Particles,
     table: &PairTable,
@@ -603,7 +736,8 @@ fn pair_kernel<T: Tangential, R: Rolling, C: Cohesion>(
     hist: &mut ContactHistory,
     touch: &mut bool,
     hist_dt: f64,
-) -> Option<(ContactOut, f64)> {
+    limit: f64,
+) -> Option<(ContactOut, bool)> {
     let d = p.x[i] - p.x[j];
     let rsq = d.norm_squared();
     let (ri, rj) = (p.r[i], p.r[j]);
@@ -617,24 +751,31 @@ fn pair_kernel<T: Tangential, R: Rolling, C: Cohesion>(
     }
     *touch = true;
     let dist = rsq.sqrt();
-    let en = d / dist;
+    let inv = 1.0 / dist;
+    let en = d * inv;
     let delta = rs - dist;
     let (mi, mj) = (p.m[i], p.m[j]);
+    let ms = mi + mj;
+    // one division for both reduced radius and mass
+    let q = 1.0 / (rs * ms);
     let geom = ContactGeom {
         en,
         delta,
-        reff: ri * rj / rs,
-        meff: mi * mj / (mi + mj),
+        reff: ri * rj * ms * q,
+        meff: mi * mj * rs * q,
         vr: p.v[i] - p.v[j],
         wi: p.w[i],
         wj: p.w[j],
+        vr_p: p.vp[i] - p.vp[j],
+        wi_p: p.wp[i],
+        wj_p: p.wp[j],
         cri: ri - 0.5 * delta,
         crj: rj - 0.5 * delta,
     };
     let pp = table.get(p.mat[i] as usize, p.mat[j] as usize);
     let fc = C::pair(pp.cohesion, dist, ri, rj);
     let o = contact_force::<T, R>(&geom, pp, hist, fc, hist_dt);
-    Some((o, delta / ri.min(rj)))
+    Some((o, delta > limit * ri.min(rj)))
 }
 
 /// Keep each mesh contact once: faces always; an edge unless a face contact

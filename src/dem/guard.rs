@@ -23,7 +23,7 @@ impl Default for Guards {
     fn default() -> Self {
         Self {
             max_overlap_ratio: 0.25,
-            energy_check_every: 100,
+            energy_check_every: 10,
             energy_growth: 1.0,
         }
     }

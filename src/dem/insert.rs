@@ -2,6 +2,9 @@
 //! a region, to a count or a mass, optionally polydisperse; and the
 //! coarse-graining helper (PHYSICS.md, Bierwisch et al. 2009).
 
+// Validation is written `!(x > 0.0)` on purpose: NaN must fail it.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use crate::dem::particles::Vec3;
 use crate::dem::simulation::DemError;
 use rand::{RngExt, SeedableRng};

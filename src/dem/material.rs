@@ -1,6 +1,9 @@
 //! Materials, per-pair-of-materials coefficients and the precomputed pair
 //! table the contact kernel reads (PHYSICS.md, "Pair properties").
 
+// Validation is written `!(x > 0.0)` on purpose: NaN must fail it.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use thiserror::Error;
 
 /// Index of a material in [`crate::dem::SimConfig::materials`]; particles and

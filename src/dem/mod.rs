@@ -67,6 +67,7 @@
 //! (`pool.install(|| sim.step(n))`); the trajectory is bit-for-bit the same
 //! for any number of threads.
 
+pub mod bench;
 pub mod contact;
 pub mod engine;
 pub mod guard;

@@ -171,6 +171,7 @@ impl Neighbors {
         self.touch.clear();
         self.first_start.clear();
         self.first_start.reserve(n + 1);
+        #[allow(clippy::needless_range_loop)]
         for i in 0..n {
             self.first_start.push(self.pairs.len() as u32);
             let c = cell_new[i] as usize;

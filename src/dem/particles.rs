@@ -11,6 +11,10 @@ pub struct Particles {
     pub x: Vec<Vec3>,
     pub v: Vec<Vec3>,
     pub w: Vec<Vec3>,
+    /// Velocities predicted at the end of the step (v_n + dt a_n), used by
+    /// the velocity-dependent (damping) forces; see engine.rs.
+    pub vp: Vec<Vec3>,
+    pub wp: Vec<Vec3>,
     /// Force and torque of the last evaluation (gravity included).
     pub f: Vec<Vec3>,
     pub t: Vec<Vec3>,
@@ -38,6 +42,8 @@ impl Particles {
         self.x.push(x);
         self.v.push(v);
         self.w.push(w);
+        self.vp.push(v);
+        self.wp.push(w);
         self.f.push(Vec3::zeros());
         self.t.push(Vec3::zeros());
         self.r.push(r);
@@ -63,6 +69,8 @@ impl Particles {
         p3(&mut self.x, perm, scratch3);
         p3(&mut self.v, perm, scratch3);
         p3(&mut self.w, perm, scratch3);
+        p3(&mut self.vp, perm, scratch3);
+        p3(&mut self.wp, perm, scratch3);
         p3(&mut self.f, perm, scratch3);
         p3(&mut self.t, perm, scratch3);
         p1(&mut self.r, perm, scratch1);
@@ -85,6 +93,8 @@ impl Particles {
         r(&mut self.x, keep);
         r(&mut self.v, keep);
         r(&mut self.w, keep);
+        r(&mut self.vp, keep);
+        r(&mut self.wp, keep);
         r(&mut self.f, keep);
         r(&mut self.t, keep);
         r(&mut self.r, keep);

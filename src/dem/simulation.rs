@@ -3,6 +3,9 @@
 //! needs, chosen once at construction from which coefficients are non-zero.
 //! The indirect call happens once per `step(n)`, never per contact.
 
+// Validation is written `!(x > 0.0)` on purpose: NaN must fail it.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use crate::dem::contact::{Epsd2, Mindlin, NoCohesion, NoFriction, NoRolling, Sjkr};
 use crate::dem::engine::{WallSlot, World};
 use crate::dem::guard::{Guards, SimFailure};
@@ -367,13 +370,38 @@ impl Simulation {
             rotational: r,
         }
     }
-    /// Largest overlap / radius over the contacts of the last step.
+    /// Largest overlap / radius over the current contacts.
     pub fn max_overlap_ratio(&self) -> f64 {
-        self.world.max_overlap
+        self.world.max_overlap_ratio()
     }
     /// Particle–particle contacts (touching pairs) in the last evaluation.
     pub fn contact_count(&self) -> usize {
         self.world.nl.touch.iter().filter(|&&t| t).count()
+    }
+    /// Touching particle pairs (ids, lower first) in the last evaluation.
+    pub fn touching_pairs(&self) -> Vec<(u64, u64)> {
+        let nl = &self.world.nl;
+        let id = &self.world.p.id;
+        (0..nl.pairs.len())
+            .filter(|&k| nl.touch[k])
+            .map(|k| {
+                let (a, b) = (id[nl.pairs[k][0] as usize], id[nl.pairs[k][1] as usize]);
+                (a.min(b), a.max(b))
+            })
+            .collect()
+    }
+    /// Touching (particle id, wall) contacts in the last evaluation.
+    pub fn touching_walls(&self) -> Vec<(u64, WallId)> {
+        let w = &self.world;
+        let mut out = Vec::new();
+        for i in 0..w.p.len() {
+            for c in &w.wc[w.wc_start[i] as usize..w.wc_start[i + 1] as usize] {
+                if c.touch {
+                    out.push((w.p.id[i], WallId(c.wall as usize)));
+                }
+            }
+        }
+        out
     }
     /// Pairs in the neighbour list.
     pub fn neighbor_pairs(&self) -> usize {

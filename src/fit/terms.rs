@@ -161,7 +161,12 @@ pub fn sort_canonical(terms: &mut [Term]) {
         let key = |t: &Term| {
             let distinct = t.factors().count();
             let idx: Vec<usize> = t.factors().collect();
-            (t.degree(), std::cmp::Reverse(distinct), idx, t.powers.clone())
+            (
+                t.degree(),
+                std::cmp::Reverse(distinct),
+                idx,
+                t.powers.clone(),
+            )
         };
         key(a).cmp(&key(b))
     });
@@ -333,7 +338,10 @@ mod tests {
     use super::*;
 
     fn names() -> Vec<String> {
-        ["mu_r", "mu_s", "e"].iter().map(|s| s.to_string()).collect()
+        ["mu_r", "mu_s", "e"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect()
     }
 
     #[test]

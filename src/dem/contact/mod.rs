@@ -42,10 +42,14 @@ pub struct ContactGeom {
     pub delta: f64,
     pub reff: f64,
     pub meff: f64,
-    /// v_i - v_j.
+    /// v_i - v_j at mid-step (drives the spring histories).
     pub vr: Vec3,
     pub wi: Vec3,
     pub wj: Vec3,
+    /// The same predicted at the end of the step (drives the dashpots).
+    pub vr_p: Vec3,
+    pub wi_p: Vec3,
+    pub wj_p: Vec3,
     /// Levers R - delta/2.
     pub cri: f64,
     pub crj: f64,
@@ -70,8 +74,8 @@ pub fn contact_force<T: Tangential, R: Rolling>(
 ) -> ContactOut {
     let en = g.en;
     let sqrt_rd = (g.reff * g.delta).sqrt();
-    let vn = g.vr.dot(&en);
-    let n = normal::hertz(pp, sqrt_rd, g.delta, vn, g.meff);
+    let vn_p = g.vr_p.dot(&en);
+    let n = normal::hertz(pp, sqrt_rd, g.delta, vn_p, g.meff);
     let fn_abs = n.fn_.abs();
     let mut out = ContactOut {
         f: en * (n.fn_ - fcoh),
@@ -81,9 +85,11 @@ pub fn contact_force<T: Tangential, R: Rolling>(
     let kt = pp.st_coef * sqrt_rd;
     if T::ACTIVE {
         let wr = g.wi * g.cri + g.wj * g.crj;
-        let vt = g.vr - en * vn + en.cross(&wr);
+        let vt = g.vr - en * g.vr.dot(&en) + en.cross(&wr);
+        let wr_p = g.wi_p * g.cri + g.wj_p * g.crj;
+        let vt_p = g.vr_p - en * vn_p + en.cross(&wr_p);
         let gt = n.gn * pp.t_over_n;
-        let ft = T::force(&mut hist.xi, &vt, &en, kt, gt, pp.mu_s, fn_abs, dt);
+        let ft = T::force(&mut hist.xi, &vt, &vt_p, &en, kt, gt, pp.mu_s, fn_abs, dt);
         out.f += ft;
         let ec = en.cross(&ft);
         out.ti = -ec * g.cri;

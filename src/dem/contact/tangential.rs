@@ -5,15 +5,20 @@
 //!     F^t = -k_t xi - g_t v_t; if k_t |xi| > mu_s |F^n|: F^t scaled to
 //!     mu_s |F^n|, xi = -F^t / k_t, no damping in that step.
 
+// The laws take their inputs as scalars so the absent parts inline to nothing.
+#![allow(clippy::too_many_arguments)]
+
 use crate::dem::particles::Vec3;
 
 pub trait Tangential: Copy + Send + Sync + 'static {
     /// Whether the model exists (false: no tangential force, history unused).
     const ACTIVE: bool;
-    /// Update `xi` and return F^t on i.
+    /// Update `xi` with the mid-step velocity `vt` and return F^t on i,
+    /// damped with the end-of-step velocity `vt_damp`.
     fn force(
         xi: &mut Vec3,
         vt: &Vec3,
+        vt_damp: &Vec3,
         en: &Vec3,
         kt: f64,
         gt: f64,
@@ -30,7 +35,17 @@ pub struct NoFriction;
 impl Tangential for NoFriction {
     const ACTIVE: bool = false;
     #[inline(always)]
-    fn force(_: &mut Vec3, _: &Vec3, _: &Vec3, _: f64, _: f64, _: f64, _: f64, _: f64) -> Vec3 {
+    fn force(
+        _: &mut Vec3,
+        _: &Vec3,
+        _: &Vec3,
+        _: &Vec3,
+        _: f64,
+        _: f64,
+        _: f64,
+        _: f64,
+        _: f64,
+    ) -> Vec3 {
         Vec3::zeros()
     }
 }
@@ -45,6 +60,7 @@ impl Tangential for Mindlin {
     fn force(
         xi: &mut Vec3,
         vt: &Vec3,
+        vt_damp: &Vec3,
         en: &Vec3,
         kt: f64,
         gt: f64,
@@ -66,7 +82,7 @@ impl Tangential for Mindlin {
                 ft = Vec3::zeros();
             }
         } else {
-            ft -= vt * gt;
+            ft -= vt_damp * gt;
         }
         *xi = s;
         ft

@@ -3,6 +3,9 @@
 //! centre, which of its parts ("sub" ids: 0 for primitives, the triangle for
 //! meshes) are within reach, and the contact with one part.
 
+// Validation is written `!(x > 0.0)` on purpose: NaN must fail it.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod cone;
 pub mod cylinder;
 pub mod disk;
