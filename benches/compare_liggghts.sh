@@ -7,7 +7,7 @@ set -eu
 ROUNDS=${1:-3}
 STEPS=${2:-50000}
 REPO=$(pwd)
-BIN=$REPO/target/release/repose
+BIN=${REPOSE_BIN:-$REPO/target/release/repose}
 W=$(mktemp -d)
 cp /work/shared/bench/liggghts/in.heap_hm /work/shared/bench/liggghts/in.heap_sjkr "$W"
 cd "$W"

@@ -15,6 +15,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Run one DEM simulation from a set-up file.
+    Sim(repose::cli::sim::SimArgs),
     /// Time the DEM solver on the benchmark scenes.
     Bench(repose::cli::bench::BenchArgs),
 }
@@ -22,6 +24,7 @@ enum Command {
 fn main() {
     let cli = Cli::parse();
     let result: anyhow::Result<()> = match cli.command {
+        Command::Sim(a) => repose::cli::sim::run(a),
         Command::Bench(a) => repose::cli::bench::run(a),
     };
     if let Err(e) = result {

@@ -2,3 +2,4 @@
 //! library. `main.rs` only dispatches.
 
 pub mod bench;
+pub mod sim;

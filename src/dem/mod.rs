@@ -75,6 +75,7 @@ pub mod insert;
 pub mod material;
 pub mod neighbor;
 pub mod particles;
+pub mod setup;
 pub mod simulation;
 pub mod vtk;
 pub mod walls;
