@@ -445,49 +445,17 @@ impl World {
                             std::slice::from_raw_parts_mut(wcp.at(s) as *mut WallContact, e - s)
                         };
                         let ri = r[i];
-                        let mut wall_force =
-                            |c: &mut WallContact, h: Option<Hit>, f: &mut Vec3, t: &mut Vec3| {
-                                match h {
-                                    None => {
-                                        if c.touch {
-                                            c.touch = false;
-                                            c.hist = ContactHistory::default();
-                                        }
-                                    }
-                                    Some(h) => {
-                                        c.touch = true;
-                                        let pp = table.get(
-                                            mat[i] as usize,
-                                            walls[c.wall as usize].material as usize,
-                                        );
-                                        let geom = ContactGeom {
-                                            en: h.en,
-                                            delta: h.delta,
-                                            reff: ri,
-                                            meff: m[i],
-                                            vr: *vi,
-                                            wi: *wi,
-                                            wj: Vec3::zeros(),
-                                            vr_p: *vpi,
-                                            wi_p: *wpi,
-                                            wj_p: Vec3::zeros(),
-                                            cri: ri - 0.5 * h.delta,
-                                            crj: 0.0,
-                                        };
-                                        let fc = C::wall(pp.cohesion, ri, h.h);
-                                        let o = contact_force::<T, R>(
-                                            &geom,
-                                            pp,
-                                            &mut c.hist,
-                                            fc,
-                                            hist_dt,
-                                        );
-                                        *f += o.f;
-                                        *t += o.ti;
-                                        over |= h.delta > limit * ri;
-                                    }
-                                }
-                            };
+                        let ctx = WallCtx {
+                            r: ri,
+                            m: m[i],
+                            v: *vi,
+                            w: *wi,
+                            vp: *vpi,
+                            wp: *wpi,
+                            mat: mat[i] as usize,
+                            hist_dt,
+                            limit,
+                        };
                         // Primitive walls: contact and force at once. Mesh
                         // triangles: all hits first, then deduplication.
                         let mut any_mesh = false;
@@ -503,7 +471,8 @@ impl World {
                                 any_mesh = true;
                             } else {
                                 c.hit = None;
-                                wall_force(c, h, &mut f, &mut t);
+                                over |=
+                                    wall_force::<T, R, C>(&ctx, c, h, walls, table, &mut f, &mut t);
                             }
                         }
                         if any_mesh {
@@ -511,7 +480,9 @@ impl World {
                             for c in ents.iter_mut() {
                                 if matches!(walls[c.wall as usize].wall, Wall::Mesh(_)) {
                                     let h = c.hit;
-                                    wall_force(c, h, &mut f, &mut t);
+                                    over |= wall_force::<T, R, C>(
+                                        &ctx, c, h, walls, table, &mut f, &mut t,
+                                    );
                                 }
                             }
                         }
@@ -693,6 +664,65 @@ impl World {
             }
         }
         Ok(())
+    }
+}
+
+/// The particle's side of a wall contact.
+struct WallCtx {
+    r: f64,
+    m: f64,
+    v: Vec3,
+    w: Vec3,
+    vp: Vec3,
+    wp: Vec3,
+    mat: usize,
+    hist_dt: f64,
+    limit: f64,
+}
+
+/// Force of one wall contact (or clearing of its history when apart);
+/// returns whether the overlap exceeds the guard.
+#[inline(always)]
+fn wall_force<T: Tangential, R: Rolling, C: Cohesion>(
+    ctx: &WallCtx,
+    c: &mut WallContact,
+    h: Option<Hit>,
+    walls: &[WallSlot],
+    table: &PairTable,
+    f: &mut Vec3,
+    t: &mut Vec3,
+) -> bool {
+    match h {
+        None => {
+            if c.touch {
+                c.touch = false;
+                c.hist = ContactHistory::default();
+            }
+            false
+        }
+        Some(h) => {
+            c.touch = true;
+            let pp = table.get(ctx.mat, walls[c.wall as usize].material as usize);
+            let geom = ContactGeom {
+                en: h.en,
+                delta: h.delta,
+                reff: ctx.r,
+                meff: ctx.m,
+                vr: ctx.v,
+                wi: ctx.w,
+                wj: Vec3::zeros(),
+                vr_p: ctx.vp,
+                wi_p: ctx.wp,
+                wj_p: Vec3::zeros(),
+                cri: ctx.r - 0.5 * h.delta,
+                crj: 0.0,
+            };
+            let fc = C::wall(pp.cohesion, ctx.r, h.h);
+            let o = contact_force::<T, R>(&geom, pp, &mut c.hist, fc, ctx.hist_dt);
+            *f += o.f;
+            *t += o.ti;
+            h.delta > ctx.limit * ctx.r
+        }
     }
 }
 
