@@ -30,6 +30,10 @@ enum Command {
     Plot(cli::plot::PlotArgs),
     /// Invert the saved models against the study's targets and confirm.
     Calibrate(cli::calibrate::CalibrateArgs),
+    /// Run one DEM simulation from a set-up file.
+    Sim(cli::sim::SimArgs),
+    /// Time the DEM solver on the benchmark scenes.
+    Bench(cli::bench::BenchArgs),
 }
 
 fn main() {
@@ -42,6 +46,8 @@ fn main() {
         Command::Predict(a) => cli::predict::run(a),
         Command::Plot(a) => cli::plot::run(a),
         Command::Calibrate(a) => cli::calibrate::run(a),
+        Command::Sim(a) => cli::sim::run(a),
+        Command::Bench(a) => cli::bench::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

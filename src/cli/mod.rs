@@ -1,6 +1,7 @@
 //! One file per subcommand: its clap arguments and a `run` that calls the
 //! library. `main.rs` only dispatches.
 
+pub mod bench;
 pub mod calibrate;
 pub mod check;
 pub mod common;
@@ -9,3 +10,4 @@ pub mod fit;
 pub mod plot;
 pub mod predict;
 pub mod run;
+pub mod sim;
