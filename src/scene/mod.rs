@@ -1,5 +1,252 @@
-//! The angle-of-repose scene on top of the DEM solver.
+//! The angle-of-repose scene on top of the DEM solver: a funnel filled with
+//! powder over a catching container; the powder settles, the outlet opens,
+//! the powder discharges and forms a heap. The scene turns a set of DEM
+//! parameters into the responses of PHYSICS.md or the outcome "blocked".
+//!
+//! # Entry point (stable; the study adapter `src/sim/dem.rs` calls it)
+//!
+//! ```text
+//! pub fn run_scene(
+//!     settings: &SceneSettings,          // the [scene] table (geometry, powder, materials, stages)
+//!     params: &SceneParams,              // DEM parameters set by name over it (mu_s, log_y, d_um, ...)
+//!     wanted: &[String],                 // response names; empty = all
+//!     seed: u64,                         // packing seed (same seed, same run, any thread count)
+//!     progress: Option<&indicatif::ProgressBar>,
+//! ) -> Result<SceneOutcome, SceneError>
+//! ```
+//!
+//! Response names ([`RESPONSES`]): `aor_deg`, `porosity_pct`,
+//! `mdot_g_per_25ms`, `na_tke_mj_per_s`, `ct_h` (wall-clock hours); the map
+//! also holds `particle_steps` (machine-independent cost). Only what is asked
+//! for is simulated: porosity alone stops after the fill; flow and energy
+//! without the angle skip the heap settling. A response that could not be
+//! measured is absent from the map and a warning says why (for example the
+//! heap reached the container wall). A blocked funnel is
+//! `SceneOutcome::blocked = Some(reason)` with only the fill responses and
+//! costs in the map; the campaign goes on. A solver failure (instability) is
+//! `Err(SceneError::Solver { .. })` with its cause, never numbers.
+//!
+//! The run uses the current rayon pool (`pool.install(|| run_scene(..))`).
+//! VTK snapshots go to `settings.output.vtk_dir` when set (the adapter can
+//! point it at the run's folder); the time series is written by
+//! [`SceneOutcome::write_time_series_csv`].
 
 pub mod measure;
 pub mod params;
 pub mod settings;
+mod stages;
+
+pub use params::SceneParams;
+pub use settings::SceneSettings;
+
+use crate::dem::{DemError, SimFailure};
+use measure::{AorMeasurement, FlowMeasurement, PorosityMeasurement};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// The responses a scene can measure.
+pub const RESPONSES: &[&str] = &[
+    "aor_deg",
+    "porosity_pct",
+    "mdot_g_per_25ms",
+    "na_tke_mj_per_s",
+    "ct_h",
+];
+
+/// Why a scene could not run. A blocked funnel is not an error (see
+/// [`SceneOutcome::blocked`]).
+#[derive(Debug, thiserror::Error)]
+pub enum SceneError {
+    #[error("scene settings: {0}")]
+    Settings(String),
+    #[error("DEM setup: {0}")]
+    Dem(#[from] DemError),
+    #[error("solver failed during the {stage} stage: {failure}")]
+    Solver { stage: String, failure: SimFailure },
+    #[error("measurement: {0}")]
+    Measure(String),
+    #[error("output: {0}")]
+    Io(String),
+}
+
+/// One 1 ms sample after the outlet opened.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct SeriesRow {
+    /// Time since the outlet opened, s.
+    pub t_s: f64,
+    /// Mass below the outlet plane, g.
+    pub discharged_g: f64,
+    /// Mass still in the funnel, g.
+    pub in_funnel_g: f64,
+    /// Total translational kinetic energy of all grains, J.
+    pub ke_translational_j: f64,
+}
+
+/// How a stage ended.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct StageRecord {
+    pub stage: String,
+    /// Simulated time at its end, s.
+    pub end_time_s: f64,
+    pub reason: String,
+}
+
+/// Everything a run produced.
+#[derive(Clone, Debug)]
+pub struct SceneOutcome {
+    /// Response values by name (see [`RESPONSES`]) plus `particle_steps`.
+    pub responses: BTreeMap<String, f64>,
+    /// Particles integrated, summed over steps.
+    pub particle_steps: u64,
+    /// Wall-clock time of the run, s.
+    pub wall_seconds: f64,
+    /// `Some(reason)` when the funnel blocked (or the discharge hit its cap).
+    pub blocked: Option<String>,
+    /// Everything a reader of the results should know (heap at the wall, no
+    /// heap, stage caps reached, ...).
+    pub warnings: Vec<String>,
+    /// Samples every 1 ms after opening (the flow uses every 25th).
+    pub series: Vec<SeriesRow>,
+    /// How each stage ended.
+    pub stages: Vec<StageRecord>,
+    /// Grains simulated and their mass, g.
+    pub grains: usize,
+    pub mass_g: f64,
+    /// Time step, s, and the contact model used (e.g. `hertz+mindlin+epsd2`).
+    pub dt_s: f64,
+    pub contact_model: String,
+    /// The measurements behind the responses, with their error estimates.
+    pub aor: Option<AorMeasurement>,
+    pub porosity: Option<PorosityMeasurement>,
+    pub flow: Option<FlowMeasurement>,
+}
+
+impl SceneOutcome {
+    /// Write the time series as CSV (`t_s,discharged_g,in_funnel_g,ke_translational_j`).
+    pub fn write_time_series_csv(&self, path: &Path) -> Result<(), SceneError> {
+        let io = |e: String| SceneError::Io(format!("{}: {e}", path.display()));
+        let mut w = csv::Writer::from_path(path).map_err(|e| io(e.to_string()))?;
+        for r in &self.series {
+            w.serialize(r).map_err(|e| io(e.to_string()))?;
+        }
+        w.flush().map_err(|e| io(e.to_string()))
+    }
+}
+
+/// Run the angle-of-repose scene (see the module documentation).
+pub fn run_scene(
+    settings: &SceneSettings,
+    params: &SceneParams,
+    wanted: &[String],
+    seed: u64,
+    progress: Option<&indicatif::ProgressBar>,
+) -> Result<SceneOutcome, SceneError> {
+    let clock = std::time::Instant::now();
+    for w in wanted {
+        if !RESPONSES.contains(&w.as_str()) && w != "particle_steps" {
+            return Err(SceneError::Settings(format!(
+                "unknown response `{w}`; the scene measures {}",
+                RESPONSES.join(", ")
+            )));
+        }
+    }
+    let want = |name: &str| wanted.is_empty() || wanted.iter().any(|w| w == name);
+    let need_aor = want("aor_deg");
+    let need_discharge = need_aor || want("mdot_g_per_25ms") || want("na_tke_mj_per_s");
+
+    let s = params.apply(settings).map_err(SceneError::Settings)?;
+    let mut run = stages::SceneRun::build(&s, progress)?;
+    run.fill(seed)?;
+    let mut responses = BTreeMap::new();
+    let porosity = run.porosity()?;
+    if let Some(p) = &porosity
+        && want("porosity_pct")
+    {
+        responses.insert("porosity_pct".to_string(), p.porosity_pct);
+    }
+
+    let mut series = Vec::new();
+    let mut blocked = None;
+    let mut flow = None;
+    let mut aor = None;
+    if need_discharge {
+        let (rows, outcome) = run.discharge()?;
+        blocked = outcome;
+        if blocked.is_none() {
+            let samples: Vec<(f64, f64)> = rows
+                .iter()
+                .step_by(25)
+                .map(|r| (r.t_s, r.discharged_g))
+                .collect();
+            flow = measure::mass_flow(&samples);
+            match &flow {
+                Some(f) => {
+                    if want("mdot_g_per_25ms") {
+                        responses.insert("mdot_g_per_25ms".into(), f.mdot_g_per_25ms);
+                    }
+                    let ke: Vec<(f64, f64)> =
+                        rows.iter().map(|r| (r.t_s, r.ke_translational_j)).collect();
+                    if want("na_tke_mj_per_s")
+                        && let Some(v) = measure::na_tke(&ke, f.discharge_time_s)
+                    {
+                        responses.insert("na_tke_mj_per_s".into(), v);
+                    }
+                }
+                None => run
+                    .warnings
+                    .push("no mass left the funnel: flow not measured".into()),
+            }
+            if need_aor {
+                run.settle_heap()?;
+                let m = run.angle()?;
+                let dia = m.grain_diameter;
+                if m.spread_to_wall {
+                    run.warnings.push(
+                        "loose grains spread to the container wall (a slippery floor, or a container too narrow)".into(),
+                    );
+                }
+                if m.no_heap {
+                    run.warnings.push(format!(
+                        "no heap formed: its height is {:.1} grain diameters, below measure.aor_min_heap_diameters = {}; angle of repose 0",
+                        m.heap_height / dia.max(f64::MIN_POSITIVE),
+                        s.measure.aor_min_heap_diameters
+                    ));
+                    responses.insert("aor_deg".into(), 0.0);
+                } else if m.toe_at_wall {
+                    run.warnings.push(format!(
+                        "angle of repose not reported: the heap's toe reaches the container wall, so the slope is partly the container's; widen container.diameter_mm (now {})",
+                        s.container.diameter_mm
+                    ));
+                } else if let Some(a) = m.angle_deg {
+                    responses.insert("aor_deg".into(), a);
+                } else {
+                    run.warnings.push(
+                        "angle of repose not reported: too few surface points on the flanks (fewer than 3 per sector in a pair)".into(),
+                    );
+                }
+                aor = Some(m);
+            }
+        }
+        series = rows;
+    }
+    let particle_steps = run.sim.particle_steps();
+    let wall_seconds = clock.elapsed().as_secs_f64();
+    responses.insert("ct_h".into(), wall_seconds / 3600.0);
+    responses.insert("particle_steps".into(), particle_steps as f64);
+    Ok(SceneOutcome {
+        responses,
+        particle_steps,
+        wall_seconds,
+        blocked,
+        warnings: run.warnings,
+        series,
+        stages: run.stages,
+        grains: run.sim.len(),
+        mass_g: run.powder_mass * 1e3,
+        dt_s: run.sim.dt(),
+        contact_model: run.sim.model().to_string(),
+        aor,
+        porosity,
+        flow,
+    })
+}

@@ -17,8 +17,9 @@
 //! and the angle is 0 (a layer one or two grains thick has no flank; the
 //! slope of such a layer reflects the container and is not reported).
 //! Otherwise in each sector the surface points whose height lies between
-//! `band.0 * H` and `band.1 * H` (default 20–80 %, away from the rounded apex
-//! and the curved toe) are fitted by least squares, `h = a + b r`, and the
+//! `max(band.0 * H, 1.5 d)` and `band.1 * H` (default 20–80 %, away from the
+//! rounded apex, the curved toe and the one-grain skirt that surrounds a
+//! small heap) are fitted by least squares, `h = a + b r`, and the
 //! sector angle is `atan(-b)`. The laboratory takes the mean of the left and
 //! right angle; here every sector is paired with its opposite one and the
 //! reported angle is the mean of the pair means (with all sectors fitted, the
@@ -251,7 +252,9 @@ pub fn angle_of_repose(
         let at_wall = toe_radius >= limit;
         spread_to_wall |= spread_radius >= limit;
 
-        let lo = opts.band.0 * heap_height;
+        // The lower bound stays above a single layer's top (1 d): the skirt of
+        // loose grains around a small heap is flat and would flatten the fit.
+        let lo = (opts.band.0 * heap_height).max(1.5 * d);
         let hi = opts.band.1 * heap_height;
         let pts: Vec<(f64, f64)> = c
             .values()

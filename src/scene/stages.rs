@@ -1,0 +1,549 @@
+//! The stages of the angle-of-repose run, each ending on a criterion or at
+//! its time cap: build the walls particles can reach; fill the closed funnel
+//! by seeded packing and settle; measure porosity; open the outlet and
+//! discharge (mass every 25 ms, kinetic energy every 1 ms, "blocked" when
+//! nothing leaves while powder remains); settle the heap; measure the angle.
+
+use crate::dem::{
+    Guards, InsertTarget, Insertion, Material, PairCoeffs, RadiusDist, Region, SimConfig,
+    Simulation, Vec3, Wall, WallId, rayleigh_time,
+};
+use crate::scene::measure::{self, AorMeasurement, ControlCylinder, PorosityMeasurement};
+use crate::scene::settings::{Geometry, PairSettings, SceneSettings};
+use crate::scene::{SceneError, SeriesRow, StageRecord};
+use std::path::PathBuf;
+
+/// Material ids of the scene.
+const POWDER: usize = 0;
+const FUNNEL: usize = 1;
+const FLOOR: usize = 2;
+const WALL: usize = 3;
+
+/// Mass samples for the flow rate are taken every this many 1 ms samples.
+const MASS_EVERY_MS: usize = 25;
+
+fn coeffs(p: &PairSettings) -> PairCoeffs {
+    PairCoeffs {
+        restitution: p.restitution,
+        sliding_friction: p.sliding_friction,
+        rolling_friction: p.rolling_friction,
+        cohesion: p.cohesion_j_per_m3,
+    }
+}
+
+/// A scene being run: the simulation and what the stages need to know.
+pub(crate) struct SceneRun<'a> {
+    pub s: &'a SceneSettings,
+    pub sim: Simulation,
+    pub g: Geometry,
+    pub stopper: WallId,
+    pub steps_per_ms: u64,
+    pub powder_mass: f64,
+    pub warnings: Vec<String>,
+    pub stages: Vec<StageRecord>,
+    pub progress: Option<&'a indicatif::ProgressBar>,
+    vtk_dir: Option<PathBuf>,
+}
+
+impl<'a> SceneRun<'a> {
+    /// Materials, pairs, time step and the funnel walls (closed outlet).
+    pub fn build(
+        s: &'a SceneSettings,
+        progress: Option<&'a indicatif::ProgressBar>,
+    ) -> Result<Self, SceneError> {
+        let g = s.geometry();
+        let p = &s.powder;
+        let materials = vec![
+            Material {
+                young: p.young_pa,
+                poisson: p.poisson,
+                density: p.density_kg_m3,
+            },
+            Material {
+                young: s.funnel.young_pa,
+                poisson: s.funnel.poisson,
+                density: 7800.0,
+            },
+            Material {
+                young: s.container.young_pa,
+                poisson: s.container.poisson,
+                density: 2500.0,
+            },
+            Material {
+                young: s.container.young_pa,
+                poisson: s.container.poisson,
+                density: 2500.0,
+            },
+        ];
+        let floor = s.particle_floor.resolve(&s.particle_particle);
+        let pairs = vec![
+            (POWDER, POWDER, coeffs(&s.particle_particle)),
+            (POWDER, FUNNEL, coeffs(&s.particle_funnel)),
+            (POWDER, FLOOR, coeffs(&floor)),
+            (POWDER, WALL, coeffs(&s.particle_wall)),
+        ];
+        // The step: a fraction of the Rayleigh time of the smallest grain,
+        // shortened so that 1 ms is a whole number of steps.
+        let tr = rayleigh_time(s.min_grain_radius(), p.density_kg_m3, p.young_pa, p.poisson);
+        let dt0 = s.time.step_fraction * tr;
+        let steps_per_ms = (1e-3 / dt0).ceil().max(1.0) as u64;
+        let dt = 1e-3 / steps_per_ms as f64;
+        let d = 2.0 * s.grain_radius();
+        let cfg = SimConfig {
+            materials,
+            pairs,
+            gravity: Vec3::new(0.0, 0.0, -9.81),
+            dt,
+            skin: s.time.skin_diameters * d,
+            guards: Guards {
+                max_overlap_ratio: s.time.max_overlap_ratio,
+                ..Guards::default()
+            },
+        };
+        let mut sim = Simulation::new(cfg).map_err(SceneError::Dem)?;
+        let z = Vec3::z();
+        let cone_h = g.z_cone_top - g.z_cone_bottom;
+        sim.add_wall(
+            Wall::cone_frustum(
+                Vec3::new(0.0, 0.0, g.z_cone_bottom),
+                z,
+                0.0,
+                g.r_outlet,
+                cone_h,
+                g.r_top,
+            )
+            .map_err(|e| SceneError::Dem(e.into()))?,
+            FUNNEL,
+        )
+        .map_err(SceneError::Dem)?;
+        if g.z_cone_bottom > g.z_outlet {
+            sim.add_wall(
+                Wall::cylinder(
+                    Vec3::new(0.0, 0.0, g.z_outlet),
+                    z,
+                    g.r_outlet,
+                    Some((0.0, g.z_cone_bottom - g.z_outlet)),
+                )
+                .map_err(|e| SceneError::Dem(e.into()))?,
+                FUNNEL,
+            )
+            .map_err(SceneError::Dem)?;
+        }
+        // The stopper overlaps the pipe wall by a grain so no grain slips
+        // through the rim.
+        let stopper = sim
+            .add_wall(
+                Wall::disk(Vec3::new(0.0, 0.0, g.z_outlet), z, g.r_outlet + d)
+                    .map_err(|e| SceneError::Dem(e.into()))?,
+                FUNNEL,
+            )
+            .map_err(SceneError::Dem)?;
+        let vtk_dir = s.output.vtk_dir.as_ref().map(PathBuf::from);
+        if let Some(dir) = &vtk_dir {
+            std::fs::create_dir_all(dir)
+                .map_err(|e| SceneError::Io(format!("cannot create {}: {e}", dir.display())))?;
+        }
+        Ok(SceneRun {
+            s,
+            sim,
+            g,
+            stopper,
+            steps_per_ms,
+            powder_mass: 0.0,
+            warnings: Vec::new(),
+            stages: Vec::new(),
+            progress,
+            vtk_dir,
+        })
+    }
+
+    fn tick(&self, stage: &str) {
+        if let Some(pb) = self.progress {
+            pb.set_message(format!("{stage}, t = {:.3} s", self.sim.time()));
+            pb.set_position((self.sim.time() * 1e3) as u64);
+        }
+    }
+
+    fn step_ms(&mut self, ms: u64, stage: &str) -> Result<(), SceneError> {
+        self.sim
+            .step(ms * self.steps_per_ms)
+            .map_err(|f| SceneError::Solver {
+                stage: stage.to_string(),
+                failure: f,
+            })
+    }
+
+    /// Translational kinetic energy per kilogram of powder.
+    fn ke_per_kg(&self) -> f64 {
+        self.sim.kinetic_energy().translational / self.powder_mass.max(f64::MIN_POSITIVE)
+    }
+
+    fn snapshot(&mut self, stage: &str) -> Result<(), SceneError> {
+        let Some(dir) = &self.vtk_dir else {
+            return Ok(());
+        };
+        let p = dir.join(format!("{stage}_particles.vtk"));
+        let w = dir.join(format!("{stage}_walls.vtk"));
+        let io = |e: std::io::Error, p: &PathBuf| SceneError::Io(format!("{}: {e}", p.display()));
+        self.sim.write_vtk_particles(&p).map_err(|e| io(e, &p))?;
+        self.sim
+            .write_vtk_walls(&w, self.g.container_radius)
+            .map_err(|e| io(e, &w))?;
+        Ok(())
+    }
+
+    /// Fill the closed funnel: seeded packing of the pipe, the cone and, for
+    /// what does not fit loosely, a cylinder above the cone (grains fall in).
+    pub fn fill(&mut self, seed: u64) -> Result<(), SceneError> {
+        let s = self.s;
+        let g = self.g;
+        let r = s.grain_radius();
+        let radius = if s.powder.polydispersity > 0.0 {
+            RadiusDist::Normal {
+                mean: r,
+                std: s.powder.polydispersity * r,
+            }
+        } else {
+            RadiusDist::Constant { radius: r }
+        };
+        let mut regions = Vec::new();
+        if g.z_cone_bottom - g.z_outlet > 2.0 * radius.max() {
+            regions.push(Region::Cylinder {
+                base: [0.0, 0.0, g.z_outlet],
+                radius: g.r_outlet,
+                height: g.z_cone_bottom - g.z_outlet,
+            });
+        }
+        regions.push(Region::Frustum {
+            base: [0.0, 0.0, g.z_cone_bottom],
+            r_bottom: g.r_outlet,
+            r_top: g.r_top,
+            height: g.z_cone_top - g.z_cone_bottom,
+        });
+        let target_mass = s.powder_mass();
+        let (mut left_count, mut left_mass) = (s.powder.grains, target_mass);
+        let mut top = g.z_cone_top;
+        for (k, region) in regions.iter().enumerate() {
+            let mut ins = Insertion::new(
+                *region,
+                radius,
+                POWDER,
+                match left_count {
+                    Some(n) => InsertTarget::Count(n),
+                    None => InsertTarget::Mass(left_mass),
+                },
+                seed_for(seed, k as u64),
+            );
+            ins.allow_partial = true;
+            let rep = self.sim.insert(&ins).map_err(SceneError::Dem)?;
+            left_mass -= rep.mass;
+            if let Some(n) = &mut left_count {
+                *n -= rep.inserted;
+            }
+            self.powder_mass += rep.mass;
+        }
+        let one = 4.0 / 3.0 * std::f64::consts::PI * r.powi(3) * s.powder.density_kg_m3;
+        let remaining = match left_count {
+            Some(n) => n > 0,
+            None => left_mass >= one * (1.0 - 1e-9),
+        };
+        if remaining {
+            // A loose column above the cone at 20 % solid fraction.
+            let rad = g.r_top - 2.0 * radius.max();
+            let vol = match left_count {
+                Some(n) => n as f64 * one,
+                None => left_mass,
+            } / s.powder.density_kg_m3;
+            let height = vol / (0.2 * std::f64::consts::PI * rad * rad) + 4.0 * radius.max();
+            let ins = Insertion::new(
+                Region::Cylinder {
+                    base: [0.0, 0.0, g.z_cone_top],
+                    radius: rad,
+                    height,
+                },
+                radius,
+                POWDER,
+                match left_count {
+                    Some(n) => InsertTarget::Count(n),
+                    None => InsertTarget::Mass(left_mass),
+                },
+                seed_for(seed, 99),
+            );
+            let rep = self.sim.insert(&ins).map_err(SceneError::Dem)?;
+            self.powder_mass += rep.mass;
+            top = g.z_cone_top + height;
+        }
+        self.tick("fill");
+
+        // Settle: at least the free-fall time from the top of the fill to
+        // the outlet plus 50 ms, then until at rest or the cap.
+        let min_t = (2.0 * (top - g.z_outlet) / 9.81).sqrt() + 0.05;
+        let reason = self.settle("fill", min_t, s.stages.fill_cap_s)?;
+        self.stages.push(StageRecord {
+            stage: "fill".into(),
+            end_time_s: self.sim.time(),
+            reason,
+        });
+        self.snapshot("fill")
+    }
+
+    /// Step until the powder is at rest (after `min_t` s of this stage) or
+    /// `cap` s have passed; returns how the stage ended.
+    fn settle(&mut self, stage: &str, min_t: f64, cap: f64) -> Result<String, SceneError> {
+        let t0 = self.sim.time();
+        let every = ((self.s.stages.check_interval_s * 1e3).round() as u64).max(1);
+        loop {
+            self.step_ms(every, stage)?;
+            self.tick(stage);
+            let t = self.sim.time() - t0;
+            let ke = self.ke_per_kg();
+            if t >= min_t && ke < self.s.stages.settle_ke_j_per_kg {
+                return Ok(format!("at rest (KE {ke:.2e} J/kg) after {t:.3} s"));
+            }
+            if t >= cap {
+                let msg = format!(
+                    "{stage}: not at rest after its cap of {cap} s (KE {ke:.2e} J/kg > stages.settle_ke_j_per_kg = {:.2e}); raise the cap or the threshold",
+                    self.s.stages.settle_ke_j_per_kg
+                );
+                self.warnings.push(msg.clone());
+                return Ok(msg);
+            }
+        }
+    }
+
+    fn arrays(&self) -> (Vec<[f64; 3]>, Vec<f64>) {
+        let pos = self.sim.positions().iter().map(|x| [x.x, x.y, x.z]).collect();
+        (pos, self.sim.radii().to_vec())
+    }
+
+    /// Porosity in the control volume; `None` (with a warning) if the bed
+    /// does not cover it.
+    pub fn porosity(&mut self) -> Result<Option<PorosityMeasurement>, SceneError> {
+        let cvs = &self.s.measure.porosity_cv;
+        let z0 = self.g.z_cone_bottom + 1e-3 * cvs.bottom_mm;
+        let cv = ControlCylinder {
+            axis_xy: [0.0, 0.0],
+            radius: 1e-3 * cvs.radius_mm,
+            z_min: z0,
+            z_max: z0 + 1e-3 * cvs.height_mm,
+        };
+        let (pos, rad) = self.arrays();
+        // The bed surface over the control volume: the lowest of the highest
+        // grain tops in eight azimuthal cells within its radius.
+        let mut tops = [f64::NEG_INFINITY; 8];
+        for (p, r) in pos.iter().zip(&rad) {
+            if p[0].hypot(p[1]) <= cv.radius {
+                let k = ((p[1].atan2(p[0]) + std::f64::consts::PI) / std::f64::consts::TAU * 8.0)
+                    as usize;
+                tops[k.min(7)] = tops[k.min(7)].max(p[2] + r);
+            }
+        }
+        let surface = tops.iter().copied().fold(f64::INFINITY, f64::min);
+        if surface < cv.z_max {
+            self.warnings.push(format!(
+                "porosity not measured: the settled bed's surface ({:.1} mm above the cone's narrow end) is below the top of the control volume ({:.1} mm); lower measure.porosity_cv.height_mm or bottom_mm, or add powder",
+                (surface - self.g.z_cone_bottom) * 1e3,
+                (cv.z_max - self.g.z_cone_bottom) * 1e3
+            ));
+            return Ok(None);
+        }
+        measure::porosity(&cv, &pos, &rad)
+            .map(Some)
+            .map_err(SceneError::Measure)
+    }
+
+    /// Mass (kg) of the grains whose centre is below the outlet plane, the
+    /// highest grain top among them, and the number of grains still above it
+    /// (counted, so "empty" does not depend on rounding of mass sums).
+    fn below_outlet(&self) -> (f64, f64, usize) {
+        let z = self.g.z_outlet;
+        let mut m = 0.0;
+        let mut top = 0.0f64;
+        let mut above = 0usize;
+        for ((x, r), mass) in self
+            .sim
+            .positions()
+            .iter()
+            .zip(self.sim.radii())
+            .zip(self.sim.masses())
+        {
+            if x.z < z {
+                m += mass;
+                top = top.max(x.z + r);
+            } else {
+                above += 1;
+            }
+        }
+        (m, top, above)
+    }
+
+    /// Open the outlet and discharge. Returns the 1 ms series and `Some`
+    /// reason if the funnel blocked.
+    pub fn discharge(&mut self) -> Result<(Vec<SeriesRow>, Option<String>), SceneError> {
+        let g = self.g;
+        let s = self.s;
+        // The catching container is built only now: nothing reaches it before.
+        let floor = Wall::plane(Vec3::zeros(), Vec3::z()).map_err(|e| SceneError::Dem(e.into()))?;
+        self.sim.add_wall(floor, FLOOR).map_err(SceneError::Dem)?;
+        let wall = Wall::cylinder(
+            Vec3::zeros(),
+            Vec3::z(),
+            g.container_radius,
+            Some((0.0, g.container_wall_height)),
+        )
+        .map_err(|e| SceneError::Dem(e.into()))?;
+        self.sim.add_wall(wall, WALL).map_err(SceneError::Dem)?;
+        self.sim.set_wall_enabled(self.stopper, false);
+
+        let t_open = self.sim.time();
+        let total = self.powder_mass;
+        let (m0, _, _) = self.below_outlet();
+        let mut rows = vec![SeriesRow {
+            t_s: 0.0,
+            discharged_g: m0 * 1e3,
+            in_funnel_g: (total - m0) * 1e3,
+            ke_translational_j: self.sim.kinetic_energy().translational,
+        }];
+        let mut last_m = m0;
+        let mut last_change = 0.0;
+        let blocked_ms = (s.stages.blocked_time_s * 1e3).round() as usize;
+        let d = 2.0 * s.grain_radius();
+        let outcome: Option<String>;
+        let mut k = 0usize;
+        loop {
+            self.step_ms(1, "discharge")?;
+            k += 1;
+            let t = self.sim.time() - t_open;
+            let (m, heap_top, above) = self.below_outlet();
+            let left = (total - m).max(0.0);
+            rows.push(SeriesRow {
+                t_s: t,
+                discharged_g: m * 1e3,
+                in_funnel_g: left * 1e3,
+                ke_translational_j: self.sim.kinetic_energy().translational,
+            });
+            if k.is_multiple_of(MASS_EVERY_MS) {
+                self.tick("discharge");
+            }
+            if m > last_m {
+                last_m = m;
+                last_change = t;
+            }
+            let idle = t - last_change >= s.stages.blocked_time_s - 1e-9 && k >= blocked_ms;
+            if above == 0 {
+                self.stages.push(StageRecord {
+                    stage: "discharge".into(),
+                    end_time_s: self.sim.time(),
+                    reason: format!("funnel empty after {t:.3} s"),
+                });
+                outcome = None;
+                break;
+            }
+            if idle && left <= s.stages.holdup_fraction * total {
+                self.warnings.push(format!(
+                    "{:.3} g ({:.1} %) stayed on the funnel walls",
+                    left * 1e3,
+                    100.0 * left / total
+                ));
+                self.stages.push(StageRecord {
+                    stage: "discharge".into(),
+                    end_time_s: self.sim.time(),
+                    reason: format!("flow ended after {t:.3} s with {:.3} g held up", left * 1e3),
+                });
+                outcome = None;
+                break;
+            }
+            if idle && heap_top >= g.z_outlet - d {
+                // The fixed-height method's end: the heap closed the outlet.
+                self.warnings.push(format!(
+                    "the heap reached the outlet after {t:.3} s and stopped the flow with {:.3} g in the funnel; raise funnel.outlet_height_mm to let it all out",
+                    left * 1e3
+                ));
+                self.stages.push(StageRecord {
+                    stage: "discharge".into(),
+                    end_time_s: self.sim.time(),
+                    reason: "heap reached the outlet".into(),
+                });
+                outcome = None;
+                break;
+            }
+            if idle {
+                let why = format!(
+                    "blocked: no grain left the funnel for {} s with {:.3} g ({:.0} %) still in it, {:.3} s after opening (the powder arched over the outlet)",
+                    s.stages.blocked_time_s,
+                    left * 1e3,
+                    100.0 * left / total,
+                    t
+                );
+                self.stages.push(StageRecord {
+                    stage: "discharge".into(),
+                    end_time_s: self.sim.time(),
+                    reason: why.clone(),
+                });
+                outcome = Some(why);
+                break;
+            }
+            if t >= s.stages.discharge_cap_s {
+                let why = format!(
+                    "blocked: the discharge was still running at its cap (stages.discharge_cap_s = {} s) with {:.3} g ({:.0} %) in the funnel; raise the cap",
+                    s.stages.discharge_cap_s,
+                    left * 1e3,
+                    100.0 * left / total
+                );
+                self.stages.push(StageRecord {
+                    stage: "discharge".into(),
+                    end_time_s: self.sim.time(),
+                    reason: why.clone(),
+                });
+                outcome = Some(why);
+                break;
+            }
+        }
+        self.snapshot("discharge")?;
+        Ok((rows, outcome))
+    }
+
+    /// Let the heap come to rest.
+    pub fn settle_heap(&mut self) -> Result<(), SceneError> {
+        let reason = self.settle("heap", 0.05, self.s.stages.heap_cap_s)?;
+        self.stages.push(StageRecord {
+            stage: "heap".into(),
+            end_time_s: self.sim.time(),
+            reason,
+        });
+        self.snapshot("heap")
+    }
+
+    /// The angle-of-repose measurement on the grains below the outlet.
+    pub fn angle(&self) -> Result<AorMeasurement, SceneError> {
+        let (pos, rad) = self.arrays();
+        let z = self.g.z_outlet;
+        let (hp, hr): (Vec<[f64; 3]>, Vec<f64>) = pos
+            .into_iter()
+            .zip(rad)
+            .filter(|(p, _)| p[2] < z)
+            .unzip();
+        let m = &self.s.measure;
+        let opts = measure::AorOptions {
+            sectors: m.aor_sectors,
+            min_heap_height: m.aor_min_heap_diameters,
+            band: (m.aor_band[0], m.aor_band[1]),
+            ..measure::AorOptions::default()
+        };
+        let frame = measure::HeapFrame {
+            axis_xy: [0.0, 0.0],
+            floor_z: 0.0,
+            container_radius: self.g.container_radius,
+        };
+        measure::angle_of_repose(&hp, &hr, &frame, &opts).map_err(SceneError::Measure)
+    }
+}
+
+/// Seeds of the packing stages, derived from the run's seed (SplitMix64
+/// step, so neighbouring run seeds give unrelated packings).
+fn seed_for(seed: u64, k: u64) -> u64 {
+    let mut z = seed.wrapping_add(0x9E37_79B9_7F4A_7C15u64.wrapping_mul(k + 1));
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
