@@ -1,21 +1,198 @@
-//! Full angle-of-repose runs of small scenes (seconds each).
+//! Full angle-of-repose runs of tiny scenes (a few hundred coarse grains,
+//! seconds each), checking the run's logic: stages, responses, blocking,
+//! errors, determinism, output. The physics trends are in `scene_physics.rs`.
 
-use repose::scene::{SceneParams, SceneSettings, run_scene};
+use repose::scene::{SceneError, SceneParams, SceneSettings, run_scene};
 use std::path::Path;
 
-fn quick() -> SceneSettings {
-    SceneSettings::from_toml_file(Path::new("studies/quickstart-scene.toml")).unwrap()
+/// 300 grains of 2 mm in a small funnel: the cheapest scene that still
+/// discharges and heaps.
+fn tiny() -> SceneSettings {
+    SceneSettings::from_toml_table_str(
+        r#"
+[funnel]
+top_diameter_mm = 30.0
+outlet_diameter_mm = 12.0
+pipe_length_mm = 4.0
+outlet_height_mm = 12.0
+[container]
+diameter_mm = 80.0
+[powder]
+grains = 300
+diameter_um = 2000.0
+young_pa = 5.0e6
+[stages]
+fill_cap_s = 0.6
+discharge_cap_s = 2.0
+blocked_time_s = 0.15
+heap_cap_s = 0.4
+[measure.porosity_cv]
+radius_mm = 3.0
+bottom_mm = 0.0
+height_mm = 4.0
+"#,
+    )
+    .unwrap()
+}
+
+fn all() -> Vec<String> {
+    Vec::new()
+}
+
+#[test]
+fn tiny_scene_runs_every_stage_and_is_repeatable() {
+    let s = tiny();
+    let a = run_scene(&s, &SceneParams::new(), &all(), 7, None).unwrap();
+    assert!(a.blocked.is_none(), "{:?} {:?}", a.blocked, a.warnings);
+    for k in [
+        "porosity_pct",
+        "mdot_g_per_25ms",
+        "na_tke_mj_per_s",
+        "ct_h",
+        "particle_steps",
+    ] {
+        assert!(
+            a.responses.contains_key(k),
+            "{k} missing: {:?}",
+            a.responses
+        );
+    }
+    assert_eq!(a.grains, 300);
+    let p = a.responses["porosity_pct"];
+    // Settled frictional spheres: between dense random (36 %) and a very loose bed (60 %).
+    assert!(p > 30.0 && p < 60.0, "porosity {p}");
+    // All the powder left (the series starts at 0 g and ends at the fill).
+    let last = a.series.last().unwrap();
+    assert!((last.discharged_g - a.mass_g).abs() < 1e-9 && last.in_funnel_g.abs() < 1e-9);
+    assert!(a.series.windows(2).all(|w| w[1].t_s > w[0].t_s));
+    assert!(a.responses["mdot_g_per_25ms"] > 0.0 && a.responses["na_tke_mj_per_s"] > 0.0);
+    assert_eq!(a.particle_steps as f64, a.responses["particle_steps"]);
+    assert_eq!(
+        a.stages
+            .iter()
+            .map(|s| s.stage.as_str())
+            .collect::<Vec<_>>(),
+        ["fill", "discharge", "heap"]
+    );
+    // Either an angle or a warning saying why not.
+    assert!(a.responses.contains_key("aor_deg") || !a.warnings.is_empty());
+
+    // Same seed, same run (ct_h aside).
+    let b = run_scene(&s, &SceneParams::new(), &all(), 7, None).unwrap();
+    let strip = |m: &std::collections::BTreeMap<String, f64>| {
+        let mut m = m.clone();
+        m.remove("ct_h");
+        m
+    };
+    assert_eq!(strip(&a.responses), strip(&b.responses));
+
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("series.csv");
+    a.write_time_series_csv(&path).unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(text.starts_with("t_s,discharged_g,in_funnel_g,ke_translational_j\n"));
+    assert_eq!(text.lines().count(), a.series.len() + 1);
+}
+
+#[test]
+fn porosity_only_stops_after_the_fill() {
+    let s = tiny();
+    let o = run_scene(
+        &s,
+        &SceneParams::new(),
+        &["porosity_pct".to_string()],
+        3,
+        None,
+    )
+    .unwrap();
+    assert!(o.responses.contains_key("porosity_pct"));
+    assert!(!o.responses.contains_key("aor_deg") && !o.responses.contains_key("mdot_g_per_25ms"));
+    assert!(o.series.is_empty());
+    assert_eq!(o.stages.len(), 1);
+}
+
+#[test]
+fn cohesive_powder_blocks_a_narrow_outlet() {
+    // PHYSICS.md's cohesive extreme (C 70 000 J/m³, mu_s 0.8, mu_r 0.7) over
+    // an outlet of 3.5 grain diameters: the powder arches.
+    let mut s = tiny();
+    s.funnel.outlet_diameter_mm = 7.0;
+    s.measure.porosity_cv.bottom_mm = 3.0;
+    let p = SceneParams::new()
+        .with("c_j_per_m3", 70000.0)
+        .unwrap()
+        .with("mu_s", 0.8)
+        .unwrap()
+        .with("mu_r", 0.7)
+        .unwrap();
+    let o = run_scene(&s, &p, &all(), 1, None).unwrap();
+    let why = o.blocked.expect("expected a blocked funnel");
+    assert!(why.starts_with("blocked"), "{why}");
+    assert!(o.contact_model.contains("sjkr"));
+    // Only the fill responses and the costs are reported.
+    assert!(!o.responses.contains_key("mdot_g_per_25ms") && !o.responses.contains_key("aor_deg"));
+    assert!(o.responses.contains_key("ct_h"));
+    // It ended within its blocked time of the last grain leaving, well before the cap.
+    assert!(o.series.last().unwrap().t_s < s.stages.discharge_cap_s);
+}
+
+#[test]
+fn errors_are_values() {
+    let s = tiny();
+    let e = run_scene(&s, &SceneParams::new(), &["aor".to_string()], 1, None).unwrap_err();
+    assert!(e.to_string().contains("aor_deg"), "{e}");
+    let p = SceneParams::new().with("mu_s", -1.0).unwrap();
+    let e = run_scene(&s, &p, &all(), 1, None).unwrap_err();
+    assert!(matches!(e, SceneError::Settings(_)), "{e}");
+    // An overlap limit no contact can meet: the run stops as an instability
+    // with its cause, not with numbers.
+    let mut t = tiny();
+    t.time.max_overlap_ratio = 1e-6;
+    match run_scene(&t, &SceneParams::new(), &all(), 1, None) {
+        Err(SceneError::Solver { stage, failure }) => {
+            assert_eq!(stage, "fill");
+            assert!(failure.to_string().contains("overlap"), "{failure}");
+        }
+        other => panic!("expected a solver failure, got {other:?}"),
+    }
+}
+
+#[test]
+fn presets_load_and_the_5g_preset_is_the_default_scene() {
+    let q = SceneSettings::from_toml_file(Path::new("studies/quickstart-scene.toml")).unwrap();
+    assert_eq!(q.powder.grains, Some(1500));
+    let five = SceneSettings::from_toml_file(Path::new("studies/scene-5g.toml")).unwrap();
+    assert_eq!(five, SceneSettings::default());
 }
 
 #[test]
 #[ignore]
 fn quick_preset_one_run() {
-    let s = quick();
+    // cargo test --release --test scene_run -- --ignored --nocapture
+    let s = SceneSettings::from_toml_file(Path::new("studies/quickstart-scene.toml")).unwrap();
     let t = std::time::Instant::now();
-    let o = run_scene(&s, &SceneParams::new(), &[], 1, None).unwrap();
+    let o = run_scene(&s, &SceneParams::new(), &all(), 1, None).unwrap();
     println!("{:#?}", o.responses);
-    println!("blocked {:?}\nwarnings {:#?}\nstages {:#?}", o.blocked, o.warnings, o.stages);
-    println!("grains {} mass {} dt {} model {} wall {:.1}s", o.grains, o.mass_g, o.dt_s, o.contact_model, t.elapsed().as_secs_f64());
-    println!("aor {:?}", o.aor.as_ref().map(|a| (a.angle_deg, a.heap_height, a.sector_spread_deg, &a.pair_means_deg)));
+    println!(
+        "blocked {:?}\nwarnings {:#?}\nstages {:#?}",
+        o.blocked, o.warnings, o.stages
+    );
+    println!(
+        "grains {} mass {} dt {} model {} wall {:.1}s",
+        o.grains,
+        o.mass_g,
+        o.dt_s,
+        o.contact_model,
+        t.elapsed().as_secs_f64()
+    );
+    println!(
+        "aor {:?}",
+        o.aor.as_ref().map(|a| (
+            a.angle_deg,
+            a.heap_height,
+            a.sector_spread_deg,
+            &a.pair_means_deg
+        ))
+    );
     println!("flow {:?}", o.flow);
 }

@@ -173,11 +173,18 @@ pub fn run_scene(
         let (rows, outcome) = run.discharge()?;
         blocked = outcome;
         if blocked.is_none() {
-            let samples: Vec<(f64, f64)> = rows
+            // Every 25th 1 ms sample, and the last one (the end of the
+            // discharge rarely falls on the 25 ms grid).
+            let mut samples: Vec<(f64, f64)> = rows
                 .iter()
                 .step_by(25)
                 .map(|r| (r.t_s, r.discharged_g))
                 .collect();
+            if let Some(r) = rows.last()
+                && (rows.len() - 1) % 25 != 0
+            {
+                samples.push((r.t_s, r.discharged_g));
+            }
             flow = measure::mass_flow(&samples);
             match &flow {
                 Some(f) => {

@@ -312,7 +312,12 @@ impl<'a> SceneRun<'a> {
     }
 
     fn arrays(&self) -> (Vec<[f64; 3]>, Vec<f64>) {
-        let pos = self.sim.positions().iter().map(|x| [x.x, x.y, x.z]).collect();
+        let pos = self
+            .sim
+            .positions()
+            .iter()
+            .map(|x| [x.x, x.y, x.z])
+            .collect();
         (pos, self.sim.radii().to_vec())
     }
 
@@ -352,11 +357,18 @@ impl<'a> SceneRun<'a> {
             .map_err(SceneError::Measure)
     }
 
-    /// Mass (kg) of the grains whose centre is below the outlet plane, the
-    /// highest grain top among them, and the number of grains still above it
-    /// (counted, so "empty" does not depend on rounding of mass sums).
+    /// Mass (kg) of the grains whose centre is below the outlet plane; the
+    /// highest grain top among them in the ring just outside the outlet's
+    /// rim (r_outlet to r_outlet + 4 d), which is where a heap that has grown
+    /// up to the funnel stands, while grains hanging from an arch in the
+    /// outlet stay inside the rim; and the number of grains still above the
+    /// plane (counted, so "empty" does not depend on rounding of mass sums).
     fn below_outlet(&self) -> (f64, f64, usize) {
         let z = self.g.z_outlet;
+        let ring = (
+            self.g.r_outlet,
+            self.g.r_outlet + 8.0 * self.s.grain_radius(),
+        );
         let mut m = 0.0;
         let mut top = 0.0f64;
         let mut above = 0usize;
@@ -369,7 +381,10 @@ impl<'a> SceneRun<'a> {
         {
             if x.z < z {
                 m += mass;
-                top = top.max(x.z + r);
+                let rho = x.x.hypot(x.y);
+                if rho >= ring.0 && rho <= ring.1 {
+                    top = top.max(x.z + r);
+                }
             } else {
                 above += 1;
             }
@@ -453,7 +468,7 @@ impl<'a> SceneRun<'a> {
                 outcome = None;
                 break;
             }
-            if idle && heap_top >= g.z_outlet - d {
+            if idle && heap_top >= g.z_outlet - 4.0 * d {
                 // The fixed-height method's end: the heap closed the outlet.
                 self.warnings.push(format!(
                     "the heap reached the outlet after {t:.3} s and stopped the flow with {:.3} g in the funnel; raise funnel.outlet_height_mm to let it all out",
@@ -518,11 +533,8 @@ impl<'a> SceneRun<'a> {
     pub fn angle(&self) -> Result<AorMeasurement, SceneError> {
         let (pos, rad) = self.arrays();
         let z = self.g.z_outlet;
-        let (hp, hr): (Vec<[f64; 3]>, Vec<f64>) = pos
-            .into_iter()
-            .zip(rad)
-            .filter(|(p, _)| p[2] < z)
-            .unzip();
+        let (hp, hr): (Vec<[f64; 3]>, Vec<f64>) =
+            pos.into_iter().zip(rad).filter(|(p, _)| p[2] < z).unzip();
         let m = &self.s.measure;
         let opts = measure::AorOptions {
             sectors: m.aor_sectors,
