@@ -225,3 +225,41 @@ fn five_gram_cost() {
     );
     println!("stages {:?}", o.stages);
 }
+
+/// The whole 5 g run at the published centre point: the scene defaults must
+/// give a heap there. About 5e9 particle-steps (tens of minutes on 2 cores).
+///
+/// ```text
+/// cargo test --release --test scene_physics five_gram_full -- --ignored --nocapture
+/// ```
+#[test]
+#[ignore]
+fn five_gram_full_run_gives_a_heap() {
+    let s = SceneSettings::from_toml_file(Path::new("studies/scene-5g.toml")).unwrap();
+    let o = run_scene(&s, &SceneParams::new(), &[], 1, None).unwrap();
+    println!("responses {:?}", o.responses);
+    println!(
+        "blocked {:?}\nwarnings {:?}\nstages {:?}",
+        o.blocked, o.warnings, o.stages
+    );
+    println!(
+        "grains {} dt {:.3e} s particle-steps {:.3e} wall {:.0} s ({:.3e} particle-steps/s)",
+        o.grains,
+        o.dt_s,
+        o.particle_steps as f64,
+        o.wall_seconds,
+        o.particle_steps as f64 / o.wall_seconds
+    );
+    if let Some(a) = &o.aor {
+        println!(
+            "heap height {:.2} mm, sectors {:?}",
+            a.heap_height * 1e3,
+            a.pair_means_deg
+        );
+    }
+    assert!(o.blocked.is_none());
+    assert!(
+        get(&o, "aor_deg") > 0.0,
+        "no heap at the published centre point"
+    );
+}
