@@ -96,19 +96,22 @@ fn tiny_scene_runs_every_stage_and_is_repeatable() {
 
 #[test]
 fn porosity_only_stops_after_the_fill() {
-    let s = tiny();
-    let o = run_scene(
-        &s,
-        &SceneParams::new(),
-        &["porosity_pct".to_string()],
-        3,
-        None,
-    )
-    .unwrap();
+    let mut s = tiny();
+    let dir = tempfile::tempdir().unwrap();
+    let vtk = dir.path().join("vtk");
+    s.output.vtk_dir = Some(vtk.to_string_lossy().into_owned());
+    let wanted = ["porosity_pct".to_string()];
+    let o = run_scene(&s, &SceneParams::new(), &wanted, 3, None).unwrap();
     assert!(o.responses.contains_key("porosity_pct"));
     assert!(!o.responses.contains_key("aor_deg") && !o.responses.contains_key("mdot_g_per_25ms"));
     assert!(o.series.is_empty());
     assert_eq!(o.stages.len(), 1);
+    // The snapshot of the only stage run: particles and walls.
+    for f in ["fill_particles.vtk", "fill_walls.vtk"] {
+        let text = std::fs::read_to_string(vtk.join(f)).unwrap();
+        assert!(text.starts_with("# vtk DataFile"), "{f}");
+    }
+    assert!(!vtk.join("heap_particles.vtk").exists());
 }
 
 #[test]
