@@ -128,7 +128,13 @@ fn cohesive_powder_blocks_a_narrow_outlet() {
         .unwrap()
         .with("mu_r", 0.7)
         .unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("blocked.csv");
+    s.output.time_series_csv = Some(csv.to_string_lossy().into_owned());
     let o = run_scene(&s, &p, &all(), 1, None).unwrap();
+    // The series of a blocked run is saved too: it shows the flow stopping.
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert_eq!(text.lines().count(), o.series.len() + 1);
     let why = o.blocked.expect("expected a blocked funnel");
     assert!(why.starts_with("blocked"), "{why}");
     assert!(o.contact_model.contains("sjkr"));

@@ -28,8 +28,9 @@
 //!
 //! The run uses the current rayon pool (`pool.install(|| run_scene(..))`).
 //! VTK snapshots go to `settings.output.vtk_dir` when set (the adapter can
-//! point it at the run's folder); the time series is written by
-//! [`SceneOutcome::write_time_series_csv`].
+//! point it at the run's folder); the time series goes to
+//! `settings.output.time_series_csv` when set, or is written by the caller
+//! with [`SceneOutcome::write_time_series_csv`].
 
 pub mod measure;
 pub mod params;
@@ -240,7 +241,7 @@ pub fn run_scene(
     let wall_seconds = clock.elapsed().as_secs_f64();
     responses.insert("ct_h".into(), wall_seconds / 3600.0);
     responses.insert("particle_steps".into(), particle_steps as f64);
-    Ok(SceneOutcome {
+    let outcome = SceneOutcome {
         responses,
         particle_steps,
         wall_seconds,
@@ -255,5 +256,9 @@ pub fn run_scene(
         aor,
         porosity,
         flow,
-    })
+    };
+    if let Some(path) = &s.output.time_series_csv {
+        outcome.write_time_series_csv(Path::new(path))?;
+    }
+    Ok(outcome)
 }

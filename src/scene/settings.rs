@@ -328,6 +328,10 @@ pub struct OutputSettings {
     /// Write VTK snapshots (particles and walls) at the end of each stage
     /// into this directory (created if missing); none when omitted.
     pub vtk_dir: Option<String>,
+    /// Write the 1 ms time series (time, discharged mass, mass in the
+    /// funnel, kinetic energy) to this CSV file; none when omitted (the
+    /// outcome still holds it, see `SceneOutcome::write_time_series_csv`).
+    pub time_series_csv: Option<String>,
 }
 
 /// Derived geometry in metres, z up, floor at z = 0, axis at x = y = 0.
