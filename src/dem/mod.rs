@@ -67,6 +67,7 @@
 //! (`pool.install(|| sim.step(n))`); the trajectory is bit-for-bit the same
 //! for any number of threads.
 
+pub mod bench;
 pub mod contact;
 pub mod engine;
 pub mod guard;
@@ -74,6 +75,7 @@ pub mod insert;
 pub mod material;
 pub mod neighbor;
 pub mod particles;
+pub mod setup;
 pub mod simulation;
 pub mod vtk;
 pub mod walls;
