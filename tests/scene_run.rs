@@ -102,7 +102,7 @@ fn porosity_only_stops_after_the_fill() {
     s.output.vtk_dir = Some(vtk.to_string_lossy().into_owned());
     let wanted = ["porosity_pct".to_string()];
     let o = run_scene(&s, &SceneParams::new(), &wanted, 3, None).unwrap();
-    assert!(o.responses.contains_key("porosity_pct"));
+    assert!(o.responses.contains_key("porosity_pct"), "{:?}", o.warnings);
     assert!(!o.responses.contains_key("aor_deg") && !o.responses.contains_key("mdot_g_per_25ms"));
     assert!(o.series.is_empty());
     assert_eq!(o.stages.len(), 1);
@@ -121,6 +121,10 @@ fn cohesive_powder_blocks_a_narrow_outlet() {
     let mut s = tiny();
     s.funnel.outlet_diameter_mm = 7.0;
     s.measure.porosity_cv.bottom_mm = 3.0;
+    // With the solver of dem 1b7b423 this extreme (soft 2 mm grains,
+    // C 70 000 J/m³) goes unstable at 20 % of the Rayleigh time (overlap 20 R
+    // during the fill; at dem 30acd2a it ran); 10 % is stable.
+    s.time.step_fraction = 0.1;
     let p = SceneParams::new()
         .with("c_j_per_m3", 70000.0)
         .unwrap()

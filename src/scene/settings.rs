@@ -227,6 +227,15 @@ pub struct TimeSettings {
     /// Largest overlap allowed as a fraction of the radius before the run
     /// fails as unstable.
     pub max_overlap_ratio: f64,
+    /// Energy guard: allowed growth of kinetic + gravitational energy, as a
+    /// multiple of the solver's scale (kinetic energy + sum m g R).
+    pub energy_growth: f64,
+    /// The same when any pair is cohesive: SJKR's attraction turns cohesive
+    /// energy, which the guard does not count, into motion as grains snap
+    /// together, so a fill of cohesive powder legitimately gains a few
+    /// times that scale. Instabilities still grow far beyond it, and the
+    /// overlap and NaN guards stay as they are.
+    pub energy_growth_cohesive: f64,
 }
 
 impl Default for TimeSettings {
@@ -235,6 +244,8 @@ impl Default for TimeSettings {
             step_fraction: 0.2,
             skin_diameters: 0.4,
             max_overlap_ratio: 0.25,
+            energy_growth: 1.0,
+            energy_growth_cohesive: 100.0,
         }
     }
 }
@@ -506,6 +517,8 @@ impl SceneSettings {
         let t = &self.time;
         pos("time.skin_diameters", t.skin_diameters);
         pos("time.max_overlap_ratio", t.max_overlap_ratio);
+        pos("time.energy_growth", t.energy_growth);
+        pos("time.energy_growth_cohesive", t.energy_growth_cohesive);
         let s = &self.stages;
         pos("stages.settle_ke_j_per_kg", s.settle_ke_j_per_kg);
         pos("stages.check_interval_s", s.check_interval_s);

@@ -89,6 +89,7 @@ impl<'a> SceneRun<'a> {
         let steps_per_ms = (1e-3 / dt0).ceil().max(1.0) as u64;
         let dt = 1e-3 / steps_per_ms as f64;
         let d = 2.0 * s.grain_radius();
+        let cohesive = pairs.iter().any(|p| p.2.cohesion > 0.0);
         let cfg = SimConfig {
             materials,
             pairs,
@@ -97,6 +98,11 @@ impl<'a> SceneRun<'a> {
             skin: s.time.skin_diameters * d,
             guards: Guards {
                 max_overlap_ratio: s.time.max_overlap_ratio,
+                energy_growth: if cohesive {
+                    s.time.energy_growth_cohesive
+                } else {
+                    s.time.energy_growth
+                },
                 ..Guards::default()
             },
         };
@@ -334,13 +340,16 @@ impl<'a> SceneRun<'a> {
         };
         let (pos, rad) = self.arrays();
         // The bed surface over the control volume: the lowest of the highest
-        // grain tops in eight azimuthal cells within its radius.
-        let mut tops = [f64::NEG_INFINITY; 8];
+        // grain tops in its four quadrants, counting every grain that reaches
+        // into the cylinder (centre within its radius plus the grain's), so
+        // that a quadrant is not empty merely because coarse grains are
+        // centred just outside it.
+        let mut tops = [f64::NEG_INFINITY; 4];
         for (p, r) in pos.iter().zip(&rad) {
-            if p[0].hypot(p[1]) <= cv.radius {
-                let k = ((p[1].atan2(p[0]) + std::f64::consts::PI) / std::f64::consts::TAU * 8.0)
+            if p[0].hypot(p[1]) <= cv.radius + r {
+                let k = ((p[1].atan2(p[0]) + std::f64::consts::PI) / std::f64::consts::TAU * 4.0)
                     as usize;
-                tops[k.min(7)] = tops[k.min(7)].max(p[2] + r);
+                tops[k.min(3)] = tops[k.min(3)].max(p[2] + r);
             }
         }
         let surface = tops.iter().copied().fold(f64::INFINITY, f64::min);
