@@ -38,8 +38,12 @@ fn mixed_levels_log_factor_and_centre_points() {
     assert!((des.natural[24][0] / 2.6e8 - 1.0).abs() < 1e-12);
     let r = report(&des.coded, &full_quadratic(3));
     assert_eq!(r.centre_points, 3);
-    // d_um has two levels and a square in the model: singular, not NaN.
-    assert!(r.singular && r.log_det_xtx.is_none());
+    // d_um has two levels: on the factorial runs alone its square equals
+    // the intercept (singular, reported without NaN); the centre points
+    // give it a third value and make the quadratic model estimable.
+    assert!(!r.singular && r.log_det_xtx.unwrap().is_finite());
+    let r = report(&des.coded[..24], &full_quadratic(3));
+    assert!(r.singular && r.log_det_xtx.is_none() && r.max_vif.is_none());
 }
 
 #[test]

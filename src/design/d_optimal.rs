@@ -20,6 +20,13 @@
 //! largest prediction variance d_j is added until there are n runs (the
 //! sequential D-optimal construction of Wynn 1970, which starts the exchange
 //! close to a good design, so it needs few passes).
+//!
+//! The local optima of single starts spread widely (on the 6-factor,
+//! 53-run case their median is 92.31 and the best of 100 about 92.46), so
+//! the best few distinct designs are then polished by iterated local
+//! search: a few runs replaced at random, exchanged back to a local
+//! optimum, kept if det rose. That lifts the result to 92.51–92.59 for
+//! about a third more work than the starts themselves.
 
 use super::linalg::{
     GrowingBasis, cholesky, dot, gram, inverse_from_cholesky, log_det_from_cholesky,

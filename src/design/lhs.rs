@@ -30,10 +30,6 @@ trait SwapCriterion {
     fn key(&self, cols: &[Vec<f64>], k: usize, i: usize, j: usize) -> f64;
     /// The change of value of an exchange whose key is `key`.
     fn delta_of_key(&self, key: f64) -> f64;
-    /// Change of the value if runs `i` and `j` exchange column `k`.
-    fn delta(&self, cols: &[Vec<f64>], k: usize, i: usize, j: usize) -> f64 {
-        self.delta_of_key(self.key(cols, k, i, j))
-    }
     /// Make that exchange (in `cols` too).
     fn apply(&mut self, cols: &mut [Vec<f64>], k: usize, i: usize, j: usize);
 }
@@ -264,6 +260,9 @@ impl SwapCriterion for PhiP {
     }
 }
 
+/// A chain's final value and columns.
+type Chain = (f64, Vec<Vec<f64>>);
+
 /// Settings of one optimisation.
 #[derive(Clone, Copy, Debug)]
 pub struct LhsSettings {
@@ -278,20 +277,17 @@ pub struct LhsSettings {
 /// Build the hypercube: `starts` independent chains in parallel, each
 /// seeded from (seed, chain), the best kept (ties to the lower chain).
 pub fn latin_hypercube(s: &LhsSettings) -> Hypercube {
-    let results: Vec<(f64, Vec<Vec<f64>>)> = (0..s.starts.max(1))
+    let results: Vec<Chain> = (0..s.starts.max(1))
         .into_par_iter()
         .map(|chain| one_chain(s, chain as u64))
         .collect();
     let (best_start, (value, cols)) = results
         .into_iter()
         .enumerate()
-        .fold(
-            None,
-            |best: Option<(usize, (f64, Vec<Vec<f64>>))>, (i, r)| match best {
-                Some((bi, b)) if b.0 <= r.0 => Some((bi, b)),
-                _ => Some((i, r)),
-            },
-        )
+        .fold(None, |best: Option<(usize, Chain)>, (i, r)| match best {
+            Some((bi, b)) if b.0 <= r.0 => Some((bi, b)),
+            _ => Some((i, r)),
+        })
         .expect("at least one chain");
     let points = (0..s.n)
         .map(|i| cols.iter().map(|c| c[i]).collect())
@@ -303,7 +299,7 @@ pub fn latin_hypercube(s: &LhsSettings) -> Hypercube {
     }
 }
 
-fn one_chain(s: &LhsSettings, chain: u64) -> (f64, Vec<Vec<f64>>) {
+fn one_chain(s: &LhsSettings, chain: u64) -> Chain {
     let mut rng = stream(s.seed, chain);
     let n = s.n;
     let mut cols: Vec<Vec<f64>> = (0..s.d)
@@ -409,7 +405,7 @@ fn ese<C: SwapCriterion>(
         .zip(&best_cols)
         .for_each(|(c, b)| c.copy_from_slice(b));
     // Recompute exactly rather than trust the running sums.
-    let exact = match s.criterion {
+    match s.criterion {
         LhsCriterion::Cd => {
             let pts: Vec<Vec<f64>> = (0..n)
                 .map(|i| cols.iter().map(|c| c[i]).collect())
@@ -417,8 +413,7 @@ fn ese<C: SwapCriterion>(
             super::spacefill::centered_l2_discrepancy(&pts)
         }
         LhsCriterion::Maximin => PhiP::new(cols).value(),
-    };
-    exact
+    }
 }
 
 #[cfg(test)]
@@ -444,7 +439,7 @@ mod tests {
                 continue;
             }
             let before = c.value();
-            let dv = c.delta(&cols, k, i, j);
+            let dv = c.delta_of_key(c.key(&cols, k, i, j));
             c.apply(&mut cols, k, i, j);
             let pts: Vec<Vec<f64>> = (0..n)
                 .map(|r| cols.iter().map(|cc| cc[r]).collect())
@@ -477,7 +472,7 @@ mod tests {
                 continue;
             }
             let before = c.value();
-            let dv = c.delta(&cols, k, i, j);
+            let dv = c.delta_of_key(c.key(&cols, k, i, j));
             c.apply(&mut cols, k, i, j);
             let fresh = PhiP::new(&cols).value();
             assert!((c.value() - fresh).abs() < 1e-9 * fresh);

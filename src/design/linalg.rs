@@ -58,7 +58,8 @@ pub fn cholesky(m: &[f64], p: usize) -> Option<Vec<f64>> {
         for k in 0..j {
             d -= l[j * p + k] * l[j * p + k];
         }
-        if !(d > floor) {
+        // NaN fails too: a pivot must be a number above the floor.
+        if d.is_nan() || d <= floor {
             return None;
         }
         let djj = d.sqrt();
@@ -105,15 +106,6 @@ pub fn inverse_from_cholesky(l: &[f64], p: usize) -> Vec<f64> {
         }
     }
     inv
-}
-
-/// y = M x for a row-major p × p matrix.
-#[inline]
-pub fn mat_vec(m: &[f64], x: &[f64], y: &mut [f64]) {
-    let p = x.len();
-    for (a, ya) in y.iter_mut().enumerate() {
-        *ya = dot(&m[a * p..(a + 1) * p], x);
-    }
 }
 
 /// Which columns of a model matrix (rows of length p) are linear
