@@ -10,7 +10,9 @@ use rand_pcg::Pcg64;
 use repose::calibrate::confirm::ConfirmStatus;
 use repose::calibrate::{CalibrationReport, Reach, calibrate};
 use repose::fit::terms::{full_quadratic, linear_model};
-use repose::fit::{BootstrapSpec, FitOptions, FittedModel, ResponseData, TransformChoice, fit_response};
+use repose::fit::{
+    BootstrapSpec, FitOptions, FittedModel, ResponseData, TransformChoice, fit_response,
+};
 use repose::sim::{RunRequest, RunResult, Simulator, Status};
 use repose::study::{Origin, Study};
 
@@ -50,10 +52,7 @@ fn grid(na: usize, nb: usize) -> Vec<Vec<f64>> {
     let mut x = Vec::new();
     for i in 0..na {
         for j in 0..nb {
-            x.push(vec![
-                i as f64 / (na - 1) as f64,
-                j as f64 / (nb - 1) as f64,
-            ]);
+            x.push(vec![i as f64 / (na - 1) as f64, j as f64 / (nb - 1) as f64]);
         }
     }
     x
@@ -274,7 +273,12 @@ targets = [ { response = "y", value = 12.6, tolerance = 0.05 } ]
         "{}",
         r.confirmation.headline()
     );
-    assert!(r.confirmation.rows.iter().all(|row| row.simulated.is_none()));
+    assert!(
+        r.confirmation
+            .rows
+            .iter()
+            .all(|row| row.simulated.is_none())
+    );
 }
 
 /// y = 30 + 20a + 3b + N(0, 1) on a 12 × 2 grid; target 42 with b = 0.5
@@ -320,6 +324,10 @@ targets = [ { response = "y", value = 42.0, tolerance = 0.5 } ]
         width += hi - lo;
     }
     let rate = covered as f64 / reps as f64;
+    println!(
+        "coverage {rate} over {reps} replications, mean width {:.4}",
+        width / reps as f64
+    );
     // Stated rate 0.95. With 200 replications the binomial SD is 0.015; the
     // percentile bootstrap on 21 residual df also runs slightly short (it
     // uses normal rather than t quantiles: about 0.94 expected), so accept

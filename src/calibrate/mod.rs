@@ -38,11 +38,11 @@ use crate::sim::Simulator;
 use crate::study::Study;
 use confirm::Confirmation;
 use invert::multistart;
-use objective::{ObjectiveKind, Objective, Problem, ScaledTarget, Surrogate};
-pub use report::{CalibrationReport, Reach, Solution};
+use objective::{Objective, ObjectiveKind, Problem, ScaledTarget, Surrogate};
 use report::{
     CALIBRATION_SCHEMA, FreeFactor, MAX_SOLUTIONS, NamedValue, ResponseAtPoint, TargetResult,
 };
+pub use report::{CalibrationReport, Reach, Solution};
 use uncertainty::{DEFAULT_BOOTSTRAP_MODELS, bootstrap_inversion};
 
 /// Check that a model was fitted on the study's factors, in its order.

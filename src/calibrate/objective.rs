@@ -256,7 +256,10 @@ mod tests {
         // d₁ = 1 − 0.75/1.5 = 0.5, d₂ = 1 − 1.5/3 = 0.5; D = 0.5.
         let ls = 2.0 * (0.75f64 / 0.5).powi(2) + 1.5f64.powi(2);
         let v = p.objective(&[10.75, 2.5]);
-        assert!((v - (0.5 + DESIRABILITY_TIE_BREAK * ls)).abs() < 1e-12, "{v}");
+        assert!(
+            (v - (0.5 + DESIRABILITY_TIE_BREAK * ls)).abs() < 1e-12,
+            "{v}"
+        );
         // Outside the window: D = 0, only the tie-break differs.
         assert!(p.objective(&[20.0, 1.0]) > 1.0);
         assert!(p.objective(&[20.0, 1.0]) < p.objective(&[30.0, 1.0]));

@@ -59,7 +59,10 @@ pub struct Solution {
 
 impl Solution {
     pub fn value(&self, factor: &str) -> Option<f64> {
-        self.point.iter().find(|p| p.name == factor).map(|p| p.value)
+        self.point
+            .iter()
+            .find(|p| p.name == factor)
+            .map(|p| p.value)
     }
 }
 
@@ -123,6 +126,9 @@ fn g(v: f64) -> String {
         format!("{v:.4e}")
     }
 }
+
+/// A calibrated factor for display: name, value, interval.
+struct ParameterLine(String, f64, Option<(f64, f64)>);
 
 fn yes_no(b: Option<bool>) -> &'static str {
     match b {
@@ -226,8 +232,8 @@ impl CalibrationReport {
             .map_err(|e| std::io::Error::other(e.to_string()))
     }
 
-    /// The calibrated factors: value and interval.
-    fn parameter_lines(&self) -> Vec<(String, f64, Option<(f64, f64)>)> {
+    /// The calibrated factors: name, value and interval.
+    fn parameter_lines(&self) -> Vec<ParameterLine> {
         let chosen = self.chosen();
         self.free
             .iter()
@@ -238,7 +244,11 @@ impl CalibrationReport {
                         .find(|p| p.factor == f.name)
                         .map(|p| (p.low, p.high))
                 });
-                (f.name.clone(), chosen.value(&f.name).unwrap_or(f64::NAN), iv)
+                ParameterLine(
+                    f.name.clone(),
+                    chosen.value(&f.name).unwrap_or(f64::NAN),
+                    iv,
+                )
             })
             .collect()
     }
@@ -251,11 +261,7 @@ impl CalibrationReport {
         let _ = writeln!(
             s,
             "Objective: {}. Bounds: {}. {} starts (Latin hypercube, seed {}), {} distinct minima. Files: [calibration.json](calibration/calibration.json), [solutions.csv](calibration/solutions.csv), [confirmation.csv](calibration/confirmation.csv).\n",
-            self.objective_description,
-            self.bounds,
-            self.starts,
-            self.seed,
-            self.minima_found
+            self.objective_description, self.bounds, self.starts, self.seed, self.minima_found
         );
         if !self.fixed.is_empty() {
             let _ = writeln!(
@@ -283,7 +289,7 @@ impl CalibrationReport {
             s,
             "\n**Calibrated factors** ({pct:.0} % bootstrap intervals):\n\n| factor | value | interval |\n|---|---|---|"
         );
-        for (name, v, iv) in self.parameter_lines() {
+        for ParameterLine(name, v, iv) in self.parameter_lines() {
             let iv = iv.map_or("–".to_string(), |(a, b)| format!("{} to {}", g(a), g(b)));
             let _ = writeln!(s, "| {name} | {} | {iv} |", g(v));
         }
@@ -311,8 +317,11 @@ impl CalibrationReport {
                 g(r.ci.1),
                 g(r.pi.0),
                 g(r.pi.1),
-                r.calibrated_interval
-                    .map_or("–".into(), |(a, b)| format!("{} to {}", g(a), g(b)))
+                r.calibrated_interval.map_or("–".into(), |(a, b)| format!(
+                    "{} to {}",
+                    g(a),
+                    g(b)
+                ))
             );
         }
         let _ = writeln!(
@@ -332,7 +341,11 @@ impl CalibrationReport {
                 .collect::<Vec<_>>()
                 .join(" | ")
         );
-        let _ = writeln!(s, "|{}", "---|".repeat(4 + names.len() + self.targets.len()));
+        let _ = writeln!(
+            s,
+            "|{}",
+            "---|".repeat(4 + names.len() + self.targets.len())
+        );
         for sol in self.solutions.iter().take(10) {
             let _ = writeln!(
                 s,
@@ -353,17 +366,9 @@ impl CalibrationReport {
                     .join(" | ")
             );
         }
-        let _ = writeln!(
-            s,
-            "\n**Confirmation**: {}.\n",
-            self.confirmation.headline()
-        );
+        let _ = writeln!(s, "\n**Confirmation**: {}.\n", self.confirmation.headline());
         if !self.confirmation.rows.is_empty()
-            && self
-                .confirmation
-                .rows
-                .iter()
-                .any(|r| r.simulated.is_some())
+            && self.confirmation.rows.iter().any(|r| r.simulated.is_some())
         {
             let _ = writeln!(
                 s,
@@ -397,7 +402,7 @@ impl CalibrationReport {
         let pct = self.level * 100.0;
         println!("calibration: {}", self.message);
         println!("{:<12} {:>12}   {pct:.0} % interval", "factor", "value");
-        for (name, v, iv) in self.parameter_lines() {
+        for ParameterLine(name, v, iv) in self.parameter_lines() {
             let iv = iv.map_or("–".to_string(), |(a, b)| format!("{} to {}", g(a), g(b)));
             println!("{name:<12} {:>12}   {iv}", g(v));
         }
@@ -414,8 +419,11 @@ impl CalibrationReport {
                 r.response,
                 g(r.predicted),
                 format!("{} to {}", g(r.pi.0), g(r.pi.1)),
-                r.calibrated_interval
-                    .map_or("–".into(), |(a, b)| format!("{} to {}", g(a), g(b)))
+                r.calibrated_interval.map_or("–".into(), |(a, b)| format!(
+                    "{} to {}",
+                    g(a),
+                    g(b)
+                ))
             );
         }
         println!(
@@ -442,15 +450,16 @@ impl CalibrationReport {
             );
         }
         println!("confirmation: {}", self.confirmation.headline());
-        if self
-            .confirmation
-            .rows
-            .iter()
-            .any(|r| r.simulated.is_some())
-        {
+        if self.confirmation.rows.iter().any(|r| r.simulated.is_some()) {
             println!(
                 "{:<18} {:>9} {:>10} {:>22} {:>10} {:>10} {:>7}",
-                "target", "value", "predicted", "prediction interval", "simulated", "dev. %", "inside"
+                "target",
+                "value",
+                "predicted",
+                "prediction interval",
+                "simulated",
+                "dev. %",
+                "inside"
             );
             for r in &self.confirmation.rows {
                 println!(

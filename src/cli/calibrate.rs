@@ -58,13 +58,7 @@ pub fn run(args: CalibrateArgs) -> Result<()> {
             }
         }
     };
-    let report = crate::calibrate::calibrate(
-        &study,
-        &models,
-        sim.as_deref(),
-        &out,
-        args.quiet,
-    )?;
+    let report = crate::calibrate::calibrate(&study, &models, sim.as_deref(), &out, args.quiet)?;
     report.print();
     println!(
         "calibration written under {} ({:.2} s)",

@@ -53,10 +53,15 @@ pub fn run(args: RunArgs) -> Result<()> {
     pipeline::print_fits(&fits);
     let mut sections = Vec::new();
     if study.calibration.is_some() {
-        let models: Vec<_> = fits.iter().filter_map(|(_, f)| f.as_ref().ok()).cloned().collect();
+        let models: Vec<_> = fits
+            .iter()
+            .filter_map(|(_, f)| f.as_ref().ok())
+            .cloned()
+            .collect();
         // A calibration that cannot be made is reported, not allowed to lose the report.
         sections.push(
-            match crate::calibrate::calibrate(&study, &models, Some(sim.as_ref()), &out, args.quiet) {
+            match crate::calibrate::calibrate(&study, &models, Some(sim.as_ref()), &out, args.quiet)
+            {
                 Ok(c) => {
                     c.print();
                     c.section()
