@@ -3,7 +3,8 @@
 //!
 //! Least squares (the default): Σᵢ wᵢ ((predᵢ − targetᵢ)/scaleᵢ)².
 //! The scale of a target is its `tolerance` when the study gives one; else
-//! the model's residual standard deviation (RMSE), since a deviation smaller
+//! the model's residual standard deviation (RMSE, carried back to the
+//! response's units through its transform), since a deviation smaller
 //! than the fit's own scatter cannot be told apart from zero; else (an exact
 //! fit, RMSE 0) 1 % of |target| (1 for a zero target), so the objective stays
 //! defined. The same scale says whether a target is met: |pred − target| ≤
@@ -18,7 +19,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::fit::FittedModel;
+use crate::fit::{FittedModel, Transform};
 use crate::study::{Factor, Target};
 
 /// Half-width of the desirability window in scales.
@@ -60,16 +61,15 @@ pub struct ScaledTarget {
 impl ScaledTarget {
     /// The scale of `target` for the model of its response.
     pub fn new(target: &Target, model: &FittedModel) -> Self {
-        let (scale, scale_source) = match target.tolerance {
-            Some(t) => (t, "tolerance".to_string()),
-            None if model.rmse.is_finite() && model.rmse > 0.0 => {
-                (model.rmse, "model RMSE (no tolerance given)".to_string())
-            }
-            None if target.value != 0.0 => (
+        let from_rmse = rmse_in_units(&model.transform, target.value, model.rmse);
+        let (scale, scale_source) = match (target.tolerance, from_rmse) {
+            (Some(t), _) => (t, "tolerance".to_string()),
+            (None, Some(s)) => (s, "model RMSE (no tolerance given)".to_string()),
+            (None, None) if target.value != 0.0 => (
                 0.01 * target.value.abs(),
                 "1 % of the target (no tolerance given, exact fit)".to_string(),
             ),
-            None => (
+            (None, None) => (
                 1.0,
                 "1 (no tolerance given, exact fit, zero target)".to_string(),
             ),
@@ -87,6 +87,20 @@ impl ScaledTarget {
     pub fn met(&self, predicted: f64) -> bool {
         (predicted - self.value).abs() <= self.scale
     }
+}
+
+/// The model's RMSE in the response's units at `target`: the RMSE is on
+/// the fitted (transformed) scale, so it is carried back through the
+/// transform by a central difference, (T⁻¹(w + s) − T⁻¹(w − s))/2 at
+/// w = T(target). None when there is no usable RMSE or the transform cannot
+/// take the target.
+pub fn rmse_in_units(transform: &Transform, target: f64, rmse: f64) -> Option<f64> {
+    if !(rmse.is_finite() && rmse > 0.0 && transform.accepts(target)) {
+        return None;
+    }
+    let w = transform.apply(target);
+    let s = 0.5 * (transform.invert(w + rmse) - transform.invert(w - rmse));
+    (s.is_finite() && s > 0.0).then_some(s)
 }
 
 /// A response surface with a given set of coefficients on standardised
@@ -240,6 +254,17 @@ mod tests {
             ],
             kind,
         }
+    }
+
+    #[test]
+    fn rmse_carried_through_the_transform() {
+        // Log: (10 e^0.01 − 10 e^−0.01)/2 = 10 sinh(0.01).
+        let s = rmse_in_units(&Transform::Log, 10.0, 0.01).unwrap();
+        assert!((s - 10.0 * 0.01f64.sinh()).abs() < 1e-12, "{s}");
+        let s = rmse_in_units(&Transform::None, 3.0, 0.2).unwrap();
+        assert!((s - 0.2).abs() < 1e-14, "{s}");
+        assert_eq!(rmse_in_units(&Transform::Log, -1.0, 0.2), None);
+        assert_eq!(rmse_in_units(&Transform::None, 3.0, 0.0), None);
     }
 
     #[test]
