@@ -324,6 +324,10 @@ targets = [ { response = "y", value = 42.0, tolerance = 0.5 } ]
         width += hi - lo;
     }
     let rate = covered as f64 / reps as f64;
+    println!(
+        "coverage {rate} over {reps} replications, mean width {:.4}",
+        width / reps as f64
+    );
     // Stated rate 0.95. With 200 replications the binomial SD is 0.015; the
     // percentile bootstrap on 21 residual df also runs slightly short (it
     // uses normal rather than t quantiles: about 0.94 expected), so accept

@@ -127,6 +127,9 @@ fn g(v: f64) -> String {
     }
 }
 
+/// A calibrated factor for display: name, value, interval.
+struct ParameterLine(String, f64, Option<(f64, f64)>);
+
 fn yes_no(b: Option<bool>) -> &'static str {
     match b {
         Some(true) => "yes",
@@ -229,8 +232,8 @@ impl CalibrationReport {
             .map_err(|e| std::io::Error::other(e.to_string()))
     }
 
-    /// The calibrated factors: value and interval.
-    fn parameter_lines(&self) -> Vec<(String, f64, Option<(f64, f64)>)> {
+    /// The calibrated factors: name, value and interval.
+    fn parameter_lines(&self) -> Vec<ParameterLine> {
         let chosen = self.chosen();
         self.free
             .iter()
@@ -241,7 +244,7 @@ impl CalibrationReport {
                         .find(|p| p.factor == f.name)
                         .map(|p| (p.low, p.high))
                 });
-                (
+                ParameterLine(
                     f.name.clone(),
                     chosen.value(&f.name).unwrap_or(f64::NAN),
                     iv,
@@ -286,7 +289,7 @@ impl CalibrationReport {
             s,
             "\n**Calibrated factors** ({pct:.0} % bootstrap intervals):\n\n| factor | value | interval |\n|---|---|---|"
         );
-        for (name, v, iv) in self.parameter_lines() {
+        for ParameterLine(name, v, iv) in self.parameter_lines() {
             let iv = iv.map_or("–".to_string(), |(a, b)| format!("{} to {}", g(a), g(b)));
             let _ = writeln!(s, "| {name} | {} | {iv} |", g(v));
         }
@@ -399,7 +402,7 @@ impl CalibrationReport {
         let pct = self.level * 100.0;
         println!("calibration: {}", self.message);
         println!("{:<12} {:>12}   {pct:.0} % interval", "factor", "value");
-        for (name, v, iv) in self.parameter_lines() {
+        for ParameterLine(name, v, iv) in self.parameter_lines() {
             let iv = iv.map_or("–".to_string(), |(a, b)| format!("{} to {}", g(a), g(b)));
             println!("{name:<12} {:>12}   {iv}", g(v));
         }
