@@ -214,3 +214,23 @@ fn explore_speed_dependence() {
         }
     }
 }
+
+/// Two spheres placed overlapping by half a radius break the overlap guard
+/// (limit 0.25 R by default) on the first step, naming a particle.
+#[test]
+fn overlap_beyond_the_limit_fails_naming_the_particle() {
+    let mut sim = Simulation::new(config(2.6e7, 0.5, 0.2)).unwrap();
+    sim.add_particle(Vec3::zeros(), Vec3::zeros(), Vec3::zeros(), R, 0)
+        .unwrap();
+    sim.add_particle(
+        Vec3::new(0.0, 0.0, 1.5 * R),
+        Vec3::zeros(),
+        Vec3::zeros(),
+        R,
+        0,
+    )
+    .unwrap();
+    let err = sim.step(1).expect_err("a 50 % overlap must fail");
+    assert!(matches!(err.cause, FailureCause::Overlap { .. }), "{err}");
+    assert!(err.particle.is_some());
+}

@@ -67,3 +67,30 @@ pub fn write_triangles(path: &Path, tris: &[[Vec3; 3]]) -> std::io::Result<()> {
     }
     f.flush()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn legacy_files_have_consistent_counts() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("p.vtk");
+        let x = [Vec3::zeros(), Vec3::x()];
+        write_particles(&p, &x, &[0.1, 0.2], &x, &x, &[7, 9]).unwrap();
+        let s = std::fs::read_to_string(&p).unwrap();
+        assert!(s.starts_with("# vtk DataFile Version 3.0"));
+        assert!(
+            s.contains("POINTS 2 double")
+                && s.contains("VERTICES 2 4")
+                && s.contains("POINT_DATA 2")
+        );
+        assert!(s.contains("VECTORS velocity double") && s.contains("VECTORS omega double"));
+        let w = dir.path().join("w.vtk");
+        write_triangles(&w, &[[Vec3::zeros(), Vec3::x(), Vec3::y()]]).unwrap();
+        let s = std::fs::read_to_string(&w).unwrap();
+        assert!(
+            s.contains("POINTS 3 double") && s.contains("POLYGONS 1 4") && s.contains("3 0 1 2")
+        );
+    }
+}
