@@ -1,8 +1,10 @@
 //! Cohesion: simplified JKR (LIGGGHTS `cohesion sjkr`), or absent.
 //!
-//!     F_coh = C a (attractive, along -n on i)
-//!     a = pi/4 (Ri+Rj-l)(l+Ri-Rj)(l-Ri+Rj)(l+Ri+Rj) / l^2   (two spheres)
-//!     a = pi (R^2 - h^2)                                    (sphere–wall)
+//! ```text
+//! F_coh = C a (attractive, along -n on i)
+//! a = pi/4 (Ri+Rj-l)(l+Ri-Rj)(l-Ri+Rj)(l+Ri+Rj) / l^2   (two spheres)
+//! a = pi (R^2 - h^2)                                    (sphere–wall)
+//! ```
 
 pub trait Cohesion: Copy + Send + Sync + 'static {
     const ACTIVE: bool;

@@ -1,8 +1,10 @@
 //! Normal force: Hertz spring with viscoelastic damping (LIGGGHTS `hertz`).
 //!
-//!     S_n = 2 Y* sqrt(R* delta),  k_n = 4/3 Y* sqrt(R* delta)
-//!     g_n = -2 sqrt(5/6) beta sqrt(S_n m*)
-//!     F^n = k_n delta - g_n v_n      (scalar along n, j -> i)
+//! ```text
+//! S_n = 2 Y* sqrt(R* delta),  k_n = 4/3 Y* sqrt(R* delta)
+//! g_n = -2 sqrt(5/6) beta sqrt(S_n m*)
+//! F^n = k_n delta - g_n v_n      (scalar along n, j -> i)
+//! ```
 
 use crate::dem::material::PairProps;
 

@@ -1,8 +1,10 @@
 //! Rolling resistance: EPSD2 elastic–plastic spring without dashpot
 //! (LIGGGHTS `rolling_friction epsd2`), or absent.
 //!
-//!     k_r = k_t R*^2,  M^r = M^r + k_r w_r dt (twist along n removed),
-//!     |M^r| <= mu_r R* |F^n|;  torque -M^r on i, +M^r on j.
+//! ```text
+//! k_r = k_t R*^2,  M^r = M^r + k_r w_r dt (twist along n removed),
+//! |M^r| <= mu_r R* |F^n|;  torque -M^r on i, +M^r on j.
+//! ```
 
 // The laws take their inputs as scalars so the absent parts inline to nothing.
 #![allow(clippy::too_many_arguments)]

@@ -1,9 +1,11 @@
 //! Tangential force: Mindlin spring with history and a Coulomb limit
 //! (LIGGGHTS `tangential history`), or absent.
 //!
-//!     xi = xi + v_t dt, projected onto the tangent plane
-//!     F^t = -k_t xi - g_t v_t; if k_t |xi| > mu_s |F^n|: F^t scaled to
-//!     mu_s |F^n|, xi = -F^t / k_t, no damping in that step.
+//! ```text
+//! xi = xi + v_t dt, projected onto the tangent plane
+//! F^t = -k_t xi - g_t v_t; if k_t |xi| > mu_s |F^n|: F^t scaled to
+//! mu_s |F^n|, xi = -F^t / k_t, no damping in that step.
+//! ```
 
 // The laws take their inputs as scalars so the absent parts inline to nothing.
 #![allow(clippy::too_many_arguments)]
