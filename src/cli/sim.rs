@@ -68,6 +68,14 @@ fn simulate(setup: &Setup, base: &std::path::Path, quiet: bool) -> anyhow::Resul
         }
         Ok(())
     };
+    // Event notes go above the bar, or to stderr when it is hidden.
+    let say = |msg: String| {
+        if quiet {
+            eprintln!("{msg}");
+        } else {
+            bar.println(msg);
+        }
+    };
     let mut done = 0u64;
     while done < total {
         // Events due now.
@@ -81,14 +89,14 @@ fn simulate(setup: &Setup, base: &std::path::Path, quiet: bool) -> anyhow::Resul
                     let r = sim
                         .insert(&ins)
                         .with_context(|| format!("insertion at t = {t} s"))?;
-                    bar.println(format!(
+                    say(format!(
                         "t = {t:.4} s: inserted {} particles ({:.4e} kg)",
                         r.inserted, r.mass
                     ));
                 }
                 Event::DisableWall(id) => {
                     sim.set_wall_enabled(id, false);
-                    bar.println(format!("t = {t:.4} s: wall {} removed", id.0));
+                    say(format!("t = {t:.4} s: wall {} removed", id.0));
                 }
             }
         }
