@@ -95,10 +95,10 @@ pub fn exact_indices(
     // Legendre coefficients of z_i^p, memoised per (factor, power).
     let univariate = |i: usize, p: usize| -> Vec<f64> {
         let mut d = vec![0.0; p + 1];
-        for q in 0..=p {
+        for (q, lq) in legendre.iter().enumerate().take(p + 1) {
             let c = binomial(p, q) * alpha[i].powi((p - q) as i32) * beta[i].powi(q as i32);
             if c != 0.0 {
-                for (n, l) in legendre[q].iter().enumerate() {
+                for (n, l) in lq.iter().enumerate() {
                     d[n] += c * l;
                 }
             }

@@ -245,7 +245,8 @@ pub fn sobol_indices(
         note: None,
     };
     // Relative test: a "constant" fitted model still wobbles at 1e-16.
-    if !(v > 1e-24 * scale.max(1e-300).powi(2)) || !v.is_finite() {
+    let varies = v.is_finite() && v > 1e-24 * scale.max(1e-300).powi(2);
+    if !varies {
         result.note = Some(if v.is_finite() {
             "the response does not vary over the inputs; all indices are 0".into()
         } else {
