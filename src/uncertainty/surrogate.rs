@@ -191,10 +191,39 @@ impl Surrogate for PolynomialSurrogate {
     }
 
     fn predict_rows(&self, xs: &[f64], out: &mut [f64]) {
+        // Flatten each term into the list of factor indices it multiplies
+        // (x_i x_j → [i, j], x_i² → [i, i]) once per batch, so a point costs
+        // one multiply per power instead of a pass over every factor.
         let k = self.centre.len().max(1);
+        let mut factors: Vec<usize> = Vec::new();
+        let mut ends: Vec<usize> = Vec::with_capacity(self.terms.len());
+        for t in &self.terms {
+            for (i, &p) in t.powers.iter().enumerate() {
+                factors.extend(std::iter::repeat_n(i, p as usize));
+            }
+            ends.push(factors.len());
+        }
         let mut z = vec![0.0; self.centre.len()];
         for (row, o) in xs.chunks_exact(k).zip(out.iter_mut()) {
-            *o = self.eval_into(row, &mut z);
+            for (i, zi) in z.iter_mut().enumerate() {
+                let m = if self.log10[i] {
+                    row[i].log10()
+                } else {
+                    row[i]
+                };
+                *zi = (m - self.centre[i]) / self.scale[i];
+            }
+            let mut y = 0.0;
+            let mut start = 0;
+            for (&end, c) in ends.iter().zip(&self.coefficients) {
+                let mut v = *c;
+                for &i in &factors[start..end] {
+                    v *= z[i];
+                }
+                y += v;
+                start = end;
+            }
+            *o = y;
         }
     }
 
