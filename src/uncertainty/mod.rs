@@ -24,7 +24,9 @@
 //!   (see [`dist`]).
 //! - `responses`: per response a [`ResponseModels`]: the fitted model, its
 //!   bootstrap refits (may be empty) and the simulator's seed-to-seed sd from
-//!   repeated runs (if known).
+//!   repeated runs (if known). [`from_fit::response_models`] builds it from
+//!   a `FittedModel` (its bootstrap draws become the refits; a log or
+//!   Box–Cox fit is back-transformed, and then has no exact indices).
 //! - `settings`: [`UncertaintySettings`] (serde, every field defaulted).
 //! - `seed`: everything random derives from it; the result is identical for
 //!   any number of rayon threads.
@@ -46,6 +48,7 @@
 pub mod charts;
 pub mod dist;
 pub mod exact;
+pub mod from_fit;
 pub mod propagate;
 pub mod report;
 pub mod seeding;
