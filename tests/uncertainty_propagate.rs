@@ -2,11 +2,23 @@
 //! thread-count independence.
 
 use repose::study::factor::Factor;
-use repose::uncertainty::{Distribution, Marginal, ResponseModels, Surrogate, from_fn, propagate};
+use repose::uncertainty::{
+    Budget, Distribution, Marginal, ResponseModels, Surrogate, from_fn, propagate,
+};
 use statrs::distribution::{Continuous, ContinuousCDF, Normal};
 
 fn boxed<S: Surrogate + 'static>(s: S) -> Box<dyn Surrogate> {
     Box::new(s)
+}
+
+/// Every refit at every draw: the split is then exact up to MC error.
+fn budget(samples: usize, bins: usize) -> Budget {
+    Budget {
+        samples,
+        models: usize::MAX,
+        split_samples: samples,
+        bins,
+    }
 }
 
 fn one(response: &str, model: Box<dyn Surrogate>) -> ResponseModels {
@@ -36,7 +48,7 @@ fn linear_model_with_normal_inputs_has_the_exact_mean_and_variance() {
         .collect();
     let model = from_fn(3, |x: &[f64]| 3.0 + 2.0 * x[0] - 1.5 * x[1] + 0.5 * x[2]);
     let n = 200_000;
-    let p = &propagate(&marginals, &[one("y", boxed(model))], n, 30, 42).unwrap()[0];
+    let p = &propagate(&marginals, &[one("y", boxed(model))], budget(n, 30), 42).unwrap()[0];
     // Monte Carlo error bounds at 4 standard errors: sd(mean) = σ/√n;
     // for a normal y, sd(sample variance) = σ² √(2/(n−1)).
     let se_mean = (var / n as f64).sqrt();
@@ -74,8 +86,7 @@ fn lognormal_input_has_the_lognormal_mean() {
     let p = &propagate(
         &[m],
         &[one("x", boxed(from_fn(1, |x: &[f64]| x[0])))],
-        n,
-        10,
+        budget(n, 10),
         3,
     )
     .unwrap()[0];
@@ -128,8 +139,7 @@ fn truncation_keeps_every_sample_inside_the_range() {
     let p = &propagate(
         &[m],
         &[one("x", boxed(from_fn(1, |x: &[f64]| x[0])))],
-        n,
-        10,
+        budget(n, 10),
         8,
     )
     .unwrap()[0];
@@ -156,6 +166,7 @@ fn variance_splits_into_input_model_and_noise() {
         &f,
     )
     .unwrap();
+    let m2 = m.clone();
     let deltas = [-1.0, 0.0, 1.0, 2.0];
     let models = ResponseModels {
         response: "y".into(),
@@ -167,7 +178,7 @@ fn variance_splits_into_input_model_and_noise() {
         noise_sd: Some(0.5),
     };
     let n = 200_000;
-    let p = &propagate(&[m], &[models], n, 20, 17).unwrap()[0];
+    let p = &propagate(&[m], &[models], budget(n, 20), 17).unwrap()[0];
     let v = &p.variance;
     // Var of a U(0,1) sample variance: (μ4 − σ⁴)/n = (1/80 − 1/144)/n.
     let se_input = ((1.0 / 80.0 - 1.0 / 144.0) / n as f64).sqrt();
@@ -191,6 +202,30 @@ fn variance_splits_into_input_model_and_noise() {
     assert!((noise.mean - 0.5).abs() < 1e-12 && noise.sd == 0.5);
     // 97.5 % of N(0.5, 0.25): 0.5 + 0.5 × 1.959963984540054 (scipy norm.ppf).
     assert!((noise.quantile(0.975).unwrap() - (0.5 + 0.5 * 1.959963984540054)).abs() < 1e-9);
+
+    // Capped: only the first two refits (δ = −1, 0) are used, so the model
+    // part is 0.25 (divisor 2), and the split uses the first 5000 draws.
+    let capped = Budget {
+        samples: n,
+        models: 2,
+        split_samples: 5000,
+        bins: 20,
+    };
+    let models = ResponseModels {
+        response: "y".into(),
+        model: boxed(from_fn(1, |x: &[f64]| x[0])),
+        bootstrap: deltas
+            .iter()
+            .map(|&d| boxed(from_fn(1, move |x: &[f64]| x[0] + d)))
+            .collect(),
+        noise_sd: None,
+    };
+    let p = &propagate(&[m2], &[models], capped, 17).unwrap()[0];
+    assert_eq!((p.bootstrap_models, p.bootstrap_available), (2, 4));
+    assert_eq!(p.variance.split_samples, 5000);
+    assert!((p.variance.model - 0.25).abs() < 1e-12);
+    let want = 1.0 / 12.0 + 0.25;
+    assert!((p.variance.sampled_total - want).abs() < 4.0 * want * (2.0 / n as f64).sqrt());
 }
 
 #[test]
@@ -223,7 +258,18 @@ fn identical_for_any_thread_count() {
                         .collect(),
                     noise_sd: Some(0.1),
                 };
-                propagate(&ms, &[models], 30_000, 25, 5).unwrap()
+                propagate(
+                    &ms,
+                    &[models],
+                    Budget {
+                        samples: 30_000,
+                        models: 4,
+                        split_samples: 5000,
+                        bins: 25,
+                    },
+                    5,
+                )
+                .unwrap()
             })
     };
     assert_eq!(run(1), run(3));
@@ -236,8 +282,7 @@ fn mismatched_models_are_refused_with_a_message() {
     let e = propagate(
         &[m],
         &[one("y", boxed(from_fn(2, |x: &[f64]| x[0])))],
-        100,
-        10,
+        budget(100, 10),
         1,
     )
     .unwrap_err();

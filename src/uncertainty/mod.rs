@@ -57,7 +57,7 @@ pub mod stats;
 pub mod surrogate;
 
 pub use dist::{Distribution, InputDistribution, InputError, Marginal, resolve_inputs};
-pub use propagate::{Propagation, VarianceParts, propagate};
+pub use propagate::{Budget, Propagation, VarianceParts, propagate};
 pub use report::{ResponseUncertainty, UncertaintyReport};
 pub use sobol::{SaltelliDesign, SobolResult, sobol_indices};
 pub use surrogate::{FnSurrogate, PolynomialSurrogate, ResponseModels, Surrogate, from_fn};
@@ -104,6 +104,10 @@ pub struct UncertaintySettings {
     pub confidence: f64,
     /// Histogram bins per response.
     pub bins: usize,
+    /// Most bootstrap refits used per response (the first ones).
+    pub bootstrap_models: usize,
+    /// Draws at which every refit is evaluated for the variance split.
+    pub split_samples: usize,
     pub sobol_over: SobolOver,
 }
 
@@ -115,6 +119,8 @@ impl Default for UncertaintySettings {
             sobol_bootstrap: 500,
             confidence: 0.95,
             bins: 40,
+            bootstrap_models: 200,
+            split_samples: 10_000,
             sobol_over: SobolOver::Ranges,
         }
     }
@@ -139,6 +145,12 @@ impl UncertaintySettings {
             return bad(format!(
                 "confidence is {}; it must be between 0 and 1 (e.g. 0.95)",
                 self.confidence
+            ));
+        }
+        if self.split_samples < 2 {
+            return bad(format!(
+                "split_samples is {}; it must be at least 2",
+                self.split_samples
             ));
         }
         if self.bins == 0 {
@@ -203,7 +215,13 @@ pub fn run(
         ));
     }
     let marginals = marginals_for(inputs, factors)?;
-    let propagation = propagate(&marginals, responses, settings.samples, settings.bins, seed)?;
+    let budget = propagate::Budget {
+        samples: settings.samples,
+        models: settings.bootstrap_models,
+        split_samples: settings.split_samples,
+        bins: settings.bins,
+    };
+    let propagation = propagate(&marginals, responses, budget, seed)?;
     let sobol_marginals = match settings.sobol_over {
         SobolOver::Ranges => factors
             .iter()

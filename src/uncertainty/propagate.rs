@@ -14,6 +14,13 @@
 //! the joint sample. Without bootstrap models `f̄ = f₀` (the fitted model)
 //! and the model part is zero; without a noise sd the noise part is zero.
 //!
+//! Cost: evaluating every refit at every draw costs `n · B` evaluations
+//! (10⁸ for 10⁵ draws and 1000 refits), so [`Budget`] caps both: at most
+//! `models` refits are used (the first ones; refits are exchangeable), and
+//! with refits the split is computed on the first `split_samples` draws
+//! (every used refit evaluated there), while the joint sample evaluates
+//! one refit per draw over all `n` draws.
+//!
 //! Apart, each source is summarised on its own:
 //! - input: `f₀(X)`, the fitted model under the input distributions;
 //! - model: `f_b(x₀)` over the bootstrap models at the nominal point `x₀`
@@ -38,6 +45,8 @@ use serde::{Deserialize, Serialize};
 pub struct VarianceParts {
     /// `Var_X f̄(X)`.
     pub input: f64,
+    /// Draws the split was computed on (see [`Budget`]).
+    pub split_samples: usize,
     /// `E_X Var_M f_M(X)` (the variance over the `B` models, divisor `B`).
     pub model: f64,
     /// `σ²`.
@@ -81,16 +90,32 @@ pub struct Propagation {
     /// All sources together: `f_M(X) + ε`.
     pub total: Summary,
     pub variance: VarianceParts,
+    /// Refits used (at most [`Budget::models`]) and refits given.
     pub bootstrap_models: usize,
+    pub bootstrap_available: usize,
     pub histogram: Histogram,
+}
+
+/// How much work the propagation may do.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Budget {
+    /// Monte Carlo draws.
+    pub samples: usize,
+    /// Most bootstrap refits used.
+    pub models: usize,
+    /// Draws at which every used refit is evaluated for the variance split.
+    pub split_samples: usize,
+    /// Histogram bins.
+    pub bins: usize,
 }
 
 /// One chunk's results for one response.
 struct ResponseChunk {
     f0: Vec<f64>,
     total: Vec<f64>,
+    /// f̄ over the chunk's split rows.
     fbar: Moments,
-    /// Σ_j Var_M f_M(x_j) over the chunk's rows.
+    /// Σ_j Var_M f_M(x_j) over the chunk's split rows.
     model_var_sum: f64,
 }
 
@@ -102,10 +127,15 @@ struct ResponseChunk {
 pub fn propagate(
     marginals: &[Marginal],
     responses: &[ResponseModels],
-    samples: usize,
-    bins: usize,
+    budget: Budget,
     seed: u64,
 ) -> Result<Vec<Propagation>, UncertaintyError> {
+    let Budget {
+        samples,
+        models: max_models,
+        split_samples,
+        bins,
+    } = budget;
     let k = marginals.len();
     if k == 0 {
         return Err(UncertaintyError::Settings("no inputs to propagate".into()));
@@ -133,10 +163,15 @@ pub fn propagate(
                     *x = m.sample(&mut rng);
                 }
             }
+            // Split rows: the chunk's rows among the first `split_samples`.
+            let split = split_samples.saturating_sub(c * CHUNK_ROWS).min(len);
             responses
                 .iter()
                 .enumerate()
-                .map(|(r, models)| run_chunk(models, &xs, len, seed, response_chunk(r, c)))
+                .map(|(r, models)| {
+                    let used = &models.bootstrap[..models.bootstrap.len().min(max_models)];
+                    run_chunk(models, used, &xs, split, seed, response_chunk(r, c))
+                })
                 .collect()
         })
         .collect();
@@ -157,14 +192,11 @@ pub fn propagate(
         }
         let sigma = models.noise_sd.unwrap_or(0.0);
         let nominal_prediction = models.model.predict(&nominal_point);
-        let model = if models.bootstrap.is_empty() {
+        let used = &models.bootstrap[..models.bootstrap.len().min(max_models)];
+        let model = if used.is_empty() {
             None
         } else {
-            let at_nominal: Vec<f64> = models
-                .bootstrap
-                .iter()
-                .map(|m| m.predict(&nominal_point))
-                .collect();
+            let at_nominal: Vec<f64> = used.iter().map(|m| m.predict(&nominal_point)).collect();
             Some(Summary::of_sample(&at_nominal))
         };
         let noise = models
@@ -173,7 +205,11 @@ pub fn propagate(
         let input_summary = Summary::of_sample(&f0);
         let total_summary = Summary::of_sample(&total);
         let input_var = fbar.variance();
-        let model_var = model_var_sum / samples as f64;
+        let model_var = if fbar.n > 0.0 {
+            model_var_sum / fbar.n
+        } else {
+            0.0
+        };
         let noise_var = sigma * sigma;
         out.push(Propagation {
             response: models.response.clone(),
@@ -185,13 +221,15 @@ pub fn propagate(
             noise,
             variance: VarianceParts {
                 input: input_var,
+                split_samples: fbar.n as usize,
                 model: model_var,
                 noise: noise_var,
                 sum: input_var + model_var + noise_var,
                 sampled_total: total_summary.sd * total_summary.sd,
             },
             total: total_summary,
-            bootstrap_models: models.bootstrap.len(),
+            bootstrap_models: used.len(),
+            bootstrap_available: models.bootstrap.len(),
         });
     }
     Ok(out)
@@ -199,39 +237,43 @@ pub fn propagate(
 
 fn run_chunk(
     models: &ResponseModels,
+    used: &[Box<dyn super::surrogate::Surrogate>],
     xs: &[f64],
-    len: usize,
+    split: usize,
     seed: u64,
     index: u64,
 ) -> ResponseChunk {
+    let k = models.model.n_inputs().max(1);
+    let len = xs.len() / k;
     let mut f0 = vec![0.0; len];
     models.model.predict_rows(xs, &mut f0);
     let mut rng = stream(seed, Purpose::PropagationModelAndNoise, index);
-    let nb = models.bootstrap.len();
-    let (fbar_values, model_var_sum, mut chosen) = if nb == 0 {
-        (f0.clone(), 0.0, f0.clone())
+    let nb = used.len();
+    let (fbar, model_var_sum, mut chosen) = if nb == 0 {
+        (Moments::of(&f0), 0.0, f0.clone())
     } else {
-        let pick: Vec<usize> = (0..len).map(|_| rng.random_range(0..nb)).collect();
-        let mut chosen = vec![0.0; len];
-        let mut mean = vec![0.0; len];
-        let mut m2 = vec![0.0; len];
-        let mut fb = vec![0.0; len];
-        for (b, m) in models.bootstrap.iter().enumerate() {
-            m.predict_rows(xs, &mut fb);
+        // Joint sample: one refit per draw, picked uniformly.
+        let chosen: Vec<f64> = xs
+            .chunks_exact(k)
+            .map(|row| used[rng.random_range(0..nb)].predict(row))
+            .collect();
+        // Split rows: every refit, Welford over the refits row by row.
+        let split_xs = &xs[..split * k];
+        let mut mean = vec![0.0; split];
+        let mut m2 = vec![0.0; split];
+        let mut fb = vec![0.0; split];
+        for (b, m) in used.iter().enumerate() {
+            m.predict_rows(split_xs, &mut fb);
             let w = 1.0 / (b + 1) as f64;
-            for j in 0..len {
-                // Welford over the models, row by row.
+            for j in 0..split {
                 let d = fb[j] - mean[j];
                 mean[j] += d * w;
                 m2[j] += d * (fb[j] - mean[j]);
-                if pick[j] == b {
-                    chosen[j] = fb[j];
-                }
             }
         }
-        // Divisor B: the variance of the uniform mixture over the B models.
+        // Divisor B: the variance of the uniform mixture over the B refits.
         let var_sum = m2.iter().sum::<f64>() / nb as f64;
-        (mean, var_sum, chosen)
+        (Moments::of(&mean), var_sum, chosen)
     };
     if let Some(sigma) = models.noise_sd.filter(|s| *s > 0.0) {
         for y in chosen.iter_mut() {
@@ -240,7 +282,7 @@ fn run_chunk(
         }
     }
     ResponseChunk {
-        fbar: Moments::of(&fbar_values),
+        fbar,
         f0,
         total: chosen,
         model_var_sum,
