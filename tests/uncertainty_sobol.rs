@@ -188,11 +188,13 @@ fn estimator_agrees_with_exact_indices_of_a_full_quadratic() {
 
 #[test]
 fn bootstrap_intervals_are_calibrated() {
-    // Over 30 seeds, (estimate − exact) / bootstrap sd for the six Ishigami
-    // indices should look standard normal: mean near 0, sd near 1. The
-    // bounds are about 4 standard errors for 180 values (se of the mean
-    // 0.075, of the sd ≈ 0.053).
+    // Over 60 seeds, (estimate − exact) / bootstrap sd of each Ishigami
+    // index should look standard normal. The six indices of one seed share
+    // the variance estimate V (their errors are correlated), so each index
+    // is checked over the seeds alone: 60 independent z have a mean within
+    // ±0.55 (about 4 standard errors, 1/√60 = 0.13) and an sd near 1.
     let (s1, st) = ishigami_exact(7.0, 0.1);
+    let exact = [s1[0], st[0], s1[1], st[1], s1[2], st[2]];
     let factors = ishigami_factors();
     let marginals: Vec<Marginal> = factors
         .iter()
@@ -201,20 +203,26 @@ fn bootstrap_intervals_are_calibrated() {
     let f = from_fn(3, |x: &[f64]| {
         x[0].sin() + 7.0 * x[1].sin().powi(2) + 0.1 * x[2].powi(4) * x[0].sin()
     });
-    let mut z = Vec::new();
-    for seed in 1000..1030 {
+    let mut z = vec![Vec::new(); 6];
+    for seed in 1000..1060 {
         let d = SaltelliDesign::new(&marginals, 1 << 13, seed);
         let r = sobol_indices(&d, &f, "ishigami", &names(&factors), 100, 0.95, seed);
         for i in 0..3 {
-            z.push((r.indices[i].first.value - s1[i]) / r.indices[i].first.sd);
-            z.push((r.indices[i].total.value - st[i]) / r.indices[i].total.sd);
+            for (j, e) in [
+                (2 * i, &r.indices[i].first),
+                (2 * i + 1, &r.indices[i].total),
+            ] {
+                z[j].push((e.value - exact[j]) / e.sd);
+            }
         }
     }
-    let n = z.len() as f64;
-    let mean = z.iter().sum::<f64>() / n;
-    let sd = (z.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (n - 1.0)).sqrt();
-    assert!(mean.abs() < 0.3, "mean z {mean}");
-    assert!((0.75..1.3).contains(&sd), "sd of z {sd}");
+    for (j, zj) in z.iter().enumerate() {
+        let n = zj.len() as f64;
+        let mean = zj.iter().sum::<f64>() / n;
+        let sd = (zj.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (n - 1.0)).sqrt();
+        assert!(mean.abs() < 0.55, "index {j}: mean z {mean}");
+        assert!((0.65..1.45).contains(&sd), "index {j}: sd of z {sd}");
+    }
 }
 
 #[test]

@@ -10,10 +10,14 @@
 //! pooled (divisor `2N`), the estimators are those of Saltelli et al. 2010
 //! (Comput. Phys. Commun. 181, 259–270, table 2):
 //!
-//! - first order (Saltelli 2010): `S_i = mean( f(B) (f(AB_i) − f(A)) ) / V`
+//! - first order (Saltelli 2010): `S_i = mean( (f(B) − f̂₀) (f(AB_i) − f(A)) ) / V`,
+//!   with `f̂₀` the pooled mean: subtracting it leaves the expectation
+//!   unchanged (`E f(AB_i) = E f(A)`) but stops the estimator's variance
+//!   growing with the square of the response's mean (a porosity of 50 %
+//!   varying by 1 % otherwise gives first-order intervals ±0.7 wide)
 //! - total (Jansen 1999): `ST_i = mean( (f(A) − f(AB_i))² ) / (2V)`
 //!
-//! (the same as SALib's `sobol.analyze`). Confidence intervals: the rows are
+//! (SALib's `sobol.analyze` uses the same, without the centring). Confidence intervals: the rows are
 //! resampled with replacement `R` times, every estimate (including `V`)
 //! recomputed, and the percentile interval of the `R` values reported, with
 //! their standard deviation.
@@ -204,7 +208,7 @@ fn estimates(
         let (mut a1, mut at_) = (0.0, 0.0);
         for j in 0..n {
             let r = at(j);
-            a1 += fb[r] * (f[r] - fa[r]);
+            a1 += (fb[r] - mean) * (f[r] - fa[r]);
             let d = fa[r] - f[r];
             at_ += d * d;
         }
