@@ -31,6 +31,12 @@ pub fn histogram_svg(p: &Propagation, x_label: &str) -> Result<String, String> {
         .unwrap_or(1)
         .max(1) as f64
         * 1.1;
+    let total_label = match (p.model.is_some(), p.noise.is_some()) {
+        (true, true) => "inputs + model + simulator noise",
+        (true, false) => "inputs + model (bootstrap refits)",
+        (false, true) => "inputs + simulator noise",
+        (false, false) => "all sources (= inputs only)",
+    };
     let mut buf = String::new();
     {
         let root = SVGBackend::with_string(&mut buf, SIZE).into_drawing_area();
@@ -47,6 +53,7 @@ pub fn histogram_svg(p: &Propagation, x_label: &str) -> Result<String, String> {
             .disable_mesh()
             .x_desc(x_label)
             .y_desc("count")
+            .y_label_formatter(&|v| format!("{v:.0}"))
             .draw()
             .map_err(drawing)?;
         let bars = |counts: &[u64], colour: RGBColor| {
@@ -66,7 +73,7 @@ pub fn histogram_svg(p: &Propagation, x_label: &str) -> Result<String, String> {
         chart
             .draw_series(bars(&h.total, TOTAL_COLOUR))
             .map_err(drawing)?
-            .label("inputs + model + simulator noise")
+            .label(total_label)
             .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], TOTAL_COLOUR.filled()));
         chart
             .configure_series_labels()
