@@ -24,7 +24,9 @@
 //!   (see [`dist`]).
 //! - `responses`: per response a [`ResponseModels`]: the fitted model, its
 //!   bootstrap refits (may be empty) and the simulator's seed-to-seed sd from
-//!   repeated runs (if known).
+//!   repeated runs (if known). [`from_fit::response_models`] builds it from
+//!   a `FittedModel` (its bootstrap draws become the refits; a log or
+//!   Box–Cox fit is back-transformed, and then has no exact indices).
 //! - `settings`: [`UncertaintySettings`] (serde, every field defaulted).
 //! - `seed`: everything random derives from it; the result is identical for
 //!   any number of rayon threads.
@@ -46,6 +48,7 @@
 pub mod charts;
 pub mod dist;
 pub mod exact;
+pub mod from_fit;
 pub mod propagate;
 pub mod report;
 pub mod seeding;
@@ -54,7 +57,7 @@ pub mod stats;
 pub mod surrogate;
 
 pub use dist::{Distribution, InputDistribution, InputError, Marginal, resolve_inputs};
-pub use propagate::{Propagation, VarianceParts, propagate};
+pub use propagate::{Budget, Propagation, VarianceParts, propagate};
 pub use report::{ResponseUncertainty, UncertaintyReport};
 pub use sobol::{SaltelliDesign, SobolResult, sobol_indices};
 pub use surrogate::{FnSurrogate, PolynomialSurrogate, ResponseModels, Surrogate, from_fn};
@@ -101,6 +104,10 @@ pub struct UncertaintySettings {
     pub confidence: f64,
     /// Histogram bins per response.
     pub bins: usize,
+    /// Most bootstrap refits used per response (the first ones).
+    pub bootstrap_models: usize,
+    /// Draws at which every refit is evaluated for the variance split.
+    pub split_samples: usize,
     pub sobol_over: SobolOver,
 }
 
@@ -112,6 +119,8 @@ impl Default for UncertaintySettings {
             sobol_bootstrap: 500,
             confidence: 0.95,
             bins: 40,
+            bootstrap_models: 200,
+            split_samples: 10_000,
             sobol_over: SobolOver::Ranges,
         }
     }
@@ -136,6 +145,12 @@ impl UncertaintySettings {
             return bad(format!(
                 "confidence is {}; it must be between 0 and 1 (e.g. 0.95)",
                 self.confidence
+            ));
+        }
+        if self.split_samples < 2 {
+            return bad(format!(
+                "split_samples is {}; it must be at least 2",
+                self.split_samples
             ));
         }
         if self.bins == 0 {
@@ -200,7 +215,13 @@ pub fn run(
         ));
     }
     let marginals = marginals_for(inputs, factors)?;
-    let propagation = propagate(&marginals, responses, settings.samples, settings.bins, seed)?;
+    let budget = propagate::Budget {
+        samples: settings.samples,
+        models: settings.bootstrap_models,
+        split_samples: settings.split_samples,
+        bins: settings.bins,
+    };
+    let propagation = propagate(&marginals, responses, budget, seed)?;
     let sobol_marginals = match settings.sobol_over {
         SobolOver::Ranges => factors
             .iter()
