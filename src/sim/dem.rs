@@ -1,0 +1,155 @@
+//! The `dem` simulator: a design point becomes the DEM parameters of the
+//! angle-of-repose scene (`scene/`), which repose's own solver runs.
+//!
+//! `[simulator] kind = "dem"` takes `threads` (threads per run; default:
+//! all cores for one run at a time) and `time_series` (write each run's
+//! discharge series as CSV, default true). The scene is the study's
+//! `[scene]` table (a `preset = "quickstart-scene.toml"` key there names a
+//! preset file beside the study). Each factor's name must be a scene
+//! parameter (`mu_s`, `mu_r`, `e`, `youngs_modulus` or `log_y`, `d_um`,
+//! `c_j_per_m3`, `step_fraction`, `mass_g`, ...).
+
+use std::path::Path;
+use std::time::Instant;
+
+use serde::Deserialize;
+
+use super::{RunRequest, RunResult, Simulator, Status};
+use crate::scene::{self, SceneParams, SceneSettings};
+use crate::study::Study;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DemSection {
+    #[allow(dead_code)]
+    kind: String,
+    threads: Option<usize>,
+    time_series: Option<bool>,
+}
+
+/// repose's solver on the study's scene.
+pub struct DemSimulator {
+    settings: SceneSettings,
+    threads: Option<usize>,
+    time_series: bool,
+    describe: String,
+}
+
+impl DemSimulator {
+    pub fn from_study(study: &Study, table: &toml::Table) -> anyhow::Result<Self> {
+        let sec: DemSection = table.clone().try_into().map_err(|e: toml::de::Error| {
+            study.sub_table_error(&["simulator"], &e.message().to_string(), "a dem simulator takes kind, threads and time_series")
+        })?;
+        let base = match study.origin {
+            crate::study::Origin::File(_) => study.resolve("."),
+            crate::study::Origin::Embedded(_) => crate::study::embedded::materialise()?,
+        };
+        let scene_table = study.scene.clone().unwrap_or_default();
+        let settings = SceneSettings::from_table(&scene_table, &base).map_err(|e| {
+            study.sub_table_error(&["scene"], &e, "see the scene reference in the book (dem.md)")
+        })?;
+        for f in &study.factors {
+            let probe = f.low;
+            SceneParams::new().set(&f.name, probe).map_err(|e| {
+                anyhow::anyhow!("{}: factor `{}`: {e}", study.display_name(), f.name)
+            })?;
+        }
+        if let Some(t) = sec.threads
+            && t == 0
+        {
+            anyhow::bail!("{}: [simulator] threads must be at least 1", study.display_name());
+        }
+        let amount = match (settings.powder.mass_g, settings.powder.grains) {
+            (Some(m), _) => format!("{m} g of powder"),
+            (None, Some(n)) => format!("{n} grains"),
+            (None, None) => "powder".to_string(),
+        };
+        let describe = format!(
+            "repose DEM, angle-of-repose scene ({amount}, grains of {} µm unless a factor sets it)",
+            settings.powder.diameter_um
+        );
+        Ok(DemSimulator {
+            settings,
+            threads: sec.threads,
+            time_series: sec.time_series.unwrap_or(true),
+            describe,
+        })
+    }
+
+    fn run_scene(&self, req: &RunRequest<'_>) -> Result<scene::SceneOutcome, String> {
+        let mut params = SceneParams::new();
+        for (name, v) in req.factor_names.iter().zip(req.values) {
+            params.set(name, *v)?;
+        }
+        let go = || scene::run_scene(&self.settings, &params, req.responses, req.seed, None).map_err(|e| e.to_string());
+        match self.threads {
+            Some(n) => rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .map_err(|e| e.to_string())?
+                .install(go),
+            None => go(),
+        }
+    }
+}
+
+fn write_series(dir: &Path, out: &scene::SceneOutcome) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    out.write_time_series_csv(&dir.join("series.csv")).map_err(|e| e.to_string())
+}
+
+impl Simulator for DemSimulator {
+    fn describe(&self) -> String {
+        self.describe.clone()
+    }
+
+    fn stochastic(&self) -> bool {
+        true
+    }
+
+    /// One run at a time when it uses every core itself; several at once
+    /// when each run is given a few threads.
+    fn parallel_runs(&self) -> bool {
+        self.threads.is_some()
+    }
+
+    fn run(&self, req: &RunRequest<'_>) -> RunResult {
+        let t0 = Instant::now();
+        match self.run_scene(req) {
+            Err(e) => RunResult::failed(e, req.responses, t0.elapsed().as_secs_f64()),
+            Ok(out) => {
+                let mut notes = out.warnings.clone();
+                notes.push(format!("{} grains, {:.3} g, dt {:.3e} s, {}", out.grains, out.mass_g, out.dt_s, out.contact_model));
+                if self.time_series && !out.series.is_empty() {
+                    if let Err(e) = write_series(req.work_dir, &out) {
+                        notes.push(format!("time series not written: {e}"));
+                    }
+                }
+                let mut responses = std::collections::BTreeMap::new();
+                let mut missing = std::collections::BTreeMap::new();
+                for r in req.responses {
+                    match out.responses.get(r) {
+                        Some(v) => {
+                            responses.insert(r.clone(), *v);
+                        }
+                        None => {
+                            let why = out.blocked.clone().map(|b| format!("run failed: {b}")).unwrap_or_else(|| {
+                                out.warnings.last().cloned().unwrap_or_else(|| "the scene did not measure it".into())
+                            });
+                            missing.insert(r.clone(), why);
+                        }
+                    }
+                }
+                RunResult {
+                    status: if out.blocked.is_some() { Status::Failed } else { Status::Done },
+                    failure: out.blocked.clone(),
+                    responses,
+                    missing,
+                    wall_s: t0.elapsed().as_secs_f64(),
+                    particle_steps: Some(out.particle_steps as f64),
+                    notes,
+                }
+            }
+        }
+    }
+}
