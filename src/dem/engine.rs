@@ -273,6 +273,7 @@ impl World {
             CHUNK_P,
             (false, false),
             |rg| {
+                let (f, t, im, ii, xr) = (&f[..], &t[..], &im[..], &ii[..], &xr[..]);
                 let mut need = false;
                 let mut bad = false;
                 for i in rg {
@@ -407,6 +408,11 @@ impl World {
             CHUNK_P,
             (false, false, false),
             |rg| {
+                // Local slices: their pointers and lengths stay in registers
+                // (the writes through raw pointers would otherwise force a
+                // reload of every Vec header at every access).
+                let (r, m, im, ii, mat, xr) = (&r[..], &m[..], &im[..], &ii[..], &mat[..], &xr[..]);
+                let wc_start = &wc_start[..];
                 let mut over = false;
                 let mut need = false;
                 let mut bad = false;
