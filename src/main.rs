@@ -28,6 +28,8 @@ enum Command {
     Predict(cli::predict::PredictArgs),
     /// Redraw the charts from stored results.
     Plot(cli::plot::PlotArgs),
+    /// Propagate input uncertainty through the saved models; Sobol indices.
+    Uncertainty(cli::uncertainty::UncertaintyArgs),
     /// Invert the saved models against the study's targets and confirm.
     Calibrate(cli::calibrate::CalibrateArgs),
     /// Run one DEM simulation from a set-up file.
@@ -46,6 +48,7 @@ fn main() {
         Command::Predict(a) => cli::predict::run(a),
         Command::Plot(a) => cli::plot::run(a),
         Command::Calibrate(a) => cli::calibrate::run(a),
+        Command::Uncertainty(a) => cli::uncertainty::run(a),
         Command::Sim(a) => cli::sim::run(a),
         Command::Bench(a) => cli::bench::run(a),
     };

@@ -11,3 +11,4 @@ pub mod plot;
 pub mod predict;
 pub mod run;
 pub mod sim;
+pub mod uncertainty;

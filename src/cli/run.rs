@@ -77,6 +77,24 @@ pub fn run(args: RunArgs) -> Result<()> {
             },
         );
     }
+    if study.uncertainty.is_some() {
+        let models: Vec<_> = fits
+            .iter()
+            .filter_map(|(_, f)| f.as_ref().ok())
+            .cloned()
+            .collect();
+        match crate::pipeline::uncertainty::run(&study, &models, &out) {
+            Ok(Some((_, section))) => sections.push(section),
+            Ok(None) => {}
+            Err(e) => {
+                println!("uncertainty not done: {e:#}");
+                sections.push(crate::report::markdown::Section {
+                    title: "Uncertainty".into(),
+                    body: format!("Not done: {e:#}"),
+                });
+            }
+        }
+    }
     let report = crate::report::markdown::write_report(
         &study,
         &out,

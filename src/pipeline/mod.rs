@@ -3,6 +3,8 @@
 //! them. Stages read and write the output folder, so a stage run later (or
 //! on another machine) continues from what is there.
 
+pub mod uncertainty;
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -140,9 +142,9 @@ pub fn build_simulator(study: &Study) -> Result<Box<dyn Simulator>> {
             .map_err(|e| anyhow::anyhow!("{}: [simulator] {e}", study.display_name()))?;
             Ok(Box::new(r))
         }
-        SimulatorSpec::Other { kind, table } if kind == "dem" => {
-            Ok(Box::new(crate::sim::dem::DemSimulator::from_study(study, table)?))
-        }
+        SimulatorSpec::Other { kind, table } if kind == "dem" => Ok(Box::new(
+            crate::sim::dem::DemSimulator::from_study(study, table)?,
+        )),
         SimulatorSpec::Other { kind, .. } => bail!(
             "{}: [simulator] kind = \"{kind}\" is not available in this build; use kind = \"replay\"",
             study.display_name()

@@ -38,7 +38,11 @@ pub struct DemSimulator {
 impl DemSimulator {
     pub fn from_study(study: &Study, table: &toml::Table) -> anyhow::Result<Self> {
         let sec: DemSection = table.clone().try_into().map_err(|e: toml::de::Error| {
-            study.sub_table_error(&["simulator"], &e.message().to_string(), "a dem simulator takes kind, threads and time_series")
+            study.sub_table_error(
+                &["simulator"],
+                &e.message().to_string(),
+                "a dem simulator takes kind, threads and time_series",
+            )
         })?;
         let base = match study.origin {
             crate::study::Origin::File(_) => study.resolve("."),
@@ -46,7 +50,11 @@ impl DemSimulator {
         };
         let scene_table = study.scene.clone().unwrap_or_default();
         let settings = SceneSettings::from_table(&scene_table, &base).map_err(|e| {
-            study.sub_table_error(&["scene"], &e, "see the scene reference in the book (dem.md)")
+            study.sub_table_error(
+                &["scene"],
+                &e,
+                "see the scene reference in the book (dem.md)",
+            )
         })?;
         for f in &study.factors {
             let probe = f.low;
@@ -57,7 +65,10 @@ impl DemSimulator {
         if let Some(t) = sec.threads
             && t == 0
         {
-            anyhow::bail!("{}: [simulator] threads must be at least 1", study.display_name());
+            anyhow::bail!(
+                "{}: [simulator] threads must be at least 1",
+                study.display_name()
+            );
         }
         let amount = match (settings.powder.mass_g, settings.powder.grains) {
             (Some(m), _) => format!("{m} g of powder"),
@@ -81,7 +92,10 @@ impl DemSimulator {
         for (name, v) in req.factor_names.iter().zip(req.values) {
             params.set(name, *v)?;
         }
-        let go = || scene::run_scene(&self.settings, &params, req.responses, req.seed, None).map_err(|e| e.to_string());
+        let go = || {
+            scene::run_scene(&self.settings, &params, req.responses, req.seed, None)
+                .map_err(|e| e.to_string())
+        };
         match self.threads {
             Some(n) => rayon::ThreadPoolBuilder::new()
                 .num_threads(n)
@@ -95,7 +109,8 @@ impl DemSimulator {
 
 fn write_series(dir: &Path, out: &scene::SceneOutcome) -> Result<(), String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-    out.write_time_series_csv(&dir.join("series.csv")).map_err(|e| e.to_string())
+    out.write_time_series_csv(&dir.join("series.csv"))
+        .map_err(|e| e.to_string())
 }
 
 impl Simulator for DemSimulator {
@@ -119,7 +134,10 @@ impl Simulator for DemSimulator {
             Err(e) => RunResult::failed(e, req.responses, t0.elapsed().as_secs_f64()),
             Ok(out) => {
                 let mut notes = out.warnings.clone();
-                notes.push(format!("{} grains, {:.3} g, dt {:.3e} s, {}", out.grains, out.mass_g, out.dt_s, out.contact_model));
+                notes.push(format!(
+                    "{} grains, {:.3} g, dt {:.3e} s, {}",
+                    out.grains, out.mass_g, out.dt_s, out.contact_model
+                ));
                 if self.time_series && !out.series.is_empty() {
                     if let Err(e) = write_series(req.work_dir, &out) {
                         notes.push(format!("time series not written: {e}"));
@@ -133,15 +151,25 @@ impl Simulator for DemSimulator {
                             responses.insert(r.clone(), *v);
                         }
                         None => {
-                            let why = out.blocked.clone().map(|b| format!("run failed: {b}")).unwrap_or_else(|| {
-                                out.warnings.last().cloned().unwrap_or_else(|| "the scene did not measure it".into())
-                            });
+                            let why =
+                                out.blocked
+                                    .clone()
+                                    .map(|b| format!("run failed: {b}"))
+                                    .unwrap_or_else(|| {
+                                        out.warnings.last().cloned().unwrap_or_else(|| {
+                                            "the scene did not measure it".into()
+                                        })
+                                    });
                             missing.insert(r.clone(), why);
                         }
                     }
                 }
                 RunResult {
-                    status: if out.blocked.is_some() { Status::Failed } else { Status::Done },
+                    status: if out.blocked.is_some() {
+                        Status::Failed
+                    } else {
+                        Status::Done
+                    },
                     failure: out.blocked.clone(),
                     responses,
                     missing,

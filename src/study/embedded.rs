@@ -11,7 +11,9 @@ pub const DEFAULT_TEXT: &str = include_str!("../../studies/quickstart.toml");
 pub fn file(rel: &str) -> Option<&'static str> {
     match rel {
         "quickstart-scene.toml" => Some(include_str!("../../studies/quickstart-scene.toml")),
-        "../data/spherolac100_table3.csv" => Some(include_str!("../../data/spherolac100_table3.csv")),
+        "../data/spherolac100_table3.csv" => {
+            Some(include_str!("../../data/spherolac100_table3.csv"))
+        }
         "../data/inhalac251_table4.csv" => Some(include_str!("../../data/inhalac251_table4.csv")),
         _ => None,
     }

@@ -1,0 +1,52 @@
+//! `repose uncertainty [STUDY]`: propagate input uncertainty through the
+//! saved models and rank the factors (Sobol indices).
+
+use std::path::PathBuf;
+
+use anyhow::{Result, bail};
+
+use crate::fit::FittedModel;
+
+#[derive(clap::Args)]
+pub struct UncertaintyArgs {
+    /// The study file (TOML); the embedded default study if omitted.
+    pub study: Option<PathBuf>,
+    /// Output folder holding models/ (default out/<study name>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+pub fn run(args: UncertaintyArgs) -> Result<()> {
+    let study = super::common::load_study(args.study.as_deref())?;
+    let out = super::common::out_dir(&study, args.out.as_deref());
+    if study.uncertainty.is_none() {
+        bail!(
+            "{} has no [uncertainty] section; add one, e.g.\n[uncertainty]\ninputs = {{ {} = {{ kind = \"normal\", mean = ..., sd = ... }} }}",
+            study.display_name(),
+            study.factors[0].name
+        );
+    }
+    let mut models = Vec::new();
+    for r in &study.responses {
+        let path = out.join("models").join(format!("{}.json", r.name));
+        if path.exists() {
+            models.push(FittedModel::load(&path).map_err(anyhow::Error::msg)?);
+        }
+    }
+    if models.is_empty() {
+        bail!(
+            "no models under {}; run `repose run` or `repose fit` first",
+            out.join("models").display()
+        );
+    }
+    let t0 = std::time::Instant::now();
+    if let Some((_, section)) = crate::pipeline::uncertainty::run(&study, &models, &out)? {
+        println!("{}", section.body);
+    }
+    println!(
+        "uncertainty written under {} ({:.1} s)",
+        out.join("uncertainty").display(),
+        t0.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
