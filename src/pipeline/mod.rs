@@ -11,7 +11,6 @@ use std::sync::Mutex;
 
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
-use rayon::prelude::*;
 
 use crate::fit::terms::Term;
 use crate::fit::{FitOptions, FittedModel, ResponseData, fit_response};
@@ -253,11 +252,30 @@ pub fn simulate(
         pb.inc(1);
         Some(rec)
     };
-    let done: Vec<(usize, Option<RunRecord>)> = if sim.parallel_runs() {
-        pending.par_iter().map(|&i| (i, run_one(i))).collect()
+    // Parallel runs go on plain threads pulling from a shared counter, one
+    // run per thread at a time: a simulator that uses a rayon pool of its
+    // own inside a run must not be called from a rayon worker, which would
+    // start further runs while it waits and interleave them all.
+    let workers = if sim.parallel_runs() {
+        rayon::current_num_threads().clamp(1, pending.len())
     } else {
-        pending.iter().map(|&i| (i, run_one(i))).collect()
+        1
     };
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let done_runs = Mutex::new(Vec::with_capacity(pending.len()));
+    std::thread::scope(|scope| {
+        for _ in 0..workers {
+            scope.spawn(|| {
+                loop {
+                    let k = next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+                    let Some(&i) = pending.get(k) else { break };
+                    let rec = run_one(i);
+                    done_runs.lock().expect("no poisoned lock").push((i, rec));
+                }
+            });
+        }
+    });
+    let done: Vec<(usize, Option<RunRecord>)> = done_runs.into_inner().expect("no poisoned lock");
     pb.finish_and_clear();
     let errors = errors.into_inner().expect("no poisoned lock");
     if !errors.is_empty() {
@@ -357,15 +375,18 @@ pub fn fit_all(
                 write_model_tables(out, &m)?;
                 let spec = study.response(&name).expect("response checked above");
                 let labels: Vec<String> = study.factors.iter().map(|f| f.axis_label()).collect();
-                crate::report::figures::write_model_charts(
+                // A chart that cannot be drawn is said, never allowed to
+                // lose the fit (an intercept-only model has no Pareto bars).
+                if let Err(e) = crate::report::figures::write_model_charts(
                     out,
                     &m,
                     &spec.axis_label(),
                     &labels,
                     points,
                     study.fit.alpha,
-                )
-                .with_context(|| format!("drawing the charts of {name}"))?;
+                ) {
+                    println!("  {name}: charts not drawn: {e}");
+                }
                 out_rows.push(FitSummaryRow::from_model(&m));
                 results.push((name, Ok(m)));
             }
