@@ -16,6 +16,7 @@ pub mod pipeline;
 pub mod report;
 pub mod scene;
 pub mod sim;
+pub mod slurm;
 pub mod store;
 pub mod study;
 pub mod util;

@@ -24,6 +24,12 @@ enum Command {
     Fit(cli::fit::FitArgs),
     /// Predict a response from a saved model.
     Predict(cli::predict::PredictArgs),
+    /// Submit the pending design points as a Slurm job array.
+    Submit(cli::submit::SubmitArgs),
+    /// Show done, running, failed and pending design points.
+    Status(cli::status::StatusArgs),
+    /// Run one design point into the results store (a Slurm array task).
+    RunPoint(cli::run_point::RunPointArgs),
 }
 
 fn main() {
@@ -33,6 +39,9 @@ fn main() {
         Command::Check(a) => cli::check::run(a),
         Command::Fit(a) => cli::fit::run(a),
         Command::Predict(a) => cli::predict::run(a),
+        Command::Submit(a) => cli::submit::run(a),
+        Command::Status(a) => cli::status::run(a),
+        Command::RunPoint(a) => cli::run_point::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -6,3 +6,6 @@ pub mod common;
 pub mod fit;
 pub mod predict;
 pub mod run;
+pub mod run_point;
+pub mod status;
+pub mod submit;

@@ -87,8 +87,11 @@ pub fn build_simulator(study: &Study) -> Result<Box<dyn Simulator>> {
             .map_err(|e| anyhow::anyhow!("{}: [simulator] {e}", study.display_name()))?;
             Ok(Box::new(r))
         }
+        SimulatorSpec::Other { kind, table } if kind == "external" => Ok(Box::new(
+            crate::sim::external::External::from_study(study, table).map_err(anyhow::Error::msg)?,
+        )),
         SimulatorSpec::Other { kind, .. } => bail!(
-            "{}: [simulator] kind = \"{kind}\" is not available in this build; use kind = \"replay\"",
+            "{}: [simulator] kind = \"{kind}\" is not available in this build; use kind = \"replay\" or \"external\"",
             study.display_name()
         ),
     }

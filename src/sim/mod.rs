@@ -6,6 +6,7 @@
 //! funnel, unstable step, time-out, no recorded run). A failure is an
 //! outcome to record, never a zero.
 
+pub mod external;
 pub mod replay;
 
 use std::collections::BTreeMap;

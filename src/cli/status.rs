@@ -1,0 +1,56 @@
+//! `repose status STUDY`: done, running, failed and pending design points.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+
+use crate::pipeline;
+use crate::slurm::status::{PointState, states};
+use crate::store::Store;
+
+#[derive(clap::Args)]
+pub struct StatusArgs {
+    /// The study file (TOML).
+    pub study: PathBuf,
+    /// Output folder (default out/<study name>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// List every point, not only the unfinished ones.
+    #[arg(long)]
+    pub all: bool,
+}
+
+pub fn run(args: StatusArgs) -> Result<()> {
+    let study = super::common::load_study(Some(&args.study))?;
+    let out = super::common::out_dir(&study, args.out.as_deref());
+    let points = pipeline::design_points(&study)?;
+    let store = Store::open(&out)?;
+    let records = pipeline::load_records(&study, &points, &store)?;
+    let st = states(&out, &records);
+    let count = |f: fn(&PointState) -> bool| st.iter().filter(|s| f(s)).count();
+    println!(
+        "{}: {} points: {} done, {} running, {} queued, {} failed, {} pending",
+        study.name,
+        points.len(),
+        count(|s| matches!(s, PointState::Done)),
+        count(|s| matches!(s, PointState::Running(_))),
+        count(|s| matches!(s, PointState::Queued(_))),
+        count(|s| matches!(s, PointState::Failed(_))),
+        count(|s| matches!(s, PointState::Pending)),
+    );
+    for (i, s) in st.iter().enumerate() {
+        let run = &points[i].0;
+        let line = match s {
+            PointState::Done if args.all => "done".to_string(),
+            PointState::Done => continue,
+            PointState::Running(w) => format!("running ({w})"),
+            PointState::Queued(w) => format!("queued ({w})"),
+            PointState::Failed(w) => {
+                format!("failed: {}", w.lines().next().unwrap_or(""))
+            }
+            PointState::Pending => "pending".into(),
+        };
+        println!("  point {:>4} (run {run}): {line}", i + 1);
+    }
+    Ok(())
+}

@@ -1,0 +1,98 @@
+//! Run exactly one design point into the shared store (what one array task
+//! does). A point with a stored success is left alone; a stored failure is
+//! run again only when asked.
+
+use anyhow::{Result, bail};
+
+use crate::pipeline::{self, Point};
+use crate::sim::{RunRequest, Simulator, Status};
+use crate::store::{RUN_SCHEMA, RunRecord, Store};
+use crate::study::Study;
+
+/// What `run_point` did.
+#[derive(Debug)]
+pub enum Outcome {
+    /// Stored before: nothing done.
+    AlreadyDone,
+    /// Stored as failed before and not asked to retry: nothing done.
+    FailedBefore(String),
+    /// Ran now.
+    Ran(RunRecord),
+}
+
+/// Run point `index` (0-based) unless it is stored; hold its marker while
+/// running. `attempt` is recorded in the marker and the record's notes.
+pub fn run_point(
+    study: &Study,
+    sim: &dyn Simulator,
+    points: &[Point],
+    store: &Store,
+    index: usize,
+    attempt: u32,
+    retry_failed: bool,
+) -> Result<Outcome> {
+    let names = study.factor_names();
+    let Some((run, x)) = points.get(index) else {
+        bail!(
+            "--index {} is outside the design: it has points 1 to {}",
+            index + 1,
+            points.len()
+        );
+    };
+    let check = |rec: Option<RunRecord>| -> Result<Option<RunRecord>> {
+        if let Some(r) = &rec
+            && !Store::matches(r, &names, x)
+        {
+            bail!(
+                "{} holds a run at other factor values than design point {}: the design has changed; use another --out folder",
+                store.point_path(index).display(),
+                index + 1
+            );
+        }
+        Ok(rec)
+    };
+    let stored = check(store.load(index).map_err(anyhow::Error::msg)?)?;
+    match &stored {
+        Some(r) if r.result.status == Status::Done => return Ok(Outcome::AlreadyDone),
+        Some(r) if !retry_failed => {
+            return Ok(Outcome::FailedBefore(
+                r.result.failure.clone().unwrap_or_default(),
+            ));
+        }
+        _ => {}
+    }
+    let _held = super::lock::acquire(store.dir(), index, attempt).map_err(anyhow::Error::msg)?;
+    // Another task may have finished it between the check and the marker.
+    if let Some(r) = check(store.load(index).map_err(anyhow::Error::msg)?)?
+        && r.result.status == Status::Done
+    {
+        return Ok(Outcome::AlreadyDone);
+    }
+    let responses: Vec<String> = study.responses.iter().map(|r| r.name.clone()).collect();
+    let work = store.work_dir(index);
+    let seed = pipeline::run_seed(study.seed, index);
+    let req = RunRequest {
+        index,
+        run,
+        values: x,
+        factor_names: &names,
+        seed,
+        work_dir: &work,
+        responses: &responses,
+    };
+    let mut result = sim.run(&req);
+    if attempt > 1 {
+        result.notes.push(format!("attempt {attempt}"));
+    }
+    let rec = RunRecord {
+        schema: RUN_SCHEMA.into(),
+        index,
+        run: run.clone(),
+        values: names.iter().cloned().zip(x.iter().copied()).collect(),
+        seed,
+        simulator: sim.describe(),
+        result,
+    };
+    store.save(&rec)?;
+    Ok(Outcome::Ran(rec))
+}

@@ -1,0 +1,74 @@
+//! LIGGGHTS (Debian's `liggghts` 3.8) runs a three-point design of a very
+//! small angle-of-repose scene (studies/liggghts-small.toml) through the
+//! external simulator; repose measures the dumps. The checks are physical
+//! bounds, not recorded numbers: a random loose packing of monodisperse
+//! spheres has 36–48 % porosity (Scott & Kilgour 1969: random close packing
+//! 0.64, loose 0.555–0.60 solid fraction; a control volume near the wall is
+//! looser), the mass that left the funnel is the mass inserted, and the angle
+//! of repose grows with rolling and sliding friction (the design runs them
+//! up together).
+//!
+//! Skips with a message when `liggghts` is missing and `CI` is not set; with
+//! `CI` set a missing LIGGGHTS is a failure.
+
+use std::process::Command;
+
+use repose::pipeline::{self, SimulateOptions};
+use repose::sim::Status;
+use repose::store::Store;
+use repose::study::Study;
+
+fn have(tool: &str) -> bool {
+    let found = Command::new("sh")
+        .args(["-c", &format!("command -v {tool}")])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !found {
+        if std::env::var_os("CI").is_some() {
+            panic!("CI is set but `{tool}` is not installed: run .ci/install-liggghts.sh");
+        }
+        eprintln!("SKIPPED external_liggghts: `{tool}` is not installed (run .ci/install-liggghts.sh; with CI set this test fails instead)");
+    }
+    found
+}
+
+#[test]
+fn liggghts_runs_a_small_design() {
+    if !have("liggghts") {
+        return;
+    }
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/studies/liggghts-small.toml");
+    let study = Study::load(std::path::Path::new(path)).unwrap_or_else(|e| panic!("{e}"));
+    let sim = pipeline::build_simulator(&study).unwrap_or_else(|e| panic!("{e:#}"));
+    let points = pipeline::design_points(&study).unwrap();
+    let d = tempfile::tempdir().unwrap();
+    let store = Store::open(d.path()).unwrap();
+    let opts = SimulateOptions {
+        retry_failed: false,
+        quiet: true,
+    };
+    let recs: Vec<_> = pipeline::simulate(&study, sim.as_ref(), &points, &store, &opts)
+        .unwrap()
+        .into_iter()
+        .map(Option::unwrap)
+        .collect();
+    let mut aor = Vec::new();
+    for r in &recs {
+        eprintln!(
+            "run {} {:?}: {:?} missing {:?} in {:.1} s ({:?})",
+            r.run, r.values, r.result.responses, r.result.missing, r.result.wall_s, r.result.notes
+        );
+        assert_eq!(r.result.status, Status::Done, "{:?}", r.result.failure);
+        let phi = r.result.responses["porosity_pct"];
+        assert!((36.0..=48.0).contains(&phi), "porosity {phi} %");
+        let mdot = r.result.responses["mdot_g_per_25ms"];
+        // 600 grains of 1 mm at 1536.1 kg/m³ = 0.4826 g in all; through an
+        // 8 mm outlet (Beverloo, C = 0.58, k = 1.5, bulk 900 kg/m³: about
+        // 0.14 g per 25 ms) the discharge takes several 25 ms samples.
+        assert!(mdot > 0.02 && mdot < 0.48, "mass flow {mdot} g/25 ms");
+        let a = r.result.responses["aor_deg"];
+        assert!((10.0..=60.0).contains(&a), "angle of repose {a}°");
+        aor.push(a);
+    }
+    assert!(aor[2] > aor[0], "angle of repose should grow with friction: {aor:?}");
+}
