@@ -19,5 +19,5 @@ pub mod sim;
 pub mod slurm;
 pub mod store;
 pub mod study;
-pub mod util;
 pub mod uncertainty;
+pub mod util;

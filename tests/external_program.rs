@@ -76,7 +76,11 @@ file = "responses.txt""#,
     let recs = run_all(&st, &d.path().join("out"));
     for (r, (mu, idx)) in recs.iter().zip([(0.2, 1.0), (0.6, 2.0)]) {
         assert_eq!(r.result.status, Status::Done, "{:?}", r.result.failure);
-        approx::assert_abs_diff_eq!(r.result.responses["aor_deg"], 20.0 + 10.0 * mu, epsilon = 1e-9);
+        approx::assert_abs_diff_eq!(
+            r.result.responses["aor_deg"],
+            20.0 + 10.0 * mu,
+            epsilon = 1e-9
+        );
         assert_eq!(r.result.responses["extra"], idx);
         assert!(r.result.wall_s >= 0.0);
     }
@@ -115,7 +119,11 @@ file = "out.csv""#,
         assert_eq!(r.result.status, Status::Done, "{:?}", r.result.failure);
         approx::assert_abs_diff_eq!(r.result.responses["aor_deg"], 3.0 * mu, epsilon = 1e-9);
         // A non-number is a missing response with its reason, never a zero.
-        assert!(r.result.missing["extra"].contains("`blocked`"), "{:?}", r.result.missing);
+        assert!(
+            r.result.missing["extra"].contains("`blocked`"),
+            "{:?}",
+            r.result.missing
+        );
     }
     let filled = std::fs::read_to_string(d.path().join("out/runs/point-0001/in.run")).unwrap();
     assert!(filled.starts_with("mu 0.2\nseed "), "{filled}");
@@ -145,8 +153,16 @@ patterns = {{ aor_deg = "angle of repose = {{}} deg", extra = "not printed {{}}"
     for (r, mu) in recs.iter().zip([0.2, 0.6]) {
         assert_eq!(r.result.status, Status::Done, "{:?}", r.result.failure);
         // The last matching line counts; seed > 0 adds 1.
-        approx::assert_abs_diff_eq!(r.result.responses["aor_deg"], 30.0 * mu + 1.0, epsilon = 1e-6);
-        assert!(r.result.missing["extra"].contains("no line"), "{:?}", r.result.missing);
+        approx::assert_abs_diff_eq!(
+            r.result.responses["aor_deg"],
+            30.0 * mu + 1.0,
+            epsilon = 1e-6
+        );
+        assert!(
+            r.result.missing["extra"].contains("no line"),
+            "{:?}",
+            r.result.missing
+        );
     }
 }
 
@@ -193,19 +209,35 @@ file = "r.txt""#,
     );
     let t0 = std::time::Instant::now();
     let recs = run_all(&st, &d.path().join("out"));
-    assert!(t0.elapsed().as_secs_f64() < 15.0, "two 1 s time-outs took {:?}", t0.elapsed());
+    assert!(
+        t0.elapsed().as_secs_f64() < 15.0,
+        "two 1 s time-outs took {:?}",
+        t0.elapsed()
+    );
     for r in &recs {
         let why = r.result.failure.as_deref().unwrap();
         assert!(why.contains("timed out after 1 s"), "{why}");
         assert!(why.contains("still working"), "{why}");
-        assert!(r.result.wall_s >= 1.0 && r.result.wall_s < 5.0, "{}", r.result.wall_s);
+        assert!(
+            r.result.wall_s >= 1.0 && r.result.wall_s < 5.0,
+            "{}",
+            r.result.wall_s
+        );
     }
     let pid = std::fs::read_to_string(d.path().join("out/runs/point-0001/child.pid")).unwrap();
     // Killed children become zombies until reaped by init; either way they
     // are not running.
     let stat = std::fs::read_to_string(format!("/proc/{}/stat", pid.trim())).unwrap_or_default();
-    let state = stat.rsplit(')').next().unwrap_or("").split_whitespace().next();
-    assert!(state.is_none() || state == Some("Z"), "background child still alive: {stat}");
+    let state = stat
+        .rsplit(')')
+        .next()
+        .unwrap_or("")
+        .split_whitespace()
+        .next();
+    assert!(
+        state.is_none() || state == Some("Z"),
+        "background child still alive: {stat}"
+    );
 }
 
 #[test]

@@ -25,12 +25,25 @@ impl Simulator for Counting {
     fn run(&self, req: &RunRequest<'_>) -> RunResult {
         self.calls.fetch_add(1, Ordering::SeqCst);
         if req.index == self.fail_at {
-            return RunResult::failed("blocked: no mass left the funnel for 0.5 s", req.responses, 0.0);
+            return RunResult::failed(
+                "blocked: no mass left the funnel for 0.5 s",
+                req.responses,
+                0.0,
+            );
         }
         RunResult {
             status: Status::Done,
             failure: None,
-            responses: req.responses.iter().map(|r| (r.clone(), req.values[0] * 2.0 + 0.1 * (req.index as f64).sin())).collect(),
+            responses: req
+                .responses
+                .iter()
+                .map(|r| {
+                    (
+                        r.clone(),
+                        req.values[0] * 2.0 + 0.1 * (req.index as f64).sin(),
+                    )
+                })
+                .collect(),
             missing: Default::default(),
             wall_s: 0.0,
             particle_steps: Some(10.0),
@@ -68,8 +81,14 @@ fn a_second_run_redoes_nothing_and_keeps_failures() {
     let s = study();
     let points = pipeline::design_points(&s).unwrap();
     let store = Store::open(dir.path()).unwrap();
-    let sim = Counting { calls: AtomicUsize::new(0), fail_at: 2 };
-    let opts = SimulateOptions { retry_failed: false, quiet: true };
+    let sim = Counting {
+        calls: AtomicUsize::new(0),
+        fail_at: 2,
+    };
+    let opts = SimulateOptions {
+        retry_failed: false,
+        quiet: true,
+    };
 
     // A campaign interrupted after two points: only their files exist.
     let first = pipeline::simulate(&s, &sim, &points[..2], &store, &opts).unwrap();
@@ -91,13 +110,18 @@ fn a_second_run_redoes_nothing_and_keeps_failures() {
     assert!(why.contains("blocked"));
 
     // Asked to, failed points run again (and only they).
-    let retry = SimulateOptions { retry_failed: true, quiet: true };
+    let retry = SimulateOptions {
+        retry_failed: true,
+        quiet: true,
+    };
     pipeline::simulate(&s, &sim, &points, &store, &retry).unwrap();
     assert_eq!(sim.calls.load(Ordering::SeqCst), 6);
 
     // The combined table lists every point with its status and reason.
     let names = s.factor_names();
-    let path = store.write_table(&names, &["y".into()], &points, &again).unwrap();
+    let path = store
+        .write_table(&names, &["y".into()], &points, &again)
+        .unwrap();
     let table = std::fs::read_to_string(path).unwrap();
     assert!(table.lines().nth(3).unwrap().contains("failed"), "{table}");
     assert!(table.contains("blocked: no mass left"), "{table}");
@@ -118,15 +142,25 @@ fn a_changed_design_under_stored_results_is_an_error() {
     let s = study();
     let points = pipeline::design_points(&s).unwrap();
     let store = Store::open(dir.path()).unwrap();
-    let sim = Counting { calls: AtomicUsize::new(0), fail_at: 99 };
-    let opts = SimulateOptions { retry_failed: false, quiet: true };
+    let sim = Counting {
+        calls: AtomicUsize::new(0),
+        fail_at: 99,
+    };
+    let opts = SimulateOptions {
+        retry_failed: false,
+        quiet: true,
+    };
     pipeline::simulate(&s, &sim, &points, &store, &opts).unwrap();
     let mut moved = points.clone();
     moved[1].1[0] = 1.5;
-    let e = pipeline::simulate(&s, &sim, &moved, &store, &opts).unwrap_err().to_string();
+    let e = pipeline::simulate(&s, &sim, &moved, &store, &opts)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("design has changed"), "{e}");
     // A damaged record is named, not silently redone.
     std::fs::write(store.point_path(3), "{ not json").unwrap();
-    let e = pipeline::simulate(&s, &sim, &points, &store, &opts).unwrap_err().to_string();
+    let e = pipeline::simulate(&s, &sim, &points, &store, &opts)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("point-0004.json"), "{e}");
 }

@@ -19,7 +19,9 @@ fn have(tool: &str) -> bool {
         if std::env::var_os("CI").is_some() {
             panic!("CI is set but `{tool}` is not installed: run .ci/install-slurm.sh");
         }
-        eprintln!("SKIPPED slurm_array: `{tool}` is not installed (run .ci/install-slurm.sh; with CI set this test fails instead)");
+        eprintln!(
+            "SKIPPED slurm_array: `{tool}` is not installed (run .ci/install-slurm.sh; with CI set this test fails instead)"
+        );
     }
     found
 }
@@ -106,10 +108,21 @@ fn job_array_runs_retries_and_resumes() {
     let out_s = out.display().to_string();
 
     let t = repose(&[
-        "submit", &study, "--out", &out_s, "--max-parallel", "2", "--retries", "1", "--wait",
+        "submit",
+        &study,
+        "--out",
+        &out_s,
+        "--max-parallel",
+        "2",
+        "--retries",
+        "1",
+        "--wait",
     ]);
     assert!(t.contains("5 pending of 5 points"), "{t}");
-    assert!(t.contains("job") && t.contains("ended: 5 of 5 points done"), "{t}");
+    assert!(
+        t.contains("job") && t.contains("ended: 5 of 5 points done"),
+        "{t}"
+    );
     let script = std::fs::read_to_string(out.join("slurm/array.sh")).unwrap();
     assert!(script.contains("#SBATCH --array=1-5%2\n"), "{script}");
 
@@ -123,7 +136,12 @@ fn job_array_runs_retries_and_resumes() {
         let y = rec["result"]["responses"]["y"].as_f64().unwrap();
         approx::assert_abs_diff_eq!(y, 2.0 + 3.0 * mu, epsilon = 1e-9);
         let notes = rec["result"]["notes"].to_string();
-        assert_eq!(notes.contains("attempt 2"), i == 1, "point {}: {notes}", i + 1);
+        assert_eq!(
+            notes.contains("attempt 2"),
+            i == 1,
+            "point {}: {notes}",
+            i + 1
+        );
     }
     let logs: String = std::fs::read_dir(out.join("slurm/logs"))
         .unwrap()
@@ -133,7 +151,10 @@ fn job_array_runs_retries_and_resumes() {
     assert!(!out.join("slurm/running/point-0002").exists());
 
     let t = repose(&["status", &study, "--out", &out_s]);
-    assert!(t.contains("5 points: 5 done, 0 running, 0 queued, 0 failed, 0 pending"), "{t}");
+    assert!(
+        t.contains("5 points: 5 done, 0 running, 0 queued, 0 failed, 0 pending"),
+        "{t}"
+    );
     let t = repose(&["submit", &study, "--out", &out_s]);
     assert!(t.contains("nothing to submit: 5 of 5 points done"), "{t}");
 
@@ -141,6 +162,9 @@ fn job_array_runs_retries_and_resumes() {
     let before = std::fs::read_to_string(out.join("runs/point-0003.json")).unwrap();
     let t = repose(&["run", &study, "--out", &out_s, "--quiet"]);
     assert!(t.contains("simulated: 5 points (0 failed)"), "{t}");
-    assert_eq!(before, std::fs::read_to_string(out.join("runs/point-0003.json")).unwrap());
+    assert_eq!(
+        before,
+        std::fs::read_to_string(out.join("runs/point-0003.json")).unwrap()
+    );
     assert!(out.join("models/y.json").exists(), "{t}");
 }

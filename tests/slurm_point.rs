@@ -73,11 +73,17 @@ fn run_point_status_and_dry_run() {
     // Again: nothing is done, the record is untouched.
     let (ok, t) = repose(&["run-point", &study, "--out", &out_s, "--index", "1"]);
     assert!(ok && t.contains("already done"), "{t}");
-    assert_eq!(first, std::fs::read_to_string(out.join("runs/point-0001.json")).unwrap());
+    assert_eq!(
+        first,
+        std::fs::read_to_string(out.join("runs/point-0001.json")).unwrap()
+    );
 
     // A failing run: recorded, non-zero exit (so the array task retries).
     let (ok, t) = repose(&["run-point", &study, "--out", &out_s, "--index", "2"]);
-    assert!(!ok && t.contains("exited with code 4") && t.contains("point 2 fails"), "{t}");
+    assert!(
+        !ok && t.contains("exited with code 4") && t.contains("point 2 fails"),
+        "{t}"
+    );
     let (ok, t) = repose(&["run-point", &study, "--out", &out_s, "--index", "2"]);
     assert!(ok && t.contains("failed earlier"), "{t}");
     assert!(!repose(&["run-point", &study, "--out", &out_s, "--index", "4"]).0);
@@ -89,33 +95,66 @@ fn run_point_status_and_dry_run() {
     let host = std::fs::read_to_string("/proc/sys/kernel/hostname").unwrap();
     std::fs::write(
         marker_dir.join("point-0003"),
-        format!("host={}\npid={}\njob=\nattempt=1\nstarted=0\n", host.trim(), std::process::id()),
+        format!(
+            "host={}\npid={}\njob=\nattempt=1\nstarted=0\n",
+            host.trim(),
+            std::process::id()
+        ),
     )
     .unwrap();
     let (ok, t) = repose(&["status", &study, "--out", &out_s]);
     assert!(ok, "{t}");
-    assert!(t.contains("1 done, 1 running, 0 queued, 1 failed, 0 pending"), "{t}");
+    assert!(
+        t.contains("1 done, 1 running, 0 queued, 1 failed, 0 pending"),
+        "{t}"
+    );
     // ...and keeps a second task off the point.
     let (ok, t) = repose(&["run-point", &study, "--out", &out_s, "--index", "3"]);
     assert!(!ok && t.contains("already running"), "{t}");
     // A marker of a dead process is stale: the point is pending again.
     std::fs::write(
         marker_dir.join("point-0003"),
-        format!("host={}\npid=999999999\njob=\nattempt=1\nstarted=0\n", host.trim()),
+        format!(
+            "host={}\npid=999999999\njob=\nattempt=1\nstarted=0\n",
+            host.trim()
+        ),
     )
     .unwrap();
     let (_, t) = repose(&["status", &study, "--out", &out_s]);
-    assert!(t.contains("1 done, 0 running, 0 queued, 1 failed, 1 pending"), "{t}");
+    assert!(
+        t.contains("1 done, 0 running, 0 queued, 1 failed, 1 pending"),
+        "{t}"
+    );
 
     // The dry-run script holds the pending point only; with --retry-failed
     // the failed one too.
-    let (ok, t) = repose(&["submit", &study, "--out", &out_s, "--dry-run", "--max-parallel", "2"]);
+    let (ok, t) = repose(&[
+        "submit",
+        &study,
+        "--out",
+        &out_s,
+        "--dry-run",
+        "--max-parallel",
+        "2",
+    ]);
     assert!(ok, "{t}");
     let script = std::fs::read_to_string(out.join("slurm/array.sh")).unwrap();
     assert!(script.contains("#SBATCH --array=3%2\n"), "{script}");
     let (ok, t) = repose(&[
-        "submit", &study, "--out", &out_s, "--dry-run", "--retry-failed", "--retries", "2",
-        "--time", "10:00", "--cpus", "2", "--partition", "debug",
+        "submit",
+        &study,
+        "--out",
+        &out_s,
+        "--dry-run",
+        "--retry-failed",
+        "--retries",
+        "2",
+        "--time",
+        "10:00",
+        "--cpus",
+        "2",
+        "--partition",
+        "debug",
     ]);
     assert!(ok, "{t}");
     let script = std::fs::read_to_string(out.join("slurm/array.sh")).unwrap();
@@ -128,9 +167,9 @@ fn run_point_status_and_dry_run() {
     ] {
         assert!(script.contains(line), "{line} not in\n{script}");
     }
-    // The script's loop, run by hand as Slurm would (task 2): the first
-    // attempt fails, the flag is removed, the second attempt is made by
-    // hand the same way and succeeds.
+    // The script run by hand as Slurm would run task 2, after the cause of
+    // the failure is gone: its first attempt reruns the failed point
+    // (`--retry-failed`) and succeeds.
     std::fs::remove_file(d.path().join("fail-2")).unwrap();
     let o = Command::new("bash")
         .arg(out.join("slurm/array.sh"))

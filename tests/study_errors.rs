@@ -45,14 +45,21 @@ fn err(text: &str) -> StudyError {
 
 /// Line (1-based) of the first occurrence of `needle` in `text`.
 fn line_of(text: &str, needle: &str) -> usize {
-    text[..text.find(needle).expect("needle in text")].matches('\n').count() + 1
+    text[..text.find(needle).expect("needle in text")]
+        .matches('\n')
+        .count()
+        + 1
 }
 
 #[test]
 fn the_reference_study_is_accepted() {
     let s = load(GOOD).unwrap();
     assert_eq!(s.factors.len(), 2);
-    assert_eq!(s.responses[0].terms.len(), 6, "full quadratic in two factors");
+    assert_eq!(
+        s.responses[0].terms.len(),
+        6,
+        "full quadratic in two factors"
+    );
 }
 
 #[test]
@@ -108,7 +115,10 @@ fn fewer_than_two_levels() {
 
 #[test]
 fn unknown_factor_in_a_formula_points_at_it() {
-    let text = GOOD.replace("[[responses]]", "[fit]\nterms = \"a + c + a:b\"\n\n[[responses]]");
+    let text = GOOD.replace(
+        "[[responses]]",
+        "[fit]\nterms = \"a + c + a:b\"\n\n[[responses]]",
+    );
     let e = err(&text);
     assert_eq!(e.line, line_of(&text, "terms = "), "{e}");
     // Column of `c` inside the quoted formula: `terms = "a + c` → 14.
@@ -135,30 +145,48 @@ fn study_with_table(csv: &str, design_points: &str) -> (tempfile::TempDir, Study
 
 #[test]
 fn replay_table_missing_a_column() {
-    let (_d, s) = study_with_table("run,a,b\n1,0,1e7\n2,1,1e9\n", "points = [[0.0, 1e7], [1.0, 1e9]]");
-    let e = pipeline::build_simulator(&s).err().expect("missing column refused").to_string();
+    let (_d, s) = study_with_table(
+        "run,a,b\n1,0,1e7\n2,1,1e9\n",
+        "points = [[0.0, 1e7], [1.0, 1e9]]",
+    );
+    let e = pipeline::build_simulator(&s)
+        .err()
+        .expect("missing column refused")
+        .to_string();
     assert!(e.contains("no column `y`"), "{e}");
     assert!(e.contains("run, a, b"), "lists the columns it has: {e}");
 }
 
 #[test]
 fn a_design_point_the_table_does_not_hold_is_a_failed_run_with_its_reason() {
-    let (d, s) = study_with_table("run,a,b,y\n1,0,1e7,3.5\n2,1,1e9,4.5\n", "points = [[0.0, 1e7], [0.5, 1e9]]");
+    let (d, s) = study_with_table(
+        "run,a,b,y\n1,0,1e7,3.5\n2,1,1e9,4.5\n",
+        "points = [[0.0, 1e7], [0.5, 1e9]]",
+    );
     let sim = pipeline::build_simulator(&s).unwrap();
     let store = repose::store::Store::open(&d.path().join("out")).unwrap();
     let points = pipeline::design_points(&s).unwrap();
-    let opts = pipeline::SimulateOptions { retry_failed: false, quiet: true };
+    let opts = pipeline::SimulateOptions {
+        retry_failed: false,
+        quiet: true,
+    };
     let recs = pipeline::simulate(&s, sim.as_ref(), &points, &store, &opts).unwrap();
     assert_eq!(recs[0].as_ref().unwrap().result.responses["y"], 3.5);
     let failed = &recs[1].as_ref().unwrap().result;
     let why = failed.failure.as_deref().unwrap();
     assert!(why.contains("holds no run at a=0.5"), "{why}");
-    assert!(failed.responses.is_empty(), "never a number for a missing run");
+    assert!(
+        failed.responses.is_empty(),
+        "never a number for a missing run"
+    );
 }
 
 #[test]
 fn design_table_file_that_does_not_exist() {
-    let text = GOOD.replace("points = [[0.0, 1e7], [1.0, 1e9]]", "table = \"nowhere.csv\"");
+    let text = GOOD.replace(
+        "points = [[0.0, 1e7], [1.0, 1e9]]",
+        "table = \"nowhere.csv\"",
+    );
     let e = err(&text);
     assert_eq!(e.line, line_of(&text, "table = \"nowhere.csv\""), "{e}");
     assert!(e.message.contains("nowhere.csv"), "{e}");
@@ -166,7 +194,9 @@ fn design_table_file_that_does_not_exist() {
 
 #[test]
 fn calibration_names_checked() {
-    let text = format!("{GOOD}\n[calibration]\nfixed = {{ q = 1.0 }}\ntargets = [{{ response = \"y\", value = 1.0 }}]\n");
+    let text = format!(
+        "{GOOD}\n[calibration]\nfixed = {{ q = 1.0 }}\ntargets = [{{ response = \"y\", value = 1.0 }}]\n"
+    );
     let e = err(&text);
     assert!(e.message.contains("`q`"), "{e}");
     assert_eq!(e.line, line_of(&text, "fixed = "), "{e}");

@@ -38,8 +38,19 @@ pub fn run(args: RunPointArgs) -> Result<()> {
     let store = Store::open(&out)?;
     let sim = pipeline::build_simulator(&study)?;
     let n = args.index;
-    match run_point(&study, sim.as_ref(), &points, &store, n - 1, args.attempt, args.retry_failed)? {
-        Outcome::AlreadyDone => println!("point {n}: already done ({})", store.point_path(n - 1).display()),
+    match run_point(
+        &study,
+        sim.as_ref(),
+        &points,
+        &store,
+        n - 1,
+        args.attempt,
+        args.retry_failed,
+    )? {
+        Outcome::AlreadyDone => println!(
+            "point {n}: already done ({})",
+            store.point_path(n - 1).display()
+        ),
         Outcome::FailedBefore(why) => {
             println!("point {n}: failed earlier ({why}); --retry-failed runs it again")
         }

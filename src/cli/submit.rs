@@ -71,7 +71,11 @@ pub fn run(args: SubmitArgs) -> Result<()> {
         println!(
             "nothing to submit: {done} of {} points done, {busy} running or queued{}",
             points.len(),
-            if args.retry_failed { "" } else { " (failed points are resubmitted with --retry-failed)" }
+            if args.retry_failed {
+                ""
+            } else {
+                " (failed points are resubmitted with --retry-failed)"
+            }
         );
         return Ok(());
     }
@@ -109,7 +113,10 @@ pub fn run(args: SubmitArgs) -> Result<()> {
         return Ok(());
     }
     let id = submit(&out_abs, &script).map_err(anyhow::Error::msg)?;
-    println!("submitted job array {id}; `repose status {}` shows progress", args.study.display());
+    println!(
+        "submitted job array {id}; `repose status {}` shows progress",
+        args.study.display()
+    );
     if args.wait {
         // `scontrol wait_job`-like: poll squeue until the job leaves it.
         crate::slurm::status::wait_for(&id);

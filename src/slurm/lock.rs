@@ -127,7 +127,11 @@ pub fn acquire(out: &Path, index: usize, attempt: u32) -> Result<Held, String> {
                             index + 1,
                             m.host,
                             m.pid,
-                            if m.job.is_empty() { String::new() } else { format!(", job {}", m.job) },
+                            if m.job.is_empty() {
+                                String::new()
+                            } else {
+                                format!(", job {}", m.job)
+                            },
                             path.display()
                         ));
                     }

@@ -17,7 +17,7 @@ pub enum Outcome {
     /// Stored as failed before and not asked to retry: nothing done.
     FailedBefore(String),
     /// Ran now.
-    Ran(RunRecord),
+    Ran(Box<RunRecord>),
 }
 
 /// Run point `index` (0-based) unless it is stored; hold its marker while
@@ -94,5 +94,5 @@ pub fn run_point(
         result,
     };
     store.save(&rec)?;
-    Ok(Outcome::Ran(rec))
+    Ok(Outcome::Ran(Box::new(rec)))
 }

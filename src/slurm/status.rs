@@ -117,18 +117,17 @@ fn state_of(out: &Path, i: usize, rec: &Option<RunRecord>) -> PointState {
             "{} pid {}{} attempt {}",
             m.host,
             m.pid,
-            if m.job.is_empty() { String::new() } else { format!(" job {}", m.job) },
+            if m.job.is_empty() {
+                String::new()
+            } else {
+                format!(" job {}", m.job)
+            },
             m.attempt
         ));
     }
     match rec {
         Some(r) if r.result.status == Status::Done => PointState::Done,
-        Some(r) => PointState::Failed(
-            r.result
-                .failure
-                .clone()
-                .unwrap_or_else(|| "failed".into()),
-        ),
+        Some(r) => PointState::Failed(r.result.failure.clone().unwrap_or_else(|| "failed".into())),
         None => PointState::Pending,
     }
 }
@@ -137,7 +136,9 @@ fn state_of(out: &Path, i: usize, rec: &Option<RunRecord>) -> PointState {
 /// `squeue` every second.
 pub fn wait_for(id: &str) {
     loop {
-        let Some(q) = squeue_tasks(&[id.to_string()]) else { return };
+        let Some(q) = squeue_tasks(&[id.to_string()]) else {
+            return;
+        };
         if q.is_empty() {
             return;
         }

@@ -16,7 +16,9 @@ use std::path::Path;
 use serde::Deserialize;
 
 use super::output::Parsed;
-use crate::scene::measure::{AorOptions, ControlCylinder, HeapFrame, angle_of_repose, mass_flow, porosity};
+use crate::scene::measure::{
+    AorOptions, ControlCylinder, HeapFrame, angle_of_repose, mass_flow, porosity,
+};
 use crate::scene::params::SceneParams;
 use crate::scene::settings::{PairSettings, SceneSettings};
 use crate::study::{Origin, Study};
@@ -49,7 +51,12 @@ pub const SCENE_KEYS: &[&str] = &[
 ];
 
 /// Responses the dump measurement gives.
-pub const RESPONSES: &[&str] = &["aor_deg", "porosity_pct", "mdot_g_per_25ms", "discharge_time_s"];
+pub const RESPONSES: &[&str] = &[
+    "aor_deg",
+    "porosity_pct",
+    "mdot_g_per_25ms",
+    "discharge_time_s",
+];
 
 /// The funnel mesh repose writes into each run folder.
 pub const FUNNEL_STL: &str = "funnel.stl";
@@ -98,7 +105,13 @@ pub struct SceneRun {
 /// generators take only primes larger than 10 000.
 pub fn seed_prime(seed: u64) -> u64 {
     let mut n = 10_001 + seed % 100_000_000;
-    let is_prime = |n: u64| n % 2 == 1 && (3..).step_by(2).take_while(|d| d * d <= n).all(|d| n % d != 0);
+    let is_prime = |n: u64| {
+        n % 2 == 1
+            && (3..)
+                .step_by(2)
+                .take_while(|d| d * d <= n)
+                .all(|d| !n.is_multiple_of(d))
+    };
     while !is_prime(n) {
         n += 1;
     }
@@ -117,8 +130,11 @@ impl SceneContext {
             Origin::File(p) => p.parent().unwrap_or(Path::new(".")).to_path_buf(),
             Origin::Embedded(_) => ".".into(),
         };
-        let base = SceneSettings::from_table(table, &base_dir)
-            .map_err(|e| study.sub_table_error(&["scene"], &e, "correct the scene setting named").to_string())?;
+        let base = SceneSettings::from_table(table, &base_dir).map_err(|e| {
+            study
+                .sub_table_error(&["scene"], &e, "correct the scene setting named")
+                .to_string()
+        })?;
         if base.powder.polydispersity > 0.0 {
             return Err(study
                 .sub_table_error(
@@ -129,17 +145,28 @@ impl SceneContext {
                 .to_string());
         }
         for f in &study.factors {
-            SceneParams::new().set(&f.name, f.low.max(1.0)).map_err(|e| {
-                study
-                    .sub_table_error(&["factors"], &e, "name each factor after the scene parameter it sets")
-                    .to_string()
-            })?;
+            SceneParams::new()
+                .set(&f.name, f.low.max(1.0))
+                .map_err(|e| {
+                    study
+                        .sub_table_error(
+                            &["factors"],
+                            &e,
+                            "name each factor after the scene parameter it sets",
+                        )
+                        .to_string()
+                })?;
         }
         Ok(SceneContext { base })
     }
 
     /// The scene of one design point, its placeholder values and the mesh.
-    pub fn prepare(&self, names: &[String], values: &[f64], dir: &Path) -> Result<SceneRun, String> {
+    pub fn prepare(
+        &self,
+        names: &[String],
+        values: &[f64],
+        dir: &Path,
+    ) -> Result<SceneRun, String> {
         let mut p = SceneParams::new();
         for (n, v) in names.iter().zip(values) {
             p.set(n, *v)?;
@@ -175,7 +202,8 @@ impl SceneContext {
             ));
         }
         let v_grain = 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
-        let height = grains as f64 * v_grain / (0.2 * std::f64::consts::PI * ins_radius * ins_radius);
+        let height =
+            grains as f64 * v_grain / (0.2 * std::f64::consts::PI * ins_radius * ins_radius);
         let ins_zlo = g.z_cone_top + 2.0 * r;
         let ins_zhi = ins_zlo + height.max(4.0 * r);
         let pp = &s.particle_particle;
@@ -203,15 +231,25 @@ impl SceneContext {
         v.insert("scene.grains".into(), grains.to_string());
         v.insert(
             "scene.young_list".into(),
-            [pw.young_pa, s.funnel.young_pa, s.container.young_pa, s.container.young_pa]
-                .map(num)
-                .join(" "),
+            [
+                pw.young_pa,
+                s.funnel.young_pa,
+                s.container.young_pa,
+                s.container.young_pa,
+            ]
+            .map(num)
+            .join(" "),
         );
         v.insert(
             "scene.poisson_list".into(),
-            [pw.poisson, s.funnel.poisson, s.container.poisson, s.container.poisson]
-                .map(num)
-                .join(" "),
+            [
+                pw.poisson,
+                s.funnel.poisson,
+                s.container.poisson,
+                s.container.poisson,
+            ]
+            .map(num)
+            .join(" "),
         );
         v.insert("scene.e_matrix".into(), matrix(&|p| p.restitution));
         v.insert("scene.mu_s_matrix".into(), matrix(&|p| p.sliding_friction));
@@ -236,7 +274,8 @@ impl SceneContext {
             particle_steps: grains as f64 * (fill + discharge + heap) as f64,
             notes: vec![format!(
                 "LIGGGHTS scene: {grains} grains of {:.0} µm, dt = {:.4e} s, stages {fill} + {discharge} + {heap} steps",
-                2e6 * r, dt
+                2e6 * r,
+                dt
             )],
             settings: s,
             values: v,
@@ -252,7 +291,11 @@ pub fn write_funnel_stl(s: &SceneSettings, path: &Path) -> Result<(), String> {
     let g = s.geometry();
     const N: usize = 64;
     let rings: Vec<(f64, f64)> = if g.z_cone_bottom > g.z_outlet {
-        vec![(g.z_outlet, g.r_outlet), (g.z_cone_bottom, g.r_outlet), (g.z_cone_top, g.r_top)]
+        vec![
+            (g.z_outlet, g.r_outlet),
+            (g.z_cone_bottom, g.r_outlet),
+            (g.z_cone_top, g.r_top),
+        ]
     } else {
         vec![(g.z_cone_bottom, g.r_outlet), (g.z_cone_top, g.r_top)]
     };
@@ -264,9 +307,19 @@ pub fn write_funnel_stl(s: &SceneSettings, path: &Path) -> Result<(), String> {
     let mut facet = |a: [f64; 3], b: [f64; 3], c: [f64; 3]| {
         let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
         let w = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
-        let n = [u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]];
+        let n = [
+            u[1] * w[2] - u[2] * w[1],
+            u[2] * w[0] - u[0] * w[2],
+            u[0] * w[1] - u[1] * w[0],
+        ];
         let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt().max(1e-300);
-        let _ = writeln!(out, "facet normal {:e} {:e} {:e}\nouter loop", n[0] / l, n[1] / l, n[2] / l);
+        let _ = writeln!(
+            out,
+            "facet normal {:e} {:e} {:e}\nouter loop",
+            n[0] / l,
+            n[1] / l,
+            n[2] / l
+        );
         for p in [a, b, c] {
             let _ = writeln!(out, "vertex {:.9e} {:.9e} {:.9e}", p[0], p[1], p[2]);
         }
@@ -298,12 +351,18 @@ pub fn read_dump(path: &Path) -> Result<(Vec<[f64; 3]>, Vec<f64>), String> {
     let mut last: Option<(Vec<[f64; 3]>, Vec<f64>)> = None;
     let mut lines = text.lines().enumerate();
     while let Some((_, line)) = lines.next() {
-        let Some(cols) = line.strip_prefix("ITEM: ATOMS") else { continue };
+        let Some(cols) = line.strip_prefix("ITEM: ATOMS") else {
+            continue;
+        };
         let cols: Vec<&str> = cols.split_whitespace().collect();
         let col = |n: &str| {
-            cols.iter()
-                .position(|c| *c == n)
-                .ok_or_else(|| format!("{}: the dump has no column `{n}` (columns: {})", path.display(), cols.join(" ")))
+            cols.iter().position(|c| *c == n).ok_or_else(|| {
+                format!(
+                    "{}: the dump has no column `{n}` (columns: {})",
+                    path.display(),
+                    cols.join(" ")
+                )
+            })
         };
         let (ix, iy, iz, ir) = (col("x")?, col("y")?, col("z")?, col("radius")?);
         let (mut pos, mut rad) = (Vec::new(), Vec::new());
@@ -313,9 +372,13 @@ pub fn read_dump(path: &Path) -> Result<(Vec<[f64; 3]>, Vec<f64>), String> {
             }
             let f: Vec<&str> = row.split_whitespace().collect();
             let get = |i: usize| -> Result<f64, String> {
-                f.get(i)
-                    .and_then(|t| t.parse().ok())
-                    .ok_or_else(|| format!("{} line {}: not a particle row: `{row}`", path.display(), n + 1))
+                f.get(i).and_then(|t| t.parse().ok()).ok_or_else(|| {
+                    format!(
+                        "{} line {}: not a particle row: `{row}`",
+                        path.display(),
+                        n + 1
+                    )
+                })
             };
             pos.push([get(ix)?, get(iy)?, get(iz)?]);
             rad.push(get(ir)?);
@@ -335,9 +398,16 @@ pub fn read_flow(path: &Path) -> Result<Vec<(f64, f64)>, String> {
         if line.is_empty() || line.starts_with('#') {
             continue;
         }
-        let f: Vec<f64> = line.split_whitespace().filter_map(|t| t.parse().ok()).collect();
+        let f: Vec<f64> = line
+            .split_whitespace()
+            .filter_map(|t| t.parse().ok())
+            .collect();
         if f.len() < 2 {
-            return Err(format!("{} line {}: expected `time count`, got `{line}`", path.display(), n + 1));
+            return Err(format!(
+                "{} line {}: expected `time count`, got `{line}`",
+                path.display(),
+                n + 1
+            ));
         }
         // `fix print` repeats the last sample at the end of a run: keep
         // strictly increasing times only.
@@ -394,11 +464,13 @@ impl DumpOutput {
         match mass_flow(&flow) {
             Some(f) => {
                 p.values.insert("mdot_g_per_25ms".into(), f.mdot_g_per_25ms);
-                p.values.insert("discharge_time_s".into(), f.discharge_time_s);
+                p.values
+                    .insert("discharge_time_s".into(), f.discharge_time_s);
             }
             None => {
                 for k in ["mdot_g_per_25ms", "discharge_time_s"] {
-                    p.missing.insert(k.into(), "no grain left the funnel".into());
+                    p.missing
+                        .insert(k.into(), "no grain left the funnel".into());
                 }
             }
         }
@@ -424,7 +496,8 @@ impl DumpOutput {
             Ok(a) if a.toe_at_wall => {
                 p.missing.insert(
                     "aor_deg".into(),
-                    "the heap's toe reaches the container wall: the angle is the container's".into(),
+                    "the heap's toe reaches the container wall: the angle is the container's"
+                        .into(),
                 );
             }
             Ok(a) => match a.angle_deg {
@@ -432,7 +505,10 @@ impl DumpOutput {
                     p.values.insert("aor_deg".into(), v);
                 }
                 None => {
-                    p.missing.insert("aor_deg".into(), "too few heap sectors could be fitted".into());
+                    p.missing.insert(
+                        "aor_deg".into(),
+                        "too few heap sectors could be fitted".into(),
+                    );
                 }
             },
             Err(e) => {
@@ -443,7 +519,10 @@ impl DumpOutput {
             if !p.values.contains_key(w) && !p.missing.contains_key(w) {
                 p.missing.insert(
                     w.clone(),
-                    format!("the LIGGGHTS dump measurement gives {} only", RESPONSES.join(", ")),
+                    format!(
+                        "the LIGGGHTS dump measurement gives {} only",
+                        RESPONSES.join(", ")
+                    ),
                 );
             }
         }
@@ -462,7 +541,12 @@ mod tests {
         for s in [0u64, 1, 7, 12345, u64::MAX] {
             let p = seed_prime(s);
             assert!(p > 10_000);
-            assert!((2..p).take_while(|d| d * d <= p).all(|d| p % d != 0), "{p}");
+            assert!(
+                (2..p)
+                    .take_while(|d| d * d <= p)
+                    .all(|d| !p.is_multiple_of(d)),
+                "{p}"
+            );
         }
         assert_eq!(seed_prime(0), 10_007); // first prime above 10 000
     }

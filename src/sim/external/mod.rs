@@ -159,7 +159,11 @@ impl External {
         let mut constants = BTreeMap::new();
         for (k, v) in &sec.constants {
             let text = constant_text(v).map_err(|e| {
-                at(&format!("constants.{k}: {e}"), "constants", "use a number or a quoted text")
+                at(
+                    &format!("constants.{k}: {e}"),
+                    "constants",
+                    "use a number or a quoted text",
+                )
             })?;
             if study.factor_index(k).is_some() || BUILTINS.contains(&k.as_str()) {
                 return Err(at(
@@ -196,7 +200,11 @@ impl External {
         if let OutputSection::LogPatterns { patterns, .. } = &sec.output {
             for (r, p) in patterns {
                 output::check_pattern(p).map_err(|e| {
-                    at(&format!("output.patterns.{r}: {e}"), "output", "write the number's place as {}")
+                    at(
+                        &format!("output.patterns.{r}: {e}"),
+                        "output",
+                        "write the number's place as {}",
+                    )
                 })?;
             }
         }
@@ -209,30 +217,45 @@ impl External {
         };
         if let Some((_, text)) = &template {
             let bad = template::unknown(text, known).map_err(|e| {
-                at(&format!("template {}: {e}", sec.template.as_deref().unwrap_or("")), "template", "correct the template")
+                at(
+                    &format!("template {}: {e}", sec.template.as_deref().unwrap_or("")),
+                    "template",
+                    "correct the template",
+                )
             })?;
             if !bad.is_empty() {
                 return Err(at(
                     &format!(
                         "template {} uses placeholders without a value: {}",
                         sec.template.as_deref().unwrap_or(""),
-                        bad.iter().map(|b| format!("{{{{{b}}}}}")).collect::<Vec<_>>().join(", ")
+                        bad.iter()
+                            .map(|b| format!("{{{{{b}}}}}"))
+                            .collect::<Vec<_>>()
+                            .join(", ")
                     ),
                     "template",
                     &format!(
                         "use a factor ({}), a built-in ({}), a [simulator.constants] entry{}",
                         factor_names.join(", "),
                         BUILTINS.join(", "),
-                        if scene.is_some() { " or a scene.* value" } else { "" }
+                        if scene.is_some() {
+                            " or a scene.* value"
+                        } else {
+                            ""
+                        }
                     ),
                 ));
             }
         }
         for a in &sec.command {
-            let bad = template::unknown(a, known).map_err(|e| at(&e, "command", "correct the argument"))?;
+            let bad = template::unknown(a, known)
+                .map_err(|e| at(&e, "command", "correct the argument"))?;
             if !bad.is_empty() {
                 return Err(at(
-                    &format!("command argument `{a}` uses unknown placeholders: {}", bad.join(", ")),
+                    &format!(
+                        "command argument `{a}` uses unknown placeholders: {}",
+                        bad.join(", ")
+                    ),
                     "command",
                     "use a factor, a built-in or a constant",
                 ));
@@ -270,12 +293,18 @@ impl External {
             v.insert(n.clone(), template::number(*x));
         }
         v.insert("seed".into(), req.seed.to_string());
-        v.insert("seed_prime".into(), liggghts::seed_prime(req.seed).to_string());
+        v.insert(
+            "seed_prime".into(),
+            liggghts::seed_prime(req.seed).to_string(),
+        );
         v.insert("run_dir".into(), req.work_dir.display().to_string());
         v.insert("index".into(), (req.index + 1).to_string());
         v.insert("run".into(), req.run.to_string());
         if let Some((name, _)) = &self.template {
-            v.insert("input".into(), req.work_dir.join(name).display().to_string());
+            v.insert(
+                "input".into(),
+                req.work_dir.join(name).display().to_string(),
+            );
         }
         Ok(v)
     }
@@ -286,11 +315,19 @@ impl External {
         let fail0 = |e: String| (e, 0.0);
         // An absolute path: the program runs inside it and may be given it.
         if dir.exists() {
-            std::fs::remove_dir_all(dir)
-                .map_err(|e| fail0(format!("cannot empty the run folder {}: {e}", dir.display())))?;
+            std::fs::remove_dir_all(dir).map_err(|e| {
+                fail0(format!(
+                    "cannot empty the run folder {}: {e}",
+                    dir.display()
+                ))
+            })?;
         }
-        std::fs::create_dir_all(dir)
-            .map_err(|e| fail0(format!("cannot create the run folder {}: {e}", dir.display())))?;
+        std::fs::create_dir_all(dir).map_err(|e| {
+            fail0(format!(
+                "cannot create the run folder {}: {e}",
+                dir.display()
+            ))
+        })?;
         let dir: PathBuf = dir
             .canonicalize()
             .map_err(|e| fail0(format!("{}: {e}", dir.display())))?;
@@ -301,7 +338,9 @@ impl External {
         let mut values = self.values(&req).map_err(fail0)?;
         let mut scene_run = None;
         if let Some(ctx) = &self.scene {
-            let sr = ctx.prepare(&self.factor_names, req.values, &dir).map_err(fail0)?;
+            let sr = ctx
+                .prepare(&self.factor_names, req.values, &dir)
+                .map_err(fail0)?;
             values.extend(sr.values.clone());
             scene_run = Some(sr);
         }
@@ -350,10 +389,16 @@ impl External {
         match exit {
             Exit::Success => {}
             Exit::Failed(Some(code)) => {
-                return Err(with_tail(format!("`{}` exited with code {code}", self.program)));
+                return Err(with_tail(format!(
+                    "`{}` exited with code {code}",
+                    self.program
+                )));
             }
             Exit::Failed(None) => {
-                return Err(with_tail(format!("`{}` was killed by a signal", self.program)));
+                return Err(with_tail(format!(
+                    "`{}` was killed by a signal",
+                    self.program
+                )));
             }
             Exit::TimedOut => {
                 return Err(with_tail(format!(

@@ -76,9 +76,10 @@ pub fn csv_file(path: &Path, wanted: &[String]) -> Result<Parsed, String> {
     let Some(row) = last else {
         return Err(format!("{} has a header but no values", path.display()));
     };
-    let whence = path
-        .file_name()
-        .map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into());
+    let whence = path.file_name().map_or_else(
+        || path.display().to_string(),
+        |n| n.to_string_lossy().into(),
+    );
     let mut p = Parsed::default();
     for (h, cell) in headers.iter().zip(row.iter()) {
         p.put(h, cell, &whence);
@@ -90,9 +91,10 @@ pub fn csv_file(path: &Path, wanted: &[String]) -> Result<Parsed, String> {
 /// line overrides an earlier one.
 pub fn key_value_file(path: &Path, wanted: &[String]) -> Result<Parsed, String> {
     let text = read(path)?;
-    let whence = path
-        .file_name()
-        .map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into());
+    let whence = path.file_name().map_or_else(
+        || path.display().to_string(),
+        |n| n.to_string_lossy().into(),
+    );
     let mut p = Parsed::default();
     for line in text.lines() {
         let line = line.split('#').next().unwrap_or("").trim();
@@ -131,7 +133,13 @@ pub fn check_pattern(pattern: &str) -> Result<(), String> {
 pub fn find_number(log: &str, pattern: &str) -> Option<Result<f64, String>> {
     let (pre, post) = pattern.split_once("{}")?;
     let post_first = post.chars().find(|c| !c.is_whitespace());
-    for (n, line) in log.lines().enumerate().collect::<Vec<_>>().into_iter().rev() {
+    for (n, line) in log
+        .lines()
+        .enumerate()
+        .collect::<Vec<_>>()
+        .into_iter()
+        .rev()
+    {
         let Some(at) = line.rfind(pre) else { continue };
         let rest = line[at + pre.len()..].trim_start();
         let tok: String = rest
@@ -156,9 +164,10 @@ pub fn log_patterns(
     wanted: &[String],
 ) -> Result<Parsed, String> {
     let text = read(path)?;
-    let whence = path
-        .file_name()
-        .map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into());
+    let whence = path.file_name().map_or_else(
+        || path.display().to_string(),
+        |n| n.to_string_lossy().into(),
+    );
     let mut p = Parsed::default();
     for (name, pat) in patterns {
         match find_number(&text, pat) {
@@ -169,10 +178,8 @@ pub fn log_patterns(
                 p.missing.insert(name.clone(), format!("{whence}: {e}"));
             }
             None => {
-                p.missing.insert(
-                    name.clone(),
-                    format!("no line of {whence} matches `{pat}`"),
-                );
+                p.missing
+                    .insert(name.clone(), format!("no line of {whence} matches `{pat}`"));
             }
         }
     }
@@ -211,8 +218,10 @@ mod tests {
         let p = csv_file(&csv, &want).unwrap();
         assert_eq!(p.values.get("a"), Some(&4.0));
         assert!(p.missing["b"].contains("`blocked`, not a number"));
-        assert!(csv_file(&d.path().join("none.csv"), &want)
-            .unwrap_err()
-            .contains("no output file"));
+        assert!(
+            csv_file(&d.path().join("none.csv"), &want)
+                .unwrap_err()
+                .contains("no output file")
+        );
     }
 }

@@ -11,9 +11,12 @@ pub fn placeholders(text: &str) -> Result<Vec<String>, String> {
     let mut rest = text;
     while let Some(start) = rest.find("{{") {
         let after = &rest[start + 2..];
-        let end = after
-            .find("}}")
-            .ok_or_else(|| format!("`{{{{` without a closing `}}}}` near `{}`", snippet(&rest[start..])))?;
+        let end = after.find("}}").ok_or_else(|| {
+            format!(
+                "`{{{{` without a closing `}}}}` near `{}`",
+                snippet(&rest[start..])
+            )
+        })?;
         let name = after[..end].trim();
         if name.is_empty()
             || !name
@@ -52,9 +55,12 @@ pub fn render(text: &str, values: &BTreeMap<String, String>) -> Result<String, S
     while let Some(start) = rest.find("{{") {
         out.push_str(&rest[..start]);
         let after = &rest[start + 2..];
-        let end = after
-            .find("}}")
-            .ok_or_else(|| format!("`{{{{` without a closing `}}}}` near `{}`", snippet(&rest[start..])))?;
+        let end = after.find("}}").ok_or_else(|| {
+            format!(
+                "`{{{{` without a closing `}}}}` near `{}`",
+                snippet(&rest[start..])
+            )
+        })?;
         let name = after[..end].trim();
         let v = values
             .get(name)
@@ -93,9 +99,21 @@ mod tests {
     #[test]
     fn reports_unknown_and_broken() {
         assert_eq!(unknown("{{a}} {{b}}", |n| n == "a").unwrap(), vec!["b"]);
-        assert!(placeholders("x {{a").unwrap_err().contains("without a closing"));
-        assert!(placeholders("{{a b}}").unwrap_err().contains("not a placeholder"));
-        assert!(render("{{c}}", &BTreeMap::new()).unwrap_err().contains("`{{c}}`"));
+        assert!(
+            placeholders("x {{a")
+                .unwrap_err()
+                .contains("without a closing")
+        );
+        assert!(
+            placeholders("{{a b}}")
+                .unwrap_err()
+                .contains("not a placeholder")
+        );
+        assert!(
+            render("{{c}}", &BTreeMap::new())
+                .unwrap_err()
+                .contains("`{{c}}`")
+        );
     }
 
     #[test]
