@@ -24,6 +24,10 @@ enum Command {
     Fit(cli::fit::FitArgs),
     /// Predict a response from a saved model.
     Predict(cli::predict::PredictArgs),
+    /// Redraw the charts from stored results.
+    Plot(cli::plot::PlotArgs),
+    /// Invert the saved models against the study's targets and confirm.
+    Calibrate(cli::calibrate::CalibrateArgs),
     /// Submit the pending design points as a Slurm job array.
     Submit(cli::submit::SubmitArgs),
     /// Show done, running, failed and pending design points.
@@ -39,6 +43,8 @@ fn main() {
         Command::Check(a) => cli::check::run(a),
         Command::Fit(a) => cli::fit::run(a),
         Command::Predict(a) => cli::predict::run(a),
+        Command::Plot(a) => cli::plot::run(a),
+        Command::Calibrate(a) => cli::calibrate::run(a),
         Command::Submit(a) => cli::submit::run(a),
         Command::Status(a) => cli::status::run(a),
         Command::RunPoint(a) => cli::run_point::run(a),
