@@ -18,6 +18,8 @@ struct Cli {
 enum Command {
     /// Carry a study through every stage (the embedded default without STUDY).
     Run(cli::run::RunArgs),
+    /// Make the study's design and report its efficiency.
+    Design(cli::design::DesignArgs),
     /// Validate a study file without running anything.
     Check(cli::check::CheckArgs),
     /// Refit the responses from stored results.
@@ -28,6 +30,10 @@ enum Command {
     Plot(cli::plot::PlotArgs),
     /// Invert the saved models against the study's targets and confirm.
     Calibrate(cli::calibrate::CalibrateArgs),
+    /// Run one DEM simulation from a set-up file.
+    Sim(cli::sim::SimArgs),
+    /// Time the DEM solver on the benchmark scenes.
+    Bench(cli::bench::BenchArgs),
     /// Submit the pending design points as a Slurm job array.
     Submit(cli::submit::SubmitArgs),
     /// Show done, running, failed and pending design points.
@@ -41,10 +47,13 @@ fn main() {
     let result = match cli.command {
         Command::Run(a) => cli::run::run(a),
         Command::Check(a) => cli::check::run(a),
+        Command::Design(a) => cli::design::run(a),
         Command::Fit(a) => cli::fit::run(a),
         Command::Predict(a) => cli::predict::run(a),
         Command::Plot(a) => cli::plot::run(a),
         Command::Calibrate(a) => cli::calibrate::run(a),
+        Command::Sim(a) => cli::sim::run(a),
+        Command::Bench(a) => cli::bench::run(a),
         Command::Submit(a) => cli::submit::run(a),
         Command::Status(a) => cli::status::run(a),
         Command::RunPoint(a) => cli::run_point::run(a),

@@ -1,13 +1,16 @@
 //! One file per subcommand: its clap arguments and a `run` that calls the
 //! library. `main.rs` only dispatches.
 
+pub mod bench;
 pub mod calibrate;
 pub mod check;
 pub mod common;
+pub mod design;
 pub mod fit;
 pub mod plot;
 pub mod predict;
 pub mod run;
+pub mod sim;
 pub mod run_point;
 pub mod status;
 pub mod submit;
