@@ -1,12 +1,15 @@
 //! LIGGGHTS (Debian's `liggghts` 3.8) runs a three-point design of a very
 //! small angle-of-repose scene (studies/liggghts-small.toml) through the
 //! external simulator; repose measures the dumps. The checks are physical
-//! bounds, not recorded numbers: a random loose packing of monodisperse
-//! spheres has 36–48 % porosity (Scott & Kilgour 1969: random close packing
-//! 0.64, loose 0.555–0.60 solid fraction; a control volume near the wall is
-//! looser), the mass that left the funnel is the mass inserted, and the angle
-//! of repose grows with rolling and sliding friction (the design runs them
-//! up together).
+//! bounds, not recorded numbers: monodisperse spheres pack between random
+//! close packing (solid fraction 0.64, porosity 36 %; Scott & Kilgour 1969)
+//! and random loose packing of very frictional spheres (0.555, porosity
+//! 44.5 %; Onoda & Liniger 1990), and the control volume here comes within
+//! one grain diameter of the 8 mm outlet pipe, whose wall layer is looser
+//! still, so 36–55 %; friction loosens a packing and steepens a heap, so
+//! porosity and angle of repose grow along the design (which raises rolling
+//! and sliding friction together); the mass flow is bounded by the mass
+//! inserted.
 //!
 //! Skips with a message when `liggghts` is missing and `CI` is not set; with
 //! `CI` set a missing LIGGGHTS is a failure.
@@ -55,6 +58,7 @@ fn liggghts_runs_a_small_design() {
         .map(Option::unwrap)
         .collect();
     let mut aor = Vec::new();
+    let mut porosity = Vec::new();
     for r in &recs {
         eprintln!(
             "run {} {:?}: {:?} missing {:?} in {:.1} s ({:?})",
@@ -62,7 +66,8 @@ fn liggghts_runs_a_small_design() {
         );
         assert_eq!(r.result.status, Status::Done, "{:?}", r.result.failure);
         let phi = r.result.responses["porosity_pct"];
-        assert!((36.0..=48.0).contains(&phi), "porosity {phi} %");
+        assert!((36.0..=55.0).contains(&phi), "porosity {phi} %");
+        porosity.push(phi);
         let mdot = r.result.responses["mdot_g_per_25ms"];
         // 600 grains of 1 mm at 1536.1 kg/m³ = 0.4826 g in all; through an
         // 8 mm outlet (Beverloo, C = 0.58, k = 1.5, bulk 900 kg/m³: about

@@ -10,7 +10,7 @@ pub mod fit;
 pub mod plot;
 pub mod predict;
 pub mod run;
-pub mod sim;
 pub mod run_point;
+pub mod sim;
 pub mod status;
 pub mod submit;

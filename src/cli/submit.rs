@@ -49,7 +49,7 @@ pub fn run(args: SubmitArgs) -> Result<()> {
     // Fail here, not in every task, if the simulator is misconfigured.
     pipeline::build_simulator(&study)?;
     let store = Store::open(&out)?;
-    pipeline::write_design_csv(&study, &out, &points)?;
+    pipeline::write_design_files(&study, &out, &points)?;
     let records = pipeline::load_records(&study, &points, &store)?;
     let st = states(&out, &records);
     let todo: Vec<usize> = st
