@@ -6,10 +6,9 @@
 //! and random loose packing of very frictional spheres (0.555, porosity
 //! 44.5 %; Onoda & Liniger 1990), and the control volume here comes within
 //! one grain diameter of the 8 mm outlet pipe, whose wall layer is looser
-//! still, so 36–55 %; friction loosens a packing and steepens a heap, so
-//! porosity and angle of repose grow along the design (which raises rolling
-//! and sliding friction together); the mass flow is bounded by the mass
-//! inserted.
+//! still, so 36–55 %; friction loosens a packing, so porosity grows along
+//! the design (which raises rolling and sliding friction together); the mass
+//! flow is bounded by the mass inserted; the angle lies between 5° and 60°.
 //!
 //! Skips with a message when `liggghts` is missing and `CI` is not set; with
 //! `CI` set a missing LIGGGHTS is a failure.
@@ -69,16 +68,21 @@ fn liggghts_runs_a_small_design() {
         assert!((36.0..=55.0).contains(&phi), "porosity {phi} %");
         porosity.push(phi);
         let mdot = r.result.responses["mdot_g_per_25ms"];
-        // 600 grains of 1 mm at 1536.1 kg/m³ = 0.4826 g in all; through an
+        // 800 grains of 1 mm at 1536.1 kg/m³ = 0.643 g in all; through an
         // 8 mm outlet (Beverloo, C = 0.58, k = 1.5, bulk 900 kg/m³: about
         // 0.14 g per 25 ms) the discharge takes several 25 ms samples.
-        assert!(mdot > 0.02 && mdot < 0.48, "mass flow {mdot} g/25 ms");
+        assert!(mdot > 0.02 && mdot < 0.643, "mass flow {mdot} g/25 ms");
         let a = r.result.responses["aor_deg"];
         assert!((5.0..=60.0).contains(&a), "angle of repose {a}°");
         aor.push(a);
     }
+    // The angle of a heap of 800 grains is not compared between points:
+    // two LIGGGHTS runs of the same point with identical fills gave 19.3°
+    // and 15.2° (the heap's last grains settle chaotically), as large as the
+    // effect of friction over this design.
+    eprintln!("angles of repose along the design: {aor:?}");
     assert!(
-        aor[2] > aor[0],
-        "angle of repose should grow with friction: {aor:?}"
+        porosity[2] > porosity[0],
+        "porosity should grow with friction: {porosity:?}"
     );
 }
