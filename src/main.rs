@@ -36,6 +36,12 @@ enum Command {
     Sim(cli::sim::SimArgs),
     /// Time the DEM solver on the benchmark scenes.
     Bench(cli::bench::BenchArgs),
+    /// Submit the pending design points as a Slurm job array.
+    Submit(cli::submit::SubmitArgs),
+    /// Show done, running, failed and pending design points.
+    Status(cli::status::StatusArgs),
+    /// Run one design point into the results store (a Slurm array task).
+    RunPoint(cli::run_point::RunPointArgs),
 }
 
 fn main() {
@@ -51,6 +57,9 @@ fn main() {
         Command::Uncertainty(a) => cli::uncertainty::run(a),
         Command::Sim(a) => cli::sim::run(a),
         Command::Bench(a) => cli::bench::run(a),
+        Command::Submit(a) => cli::submit::run(a),
+        Command::Status(a) => cli::status::run(a),
+        Command::RunPoint(a) => cli::run_point::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -10,5 +10,8 @@ pub mod fit;
 pub mod plot;
 pub mod predict;
 pub mod run;
+pub mod run_point;
 pub mod sim;
 pub mod uncertainty;
+pub mod status;
+pub mod submit;

@@ -144,8 +144,11 @@ pub fn build_simulator(study: &Study) -> Result<Box<dyn Simulator>> {
         SimulatorSpec::Other { kind, table } if kind == "dem" => Ok(Box::new(
             crate::sim::dem::DemSimulator::from_study(study, table)?,
         )),
+        SimulatorSpec::Other { kind, table } if kind == "external" => Ok(Box::new(
+            crate::sim::external::External::from_study(study, table).map_err(anyhow::Error::msg)?,
+        )),
         SimulatorSpec::Other { kind, .. } => bail!(
-            "{}: [simulator] kind = \"{kind}\" is not available in this build; use kind = \"replay\"",
+            "{}: [simulator] kind = \"{kind}\" is not available in this build; use kind = \"replay\", \"dem\" or \"external\"",
             study.display_name()
         ),
     }

@@ -7,6 +7,7 @@
 //! outcome to record, never a zero.
 
 pub mod dem;
+pub mod external;
 pub mod replay;
 
 use std::collections::BTreeMap;
