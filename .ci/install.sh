@@ -7,3 +7,7 @@ export DEBIAN_FRONTEND=noninteractive
 if ! command -v mdbook >/dev/null 2>&1; then
   cargo install mdbook --locked --quiet
 fi
+# LIGGGHTS (the external-simulator test) and a single-node Slurm with munge
+# (the job-array test starts the daemons itself through .ci/slurm/start.sh).
+bash .ci/install-liggghts.sh
+bash .ci/install-slurm.sh

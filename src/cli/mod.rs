@@ -12,6 +12,6 @@ pub mod predict;
 pub mod run;
 pub mod run_point;
 pub mod sim;
-pub mod uncertainty;
 pub mod status;
 pub mod submit;
+pub mod uncertainty;
