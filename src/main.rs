@@ -28,17 +28,20 @@ enum Command {
     Plot(cli::plot::PlotArgs),
     /// Invert the saved models against the study's targets and confirm.
     Calibrate(cli::calibrate::CalibrateArgs),
+    /// Time the DEM solver on the benchmark scenes.
+    Bench(repose::cli::bench::BenchArgs),
 }
 
 fn main() {
     let cli = Cli::parse();
-    let result = match cli.command {
+    let result: anyhow::Result<()> = match cli.command {
         Command::Run(a) => cli::run::run(a),
         Command::Check(a) => cli::check::run(a),
         Command::Fit(a) => cli::fit::run(a),
         Command::Predict(a) => cli::predict::run(a),
         Command::Plot(a) => cli::plot::run(a),
         Command::Calibrate(a) => cli::calibrate::run(a),
+        Command::Bench(a) => repose::cli::bench::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -8,3 +8,4 @@ pub mod fit;
 pub mod plot;
 pub mod predict;
 pub mod run;
+pub mod bench;
