@@ -18,5 +18,6 @@ pub mod scene;
 pub mod sim;
 pub mod store;
 pub mod study;
+pub mod tradeoff;
 pub mod uncertainty;
 pub mod util;

@@ -30,6 +30,8 @@ enum Command {
     Calibrate(cli::calibrate::CalibrateArgs),
     /// Time the DEM solver on the benchmark scenes.
     Bench(repose::cli::bench::BenchArgs),
+    /// Measure the speed-accuracy trade of the scene and of the surrogate.
+    Tradeoff(repose::cli::tradeoff::TradeoffArgs),
 }
 
 fn main() {
@@ -42,6 +44,7 @@ fn main() {
         Command::Plot(a) => cli::plot::run(a),
         Command::Calibrate(a) => cli::calibrate::run(a),
         Command::Bench(a) => repose::cli::bench::run(a),
+        Command::Tradeoff(a) => repose::cli::tradeoff::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -1,6 +1,7 @@
 //! One file per subcommand: its clap arguments and a `run` that calls the
 //! library. `main.rs` only dispatches.
 
+pub mod bench;
 pub mod calibrate;
 pub mod check;
 pub mod common;
@@ -8,4 +9,4 @@ pub mod fit;
 pub mod plot;
 pub mod predict;
 pub mod run;
-pub mod bench;
+pub mod tradeoff;
