@@ -19,6 +19,9 @@
 //! Costs are kept small (~100 grains in the beds, 300 in the heap) so the
 //! whole suite runs in a minute or two in a `--release` build.
 
+// Checks are written `!(x <= limit)` on purpose: a NaN must fail them.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use repose::dem::*;
 use repose::scene::{SceneError, SceneParams, SceneSettings, run_scene};
 

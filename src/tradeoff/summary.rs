@@ -3,6 +3,9 @@
 //! cost, the frontier (settings no other setting beats on both cost and
 //! error) and the "fast" and "faithful" choices.
 
+// Checks are written `!(x <= limit)` on purpose: a NaN must fail them.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use super::study::{Knob, RunRecord, Setting};
 use std::collections::BTreeMap;
 
