@@ -19,5 +19,6 @@ pub mod sim;
 pub mod slurm;
 pub mod store;
 pub mod study;
+pub mod tradeoff;
 pub mod uncertainty;
 pub mod util;

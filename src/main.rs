@@ -42,6 +42,8 @@ enum Command {
     Status(cli::status::StatusArgs),
     /// Run one design point into the results store (a Slurm array task).
     RunPoint(cli::run_point::RunPointArgs),
+    /// Measure the speed-accuracy trade of the scene and of the surrogate.
+    Tradeoff(cli::tradeoff::TradeoffArgs),
 }
 
 fn main() {
@@ -60,6 +62,7 @@ fn main() {
         Command::Submit(a) => cli::submit::run(a),
         Command::Status(a) => cli::status::run(a),
         Command::RunPoint(a) => cli::run_point::run(a),
+        Command::Tradeoff(a) => cli::tradeoff::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

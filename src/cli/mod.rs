@@ -15,3 +15,4 @@ pub mod sim;
 pub mod status;
 pub mod submit;
 pub mod uncertainty;
+pub mod tradeoff;
