@@ -516,6 +516,7 @@ fn heap_at_the_corners_gives_numbers_or_named_outcomes() {
     // (name, parameters, must fail by name). The scene refuses a step
     // fraction above 1 as a setting (naming it) before the solver can go
     // unstable; 1.0 itself may run or stop with a named cause.
+    #[allow(clippy::type_complexity)] // (corner name, scene parameters, expected to settle)
     let cases: Vec<(&str, Vec<(&str, f64)>, bool)> = vec![
         ("centre", vec![], false),
         ("e=0.051", vec![("e", 0.051)], false),

@@ -14,5 +14,5 @@ pub mod run_point;
 pub mod sim;
 pub mod status;
 pub mod submit;
-pub mod uncertainty;
 pub mod tradeoff;
+pub mod uncertainty;

@@ -138,10 +138,11 @@ impl Simulator for DemSimulator {
                     "{} grains, {:.3} g, dt {:.3e} s, {}",
                     out.grains, out.mass_g, out.dt_s, out.contact_model
                 ));
-                if self.time_series && !out.series.is_empty() {
-                    if let Err(e) = write_series(req.work_dir, &out) {
-                        notes.push(format!("time series not written: {e}"));
-                    }
+                if self.time_series
+                    && !out.series.is_empty()
+                    && let Err(e) = write_series(req.work_dir, &out)
+                {
+                    notes.push(format!("time series not written: {e}"));
                 }
                 let mut responses = std::collections::BTreeMap::new();
                 let mut missing = std::collections::BTreeMap::new();

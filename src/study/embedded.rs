@@ -24,7 +24,9 @@ pub fn file(rel: &str) -> Option<&'static str> {
 /// temporary folder.
 pub fn materialise() -> std::io::Result<PathBuf> {
     let dir = std::env::temp_dir().join(format!("repose-embedded-{}", std::process::id()));
-    for name in ["quickstart-scene.toml"] {
+    // The presets the embedded studies name.
+    const PRESETS: &[&str] = &["quickstart-scene.toml"];
+    for name in PRESETS {
         let text = file(name).expect("listed above");
         let path = dir.join(name);
         if !path.exists() {
