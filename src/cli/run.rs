@@ -50,6 +50,11 @@ pub fn run(args: RunArgs) -> Result<()> {
     for (run, why) in &failed {
         println!("  run {run} failed: {why}");
     }
+    match crate::report::figures::write_time_series_chart(&out, &points, &names, 8) {
+        Ok(Some(p)) => println!("time series: {}", p.display()),
+        Ok(None) => {}
+        Err(e) => println!("time series chart not drawn: {e}"),
+    }
     let fits = pipeline::fit_all(&study, &out, &points, &records, &FitOverrides::default())?;
     pipeline::print_fits(&fits);
     let mut sections = Vec::new();

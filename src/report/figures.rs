@@ -240,3 +240,52 @@ pub fn write_model_charts(
     )?;
     Ok(out)
 }
+
+/// Read a run's time series (`series.csv`: t_s, discharged_g, in_funnel_g,
+/// ke_translational_j) into the chart's input.
+fn read_series(path: &Path, label: String) -> Option<charts::RunSeries> {
+    let mut r = csv::Reader::from_path(path).ok()?;
+    let (mut t, mut m, mut ke) = (Vec::new(), Vec::new(), Vec::new());
+    for rec in r.records() {
+        let rec = rec.ok()?;
+        t.push(rec.get(0)?.parse::<f64>().ok()?);
+        m.push(rec.get(1)?.parse::<f64>().ok()?);
+        ke.push(rec.get(3)?.parse::<f64>().ok()? * 1e3);
+    }
+    (!t.is_empty()).then_some(charts::RunSeries {
+        label,
+        time_s: t,
+        discharged_mass_g: m,
+        mass_flow_g: None,
+        kinetic_energy_mj: Some(ke),
+    })
+}
+
+/// The discharge time series of up to `max_runs` runs on one chart
+/// (`charts/time_series.svg`), from the runs' `series.csv` files; `None`
+/// when no run recorded one (a replay, say).
+pub fn write_time_series_chart(dir: &Path, points: &[(String, Vec<f64>)], names: &[String], max_runs: usize) -> Result<Option<PathBuf>, ChartError> {
+    let mut runs = Vec::new();
+    for (i, (run, x)) in points.iter().enumerate() {
+        if runs.len() >= max_runs {
+            break;
+        }
+        let path = dir.join("runs").join(format!("point-{:04}", i + 1)).join("series.csv");
+        let at: Vec<String> = names.iter().zip(x).map(|(n, v)| format!("{n} {}", super::charts::style::fmt_num(*v))).collect();
+        if let Some(s) = read_series(&path, format!("run {run} ({})", at.join(", "))) {
+            runs.push(s);
+        }
+    }
+    if runs.is_empty() {
+        return Ok(None);
+    }
+    let svg = charts::time_series_graph(&charts::SeriesInput {
+        title: "Discharge of the simulated runs".into(),
+        runs,
+        flow_window_s: 0.025,
+    })?;
+    let p = dir.join("charts").join("time_series.svg");
+    std::fs::create_dir_all(p.parent().expect("has a parent")).map_err(|e| ChartError::Draw(e.to_string()))?;
+    charts::write_svg(&p, &svg).map_err(|e| ChartError::Draw(format!("{}: {e}", p.display())))?;
+    Ok(Some(p))
+}

@@ -86,6 +86,9 @@ pub fn write_report(
             .collect::<Vec<_>>()
             .join(", ")
     );
+    if out.join("charts").join("time_series.svg").exists() {
+        let _ = writeln!(s, "![Discharged mass, mass flow and kinetic energy of the runs](charts/time_series.svg)\n");
+    }
     if !failed.is_empty() {
         let _ = writeln!(
             s,
