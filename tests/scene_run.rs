@@ -173,7 +173,7 @@ fn errors_are_values() {
 #[test]
 fn presets_load_and_the_5g_preset_is_the_default_scene() {
     let q = SceneSettings::from_toml_file(Path::new("studies/quickstart-scene.toml")).unwrap();
-    assert_eq!(q.powder.grains, Some(1500));
+    assert_eq!(q.powder.grains, Some(3000));
     // The physics study varies the outlet from 6 to 12 mm on this preset.
     for d in [6.0, 8.0, 12.0] {
         let mut v = q.clone();
