@@ -44,7 +44,9 @@ pub fn run(args: PlotArgs) -> Result<()> {
         .with_context(|| format!("drawing the charts of {}", r.name))?;
         n += files.len();
     }
-    if let Ok(Some(_)) = crate::report::figures::write_time_series_chart(&out, &points, &study.factor_names(), 8) {
+    if let Ok(Some(_)) =
+        crate::report::figures::write_time_series_chart(&out, &points, &study.factor_names(), 8)
+    {
         n += 1;
     }
     println!("{n} charts written under {}", out.join("charts").display());

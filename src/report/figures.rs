@@ -264,14 +264,26 @@ fn read_series(path: &Path, label: String) -> Option<charts::RunSeries> {
 /// The discharge time series of up to `max_runs` runs on one chart
 /// (`charts/time_series.svg`), from the runs' `series.csv` files; `None`
 /// when no run recorded one (a replay, say).
-pub fn write_time_series_chart(dir: &Path, points: &[(String, Vec<f64>)], names: &[String], max_runs: usize) -> Result<Option<PathBuf>, ChartError> {
+pub fn write_time_series_chart(
+    dir: &Path,
+    points: &[(String, Vec<f64>)],
+    names: &[String],
+    max_runs: usize,
+) -> Result<Option<PathBuf>, ChartError> {
     let mut runs = Vec::new();
     for (i, (run, x)) in points.iter().enumerate() {
         if runs.len() >= max_runs {
             break;
         }
-        let path = dir.join("runs").join(format!("point-{:04}", i + 1)).join("series.csv");
-        let at: Vec<String> = names.iter().zip(x).map(|(n, v)| format!("{n} {}", super::charts::style::fmt_num(*v))).collect();
+        let path = dir
+            .join("runs")
+            .join(format!("point-{:04}", i + 1))
+            .join("series.csv");
+        let at: Vec<String> = names
+            .iter()
+            .zip(x)
+            .map(|(n, v)| format!("{n} {}", super::charts::style::fmt_num(*v)))
+            .collect();
         if let Some(s) = read_series(&path, format!("run {run} ({})", at.join(", "))) {
             runs.push(s);
         }
@@ -285,7 +297,8 @@ pub fn write_time_series_chart(dir: &Path, points: &[(String, Vec<f64>)], names:
         flow_window_s: 0.025,
     })?;
     let p = dir.join("charts").join("time_series.svg");
-    std::fs::create_dir_all(p.parent().expect("has a parent")).map_err(|e| ChartError::Draw(e.to_string()))?;
+    std::fs::create_dir_all(p.parent().expect("has a parent"))
+        .map_err(|e| ChartError::Draw(e.to_string()))?;
     charts::write_svg(&p, &svg).map_err(|e| ChartError::Draw(format!("{}: {e}", p.display())))?;
     Ok(Some(p))
 }

@@ -87,7 +87,10 @@ pub fn write_report(
             .join(", ")
     );
     if out.join("charts").join("time_series.svg").exists() {
-        let _ = writeln!(s, "![Discharged mass, mass flow and kinetic energy of the runs](charts/time_series.svg)\n");
+        let _ = writeln!(
+            s,
+            "![Discharged mass, mass flow and kinetic energy of the runs](charts/time_series.svg)\n"
+        );
     }
     if !failed.is_empty() {
         let _ = writeln!(
