@@ -5,7 +5,6 @@ use std::path::PathBuf;
 
 use anyhow::{Result, bail};
 
-use crate::fit::FittedModel;
 use crate::pipeline;
 
 #[derive(clap::Args)]
@@ -32,19 +31,7 @@ pub fn run(args: CalibrateArgs) -> Result<()> {
             study.display_name()
         );
     }
-    let mut models = Vec::new();
-    for r in &study.responses {
-        let path = out.join("models").join(format!("{}.json", r.name));
-        if path.exists() {
-            models.push(FittedModel::load(&path).map_err(anyhow::Error::msg)?);
-        }
-    }
-    if models.is_empty() {
-        bail!(
-            "{} holds no fitted models (models/<response>.json); run `repose run` or `repose fit` first",
-            out.display()
-        );
-    }
+    let models = super::common::load_models(&study, &out)?;
     // A simulator that cannot be built is a confirmation that cannot be
     // made, not a failed calibration.
     let sim = if args.no_confirm {

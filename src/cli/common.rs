@@ -20,3 +20,22 @@ pub fn load_study(path: Option<&Path>) -> Result<Study> {
 pub fn out_dir(study: &Study, out: Option<&Path>) -> PathBuf {
     out.map_or_else(|| crate::pipeline::default_out(study), Path::to_path_buf)
 }
+
+/// The saved models of the study's responses (`DIR/models/<response>.json`);
+/// an error when there are none.
+pub fn load_models(study: &Study, out: &Path) -> Result<Vec<crate::fit::FittedModel>> {
+    let mut models = Vec::new();
+    for r in &study.responses {
+        let path = out.join("models").join(format!("{}.json", r.name));
+        if path.exists() {
+            models.push(crate::fit::FittedModel::load(&path).map_err(anyhow::Error::msg)?);
+        }
+    }
+    if models.is_empty() {
+        anyhow::bail!(
+            "{} holds no fitted models (models/<response>.json); run `repose run` or `repose fit` first",
+            out.display()
+        );
+    }
+    Ok(models)
+}

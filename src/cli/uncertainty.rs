@@ -5,8 +5,6 @@ use std::path::PathBuf;
 
 use anyhow::{Result, bail};
 
-use crate::fit::FittedModel;
-
 #[derive(clap::Args)]
 pub struct UncertaintyArgs {
     /// The study file (TOML); the embedded default study if omitted.
@@ -26,19 +24,7 @@ pub fn run(args: UncertaintyArgs) -> Result<()> {
             study.factors[0].name
         );
     }
-    let mut models = Vec::new();
-    for r in &study.responses {
-        let path = out.join("models").join(format!("{}.json", r.name));
-        if path.exists() {
-            models.push(FittedModel::load(&path).map_err(anyhow::Error::msg)?);
-        }
-    }
-    if models.is_empty() {
-        bail!(
-            "no models under {}; run `repose run` or `repose fit` first",
-            out.join("models").display()
-        );
-    }
+    let models = super::common::load_models(&study, &out)?;
     let t0 = std::time::Instant::now();
     if let Some((_, section)) = crate::pipeline::uncertainty::run(&study, &models, &out)? {
         println!("{}", section.body);
