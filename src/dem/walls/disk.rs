@@ -31,18 +31,7 @@ impl Disk {
 
     #[inline]
     pub fn hit(&self, x: &Vec3, r: f64) -> Option<Hit> {
-        let o = self.offset(x);
-        let h2 = o.norm_squared();
-        if h2 >= r * r || h2 == 0.0 {
-            return None;
-        }
-        let h = h2.sqrt();
-        Some(Hit {
-            delta: r - h,
-            en: o / h,
-            h,
-            feature: Feature::Primitive,
-        })
+        Hit::from_offset(self.offset(x), r, Feature::Primitive)
     }
 
     pub fn triangles(&self) -> Vec<[Vec3; 3]> {

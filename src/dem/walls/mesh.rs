@@ -148,23 +148,16 @@ impl TriMesh {
         let t = self.tris[k as usize];
         let (p, region) = closest_on_triangle(x, &self.corners(k));
         let o = x - p;
-        let h2 = o.norm_squared();
-        if h2 >= r * r || h2 == 0.0 {
+        if o.norm_squared() >= r * r {
             return None;
         }
-        let h = h2.sqrt();
         let edge = |a: u32, b: u32| Feature::Edge(a.min(b), a.max(b));
         let feature = match region {
             Region::Face => Feature::Face,
             Region::Vertex(i) => Feature::Vertex(t[i]),
             Region::Edge(i, j) => edge(t[i], t[j]),
         };
-        Some(Hit {
-            delta: r - h,
-            en: o / h,
-            h,
-            feature,
-        })
+        Hit::from_offset(o, r, feature)
     }
 
     /// Whether triangle `k` contains the feature `f`.

@@ -45,6 +45,26 @@ pub struct Hit {
     pub feature: Feature,
 }
 
+impl Hit {
+    /// The contact of a sphere of radius `r` whose centre sits at `offset`
+    /// from the nearest wall point, if it overlaps (a centre exactly on the
+    /// wall has no normal and is left to the other walls).
+    #[inline]
+    pub fn from_offset(offset: Vec3, r: f64, feature: Feature) -> Option<Hit> {
+        let h2 = offset.norm_squared();
+        if h2 >= r * r || h2 == 0.0 {
+            return None;
+        }
+        let h = h2.sqrt();
+        Some(Hit {
+            delta: r - h,
+            en: offset / h,
+            h,
+            feature,
+        })
+    }
+}
+
 /// A wall's geometry. Build with the constructors; meshes are shared
 /// (`Arc`) so cloning a wall is cheap.
 #[derive(Clone, Debug)]
