@@ -3,8 +3,9 @@
 
 use repose::dem::*;
 
-/// 800 grains packed low in a container so that contacts (pairs, floor,
-/// side wall, a disk stopper) form at once.
+/// 2600 grains packed low in a container so that contacts (pairs, floor,
+/// side wall, a disk stopper) form at once; enough grains for three blocks
+/// of the force sum, so pairs that cross between blocks are exercised.
 fn scene(cohesion: bool, seed: u64) -> Simulation {
     let mat = Material {
         young: 2.6e7,
@@ -42,14 +43,14 @@ fn scene(cohesion: bool, seed: u64) -> Simulation {
         Region::Cylinder {
             base: [0.0, 0.0, 0.005],
             radius: 0.009,
-            height: 0.02,
+            height: 0.065,
         },
         RadiusDist::Uniform {
             min: 0.0006,
             max: 0.0008,
         },
         0,
-        InsertTarget::Count(800),
+        InsertTarget::Count(2600),
         seed,
     );
     ins.velocity = Vec3::new(0.0, 0.0, -0.3);
@@ -71,7 +72,8 @@ fn run(threads: usize, cohesion: bool) -> (Vec<u64>, Vec<Vec3>, Vec<Vec3>, Vec<V
         sim.remove_particles(|p| p.id % 17 == 0);
         sim.set_wall_enabled(WallId(2), false);
         sim.step(1500).unwrap();
-        assert!(sim.contact_count() > 0 || sim.wall_contact_count() > 0);
+        assert!(sim.contact_count() > 0 && sim.wall_contact_count() > 0);
+        assert!(sim.block_count() >= 2, "{} blocks", sim.block_count());
         let mut order: Vec<usize> = (0..sim.len()).collect();
         order.sort_by_key(|&i| sim.ids()[i]);
         (
@@ -87,15 +89,26 @@ fn run(threads: usize, cohesion: bool) -> (Vec<u64>, Vec<Vec3>, Vec<Vec3>, Vec<V
 fn one_and_two_threads_are_bit_identical() {
     for cohesion in [false, true] {
         let a = run(1, cohesion);
-        let b = run(2, cohesion);
-        assert_eq!(a.0, b.0);
-        let bits = |v: &Vec<Vec3>| {
-            v.iter()
-                .flat_map(|x| [x.x.to_bits(), x.y.to_bits(), x.z.to_bits()])
-                .collect::<Vec<u64>>()
-        };
-        assert!(bits(&a.1) == bits(&b.1), "positions differ");
-        assert!(bits(&a.2) == bits(&b.2), "velocities differ");
-        assert!(bits(&a.3) == bits(&b.3), "angular velocities differ");
+        for threads in [2, 3] {
+            let b = run(threads, cohesion);
+            assert_eq!(a.0, b.0);
+            let bits = |v: &Vec<Vec3>| {
+                v.iter()
+                    .flat_map(|x| [x.x.to_bits(), x.y.to_bits(), x.z.to_bits()])
+                    .collect::<Vec<u64>>()
+            };
+            assert!(
+                bits(&a.1) == bits(&b.1),
+                "{threads} threads: positions differ"
+            );
+            assert!(
+                bits(&a.2) == bits(&b.2),
+                "{threads} threads: velocities differ"
+            );
+            assert!(
+                bits(&a.3) == bits(&b.3),
+                "{threads} threads: angular velocities differ"
+            );
+        }
     }
 }

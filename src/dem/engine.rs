@@ -1,16 +1,18 @@
 //! The stepping engine: state of one simulation and the step, monomorphised
 //! over the contact model's parts. One step is, in a fixed order:
 //! half kick + drift (and the displacement check), neighbour rebuild when
-//! needed, pair forces (in parallel, into per-pair storage), then per
-//! particle: gather of its pairs in list order, its wall contacts, gravity
-//! and the second half kick. The result is identical for any thread count.
+//! needed, pair forces block by block (in parallel; see neighbor.rs for the
+//! blocks and the pairs that cross between them), then per particle: the
+//! shares of its cross pairs in pair order, its wall contacts, gravity and
+//! the second half kick. The blocks depend on the particle count only, so
+//! the result is identical for any thread count.
 
 use crate::dem::contact::{
     Cohesion, ContactGeom, ContactHistory, ContactOut, Rolling, Tangential, contact_force,
 };
 use crate::dem::guard::{FailureCause, Guards, SimFailure};
 use crate::dem::material::PairTable;
-use crate::dem::neighbor::Neighbors;
+use crate::dem::neighbor::{CrossShare, Neighbors};
 use crate::dem::particles::{Particles, Vec3};
 use crate::dem::walls::{Feature, Hit, Wall};
 use rayon::prelude::*;
@@ -83,13 +85,14 @@ impl<T> Ptr<T> {
 
 /// Run `f` over `0..n` in chunks, in parallel when the current rayon pool has
 /// more than one thread, and combine the chunk results with `comb` (which
-/// must be commutative and associative exactly, like max and or).
+/// must be exactly commutative and associative, like max and or). The
+/// chunking does not change results: each index is handled alone.
 fn chunks<R: Send + Sync + Copy>(
     n: usize,
     size: usize,
     id: R,
-    f: impl Fn(Range<usize>) -> R + Sync,
-    comb: impl Fn(R, R) -> R + Sync,
+    f: impl Fn(Range<usize>) -> R + Sync + Send,
+    comb: impl Fn(R, R) -> R + Sync + Send,
 ) -> R {
     if n <= size || rayon::current_num_threads() == 1 {
         return if n == 0 { id } else { f(0..n) };
@@ -100,8 +103,52 @@ fn chunks<R: Send + Sync + Copy>(
         .reduce(|| id, &comb)
 }
 
+/// Run `f` for every block, in parallel when the current rayon pool has
+/// more than one thread, combining with `comb` (exactly commutative and
+/// associative). Which thread does which block does not change results.
+fn over_blocks<R: Send + Sync + Copy>(
+    nb: usize,
+    id: R,
+    f: impl Fn(usize) -> R + Sync + Send,
+    comb: impl Fn(R, R) -> R + Sync + Send,
+) -> R {
+    if nb <= 1 || rayon::current_num_threads() == 1 {
+        return (0..nb).map(&f).fold(id, &comb);
+    }
+    (0..nb).into_par_iter().map(&f).reduce(|| id, &comb)
+}
+
 const CHUNK_P: usize = 256;
-const CHUNK_PAIRS: usize = 1024;
+
+/// The worst overlap beyond the guard in one evaluation: ratio to the
+/// smaller radius (0 when none) and the particle's index.
+#[derive(Clone, Copy, Debug)]
+struct Worst {
+    ratio: f64,
+    particle: u32,
+}
+
+impl Worst {
+    const NONE: Worst = Worst {
+        ratio: 0.0,
+        particle: u32::MAX,
+    };
+    fn at(ratio: f64, particle: usize) -> Self {
+        Worst {
+            ratio,
+            particle: particle as u32,
+        }
+    }
+    /// Larger ratio, ties to the lower index: a total order, so the result
+    /// does not depend on how the blocks were split among threads.
+    fn max(self, o: Worst) -> Worst {
+        if self.ratio > o.ratio || (self.ratio == o.ratio && self.particle <= o.particle) {
+            self
+        } else {
+            o
+        }
+    }
+}
 
 impl World {
     pub fn new(
@@ -299,91 +346,87 @@ impl World {
         })
     }
 
-    /// Pair forces into per-pair storage (or, with one thread, straight
-    /// into the particles' sums in the same order). Returns whether an
-    /// overlap exceeded `limit` times the smaller radius.
+    /// Pair forces, block by block (in parallel): each block's task zeroes
+    /// its particles' sums and adds its pairs in pair order, straight into
+    /// both members when they share the block, else into the first member
+    /// and the second member's share into `cross_out`. Returns the worst
+    /// overlap beyond `limit` times the smaller radius.
     fn pair_forces<T: Tangential, R: Rolling, C: Cohesion>(
         &mut self,
         hist_dt: f64,
-        serial: bool,
         limit: f64,
-    ) -> bool {
-        let np = self.nl.pairs.len();
-        let table = &self.table;
-        let pairs = &self.nl.pairs;
-        if serial {
-            for i in 0..self.p.len() {
-                self.p.f[i] = Vec3::zeros();
-                self.p.t[i] = Vec3::zeros();
-            }
-            let mut over = false;
-            #[allow(clippy::needless_range_loop)]
-            for k in 0..np {
-                let [i, j] = pairs[k];
-                let (i, j) = (i as usize, j as usize);
-                let p = &self.p;
-                if let Some((o, ov)) = pair_kernel::<T, R, C>(
-                    p,
-                    table,
-                    i,
-                    j,
-                    &mut self.nl.hist[k],
-                    &mut self.nl.touch[k],
-                    hist_dt,
-                    limit,
-                ) {
-                    over |= ov;
-                    self.p.f[i] += o.f;
-                    self.p.t[i] += o.ti;
-                    self.p.f[j] -= o.f;
-                    self.p.t[j] += o.tj;
-                }
-            }
-            return over;
-        }
-        let p = &self.p;
-        let (hist, touch, out) = (
+    ) -> Worst {
+        let (fp, tp) = (Ptr::new(&mut self.p.f), Ptr::new(&mut self.p.t));
+        let (hist, touch, cross) = (
             Ptr::new(&mut self.nl.hist),
             Ptr::new(&mut self.nl.touch),
-            Ptr::new(&mut self.nl.out),
+            Ptr::new(&mut self.nl.cross_out),
         );
-        chunks(
-            np,
-            CHUNK_PAIRS,
-            false,
-            |rg| {
-                let mut over = false;
-                for k in rg {
-                    let [i, j] = pairs[k];
-                    // SAFETY: each pair index k belongs to exactly one chunk.
-                    let (h, tc, o) = unsafe { (hist.at(k), touch.at(k), out.at(k)) };
-                    if let Some((f, ov)) = pair_kernel::<T, R, C>(
-                        p, table, i as usize, j as usize, h, tc, hist_dt, limit,
-                    ) {
-                        over |= ov;
-                        *o = f;
+        let (p, table, nl) = (&self.p, &self.table, &self.nl);
+        let (pairs, first_start) = (&nl.pairs[..], &nl.first_start[..]);
+        let (block_start, cross_base) = (&nl.block_start[..], &nl.cross_base[..]);
+        over_blocks(
+            block_start.len() - 1,
+            Worst::NONE,
+            |b| {
+                let (ps, pe) = (block_start[b] as usize, block_start[b + 1] as usize);
+                let mut worst = Worst::NONE;
+                // SAFETY: the particles ps..pe, their pairs (first member in
+                // ps..pe) and the block's cross slots belong to this task only.
+                for i in ps..pe {
+                    unsafe {
+                        *fp.at(i) = Vec3::zeros();
+                        *tp.at(i) = Vec3::zeros();
                     }
                 }
-                over
+                let mut slot = cross_base[b] as usize;
+                let ks = first_start[ps] as usize..first_start[pe] as usize;
+                for (k, &[i, j]) in ks.clone().zip(&pairs[ks]) {
+                    let (i, j) = (i as usize, j as usize);
+                    let (h, tc) = unsafe { (hist.at(k), touch.at(k)) };
+                    let res = pair_kernel::<T, R, C>(p, table, i, j, h, tc, hist_dt, limit);
+                    let intra = j < pe;
+                    let Some((o, ratio)) = res else {
+                        if !intra {
+                            unsafe { *cross.at(slot) = CrossShare::default() };
+                            slot += 1;
+                        }
+                        continue;
+                    };
+                    if ratio > 0.0 {
+                        let small = if p.r[i] <= p.r[j] { i } else { j };
+                        worst = worst.max(Worst::at(ratio, small));
+                    }
+                    unsafe {
+                        *fp.at(i) += o.f;
+                        *tp.at(i) += o.ti;
+                        if intra {
+                            *fp.at(j) -= o.f;
+                            *tp.at(j) += o.tj;
+                        } else {
+                            *cross.at(slot) = CrossShare { f: -o.f, t: o.tj };
+                            slot += 1;
+                        }
+                    }
+                }
+                worst
             },
-            |a, b| a | b,
+            Worst::max,
         )
     }
 
-    /// Per particle: gather pair forces (unless already summed), wall
-    /// contacts, gravity, and (if `kick`) the second half kick; with `fuse`
-    /// also the next step's first half kick and drift (the same operations
-    /// in the same order as a separate pass, so results do not depend on it).
-    /// Returns (an overlap beyond `limit`, rebuild needed, non-finite).
-    #[allow(clippy::too_many_arguments)]
+    /// Per particle: the cross pairs' shares, wall contacts, gravity, and
+    /// (if `kick`) the second half kick; with `fuse` also the next step's
+    /// first half kick and drift (the same operations in the same order as a
+    /// separate pass, so results do not depend on it). Returns (the worst
+    /// overlap beyond `limit`, rebuild needed, non-finite).
     fn particle_pass<T: Tangential, R: Rolling, C: Cohesion>(
         &mut self,
         kick: bool,
         fuse: bool,
         hist_dt: f64,
-        summed: bool,
         limit: f64,
-    ) -> (bool, bool, bool) {
+    ) -> (Worst, bool, bool) {
         let n = self.p.len();
         let dt = self.dt;
         let dtf = 0.5 * dt;
@@ -406,14 +449,16 @@ impl World {
         chunks(
             n,
             CHUNK_P,
-            (false, false, false),
+            (Worst::NONE, false, false),
             |rg| {
                 // Local slices: their pointers and lengths stay in registers
                 // (the writes through raw pointers would otherwise force a
                 // reload of every Vec header at every access).
                 let (r, m, im, ii, mat, xr) = (&r[..], &m[..], &im[..], &ii[..], &mat[..], &xr[..]);
                 let wc_start = &wc_start[..];
-                let mut over = false;
+                let (cross_start, cross_slot) = (&nl.cross_start[..], &nl.cross_slot[..]);
+                let cross_out = &nl.cross_out[..];
+                let mut worst = Worst::NONE;
                 let mut need = false;
                 let mut bad = false;
                 for i in rg {
@@ -422,28 +467,12 @@ impl World {
                     let (fi, ti, vi, wi, xi) =
                         unsafe { (fp.at(i), tp.at(i), vp.at(i), wp.at(i), xp.at(i)) };
                     let (vpi, wpi) = unsafe { (vpp.at(i), wpp.at(i)) };
-                    let (mut f, mut t) = if summed {
-                        (*fi, *ti)
-                    } else {
-                        let mut f = Vec3::zeros();
-                        let mut t = Vec3::zeros();
-                        for s in nl.second_start[i]..nl.second_start[i + 1] {
-                            let k = nl.second_idx[s as usize] as usize;
-                            if nl.touch[k] {
-                                let o = &nl.out[k];
-                                f -= o.f;
-                                t += o.tj;
-                            }
-                        }
-                        for k in nl.first_start[i] as usize..nl.first_start[i + 1] as usize {
-                            if nl.touch[k] {
-                                let o = &nl.out[k];
-                                f += o.f;
-                                t += o.ti;
-                            }
-                        }
-                        (f, t)
-                    };
+                    let (mut f, mut t) = (*fi, *ti);
+                    for &c in &cross_slot[cross_start[i] as usize..cross_start[i + 1] as usize] {
+                        let c = &cross_out[c as usize];
+                        f += c.f;
+                        t += c.t;
+                    }
                     let (s, e) = (wc_start[i] as usize, wc_start[i + 1] as usize);
                     if s < e {
                         // SAFETY: entries s..e belong to particle i only.
@@ -477,8 +506,11 @@ impl World {
                                 any_mesh = true;
                             } else {
                                 c.hit = None;
-                                over |=
+                                let ratio =
                                     wall_force::<T, R, C>(&ctx, c, h, walls, table, &mut f, &mut t);
+                                if ratio > 0.0 {
+                                    worst = worst.max(Worst::at(ratio, i));
+                                }
                             }
                         }
                         if any_mesh {
@@ -486,9 +518,12 @@ impl World {
                             for c in ents.iter_mut() {
                                 if matches!(walls[c.wall as usize].wall, Wall::Mesh(_)) {
                                     let h = c.hit;
-                                    over |= wall_force::<T, R, C>(
+                                    let ratio = wall_force::<T, R, C>(
                                         &ctx, c, h, walls, table, &mut f, &mut t,
                                     );
+                                    if ratio > 0.0 {
+                                        worst = worst.max(Worst::at(ratio, i));
+                                    }
                                 }
                             }
                         }
@@ -509,49 +544,24 @@ impl World {
                         }
                     }
                 }
-                (over, need, bad)
+                (worst, need, bad)
             },
-            |a, b| (a.0 | b.0, a.1 | b.1, a.2 | b.2),
+            |a, b| (a.0.max(b.0), a.1 | b.1, a.2 | b.2),
         )
     }
 
-    fn find_overlap(&self, limit: f64) -> Option<usize> {
-        for k in 0..self.nl.pairs.len() {
-            let [i, j] = self.nl.pairs[k];
-            let (i, j) = (i as usize, j as usize);
-            let d = (self.p.x[i] - self.p.x[j]).norm();
-            let delta = self.p.r[i] + self.p.r[j] - d;
-            if delta / self.p.r[i].min(self.p.r[j]) > limit {
-                return Some(if self.p.r[i] <= self.p.r[j] { i } else { j });
-            }
-        }
-        for i in 0..self.p.len() {
-            for c in &self.wc[self.wc_start[i] as usize..self.wc_start[i + 1] as usize] {
-                let slot = &self.walls[c.wall as usize];
-                if slot.enabled
-                    && let Some(h) = slot.wall.hit(c.sub, &self.p.x[i], self.p.r[i])
-                    && h.delta / self.p.r[i] > limit
-                {
-                    return Some(i);
-                }
-            }
-        }
-        None
-    }
-
-    /// Forces of the current state; returns (overlap beyond the guard,
-    /// rebuild needed, non-finite) — the last two only when fused.
+    /// Forces of the current state; returns (the worst overlap beyond the
+    /// guard, rebuild needed, non-finite) — the last two only when fused.
     fn evaluate<T: Tangential, R: Rolling, C: Cohesion>(
         &mut self,
         kick: bool,
         fuse: bool,
         hist_dt: f64,
-    ) -> (bool, bool, bool) {
-        let serial = rayon::current_num_threads() == 1;
+    ) -> (Worst, bool, bool) {
         let limit = self.guards.max_overlap_ratio;
-        let a = self.pair_forces::<T, R, C>(hist_dt, serial, limit);
-        let (b, need, bad) = self.particle_pass::<T, R, C>(kick, fuse, hist_dt, serial, limit);
-        (a | b, need, bad)
+        let a = self.pair_forces::<T, R, C>(hist_dt, limit);
+        let (b, need, bad) = self.particle_pass::<T, R, C>(kick, fuse, hist_dt, limit);
+        (a.max(b), need, bad)
     }
 
     /// Advance `n` steps with the model (T, R, C).
@@ -600,14 +610,15 @@ impl World {
             if fuse {
                 pending = Some((need, bad));
             }
-            if over {
-                let lim = self.guards.max_overlap_ratio;
+            if over.ratio > 0.0 {
+                // The ratio and particle of the evaluation itself (the fused
+                // drift has moved the particles since).
                 return Err(self.fail(
                     FailureCause::Overlap {
-                        ratio: self.max_overlap_ratio(),
-                        limit: lim,
+                        ratio: over.ratio,
+                        limit: self.guards.max_overlap_ratio,
                     },
-                    self.find_overlap(lim),
+                    Some(over.particle as usize),
                 ));
             }
             if !fuse {
@@ -687,7 +698,7 @@ struct WallCtx {
 }
 
 /// Force of one wall contact (or clearing of its history when apart);
-/// returns whether the overlap exceeds the guard.
+/// returns the overlap ratio when it exceeds the guard, else 0.
 #[inline(always)]
 fn wall_force<T: Tangential, R: Rolling, C: Cohesion>(
     ctx: &WallCtx,
@@ -697,14 +708,14 @@ fn wall_force<T: Tangential, R: Rolling, C: Cohesion>(
     table: &PairTable,
     f: &mut Vec3,
     t: &mut Vec3,
-) -> bool {
+) -> f64 {
     match h {
         None => {
             if c.touch {
                 c.touch = false;
                 c.hist = ContactHistory::default();
             }
-            false
+            0.0
         }
         Some(h) => {
             c.touch = true;
@@ -727,7 +738,11 @@ fn wall_force<T: Tangential, R: Rolling, C: Cohesion>(
             let o = contact_force::<T, R>(&geom, pp, &mut c.hist, fc, ctx.hist_dt);
             *f += o.f;
             *t += o.ti;
-            h.delta > ctx.limit * ctx.r
+            if h.delta > ctx.limit * ctx.r {
+                h.delta / ctx.r
+            } else {
+                0.0
+            }
         }
     }
 }
@@ -761,7 +776,8 @@ fn first_half(
     (need, bad)
 }
 
-/// Contact of pair (i, j): None when apart (history cleared).
+/// Contact of pair (i, j): None when apart (history cleared); with the
+/// overlap ratio (overlap / smaller radius) when it exceeds `limit`, else 0.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn pair_kernel<T: Tangential, R: Rolling, C: Cohesion>(
@@ -773,7 +789,7 @@ fn pair_kernel<T: Tangential, R: Rolling, C: Cohesion>(
     touch: &mut bool,
     hist_dt: f64,
     limit: f64,
-) -> Option<(ContactOut, bool)> {
+) -> Option<(ContactOut, f64)> {
     let d = p.x[i] - p.x[j];
     let rsq = d.norm_squared();
     let (ri, rj) = (p.r[i], p.r[j]);
@@ -811,7 +827,13 @@ fn pair_kernel<T: Tangential, R: Rolling, C: Cohesion>(
     let pp = table.get(p.mat[i] as usize, p.mat[j] as usize);
     let fc = C::pair(pp.cohesion, dist, ri, rj);
     let o = contact_force::<T, R>(&geom, pp, hist, fc, hist_dt);
-    Some((o, delta > limit * ri.min(rj)))
+    let rmin = ri.min(rj);
+    let ratio = if delta > limit * rmin {
+        delta / rmin
+    } else {
+        0.0
+    };
+    Some((o, ratio))
 }
 
 /// Keep each mesh contact once: faces always; an edge unless a face contact

@@ -3,12 +3,16 @@
 //! Contact history (tangential spring, rolling moment) is carried from the
 //! old list to the new one by matching pairs, so it survives rebuilds.
 //!
-//! For the force gather each particle also gets the pairs where it is the
-//! second member (`second_*`, in increasing pair index): summing those first
-//! and then its own pairs gives, for any thread count, exactly the order of a
-//! serial loop over the pairs.
+//! The particles (in cell order, so spatially compact runs) are cut into
+//! blocks of about equal work whose number depends on the particle count
+//! only, never on the thread count. A pair whose members share a block is
+//! summed straight into both particles by that block's task; a pair that
+//! crosses into a later block ("cross pair") is summed into its first member
+//! and its second member's share is parked in `cross_out`, to be added by the
+//! second member in increasing pair order. Every particle thus sums its
+//! forces in one fixed order, whatever the number of threads.
 
-use crate::dem::contact::{ContactHistory, ContactOut};
+use crate::dem::contact::ContactHistory;
 use crate::dem::particles::{Particles, Vec3};
 
 #[derive(Clone, Debug, Default)]
@@ -16,12 +20,18 @@ pub struct Neighbors {
     pub pairs: Vec<[u32; 2]>,
     pub hist: Vec<ContactHistory>,
     pub touch: Vec<bool>,
-    pub out: Vec<ContactOut>,
     /// CSR of pairs by first member: pairs first_start[i]..first_start[i+1].
     pub first_start: Vec<u32>,
-    /// CSR of pair indices by second member.
-    pub second_start: Vec<u32>,
-    pub second_idx: Vec<u32>,
+    /// Particle ranges of the blocks: block b is block_start[b]..block_start[b+1].
+    pub block_start: Vec<u32>,
+    /// First `cross_out` slot of each block's cross pairs (slots follow the
+    /// pair order).
+    pub cross_base: Vec<u32>,
+    /// CSR by second member of the cross pairs' slots, in pair order.
+    pub cross_start: Vec<u32>,
+    pub cross_slot: Vec<u32>,
+    /// The second member's share of each cross pair (zero when apart).
+    pub cross_out: Vec<CrossShare>,
     /// Positions at the last rebuild.
     pub x_ref: Vec<Vec3>,
     // scratch, kept to avoid allocating at every rebuild
@@ -35,6 +45,18 @@ pub struct Neighbors {
     s3: Vec<Vec3>,
     s1: Vec<f64>,
 }
+
+/// Force and torque a cross pair applies to its second member.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct CrossShare {
+    pub f: Vec3,
+    pub t: Vec3,
+}
+
+/// Particles per block (the block count is the particle count over this,
+/// rounded up): small enough to balance two or more threads, large enough
+/// that few pairs cross between blocks.
+pub const BLOCK_PARTICLES: usize = 1000;
 
 impl Neighbors {
     /// Drop particles (keep[i] false) from the lists, keeping history of the
@@ -220,30 +242,86 @@ impl Neighbors {
             }
         }
         self.first_start.push(self.pairs.len() as u32);
-        let m = self.pairs.len();
-        self.out.clear();
-        self.out.resize(m, ContactOut::default());
-        // Second-member CSR.
-        self.second_start.clear();
-        self.second_start.resize(n + 1, 0);
-        for pr in &self.pairs {
-            self.second_start[pr[1] as usize + 1] += 1;
-        }
-        for i in 0..n {
-            self.second_start[i + 1] += self.second_start[i];
-        }
-        self.second_idx.clear();
-        self.second_idx.resize(m, 0);
-        {
-            let mut fill = self.second_start.clone();
-            for (k, pr) in self.pairs.iter().enumerate() {
-                let j = pr[1] as usize;
-                self.second_idx[fill[j] as usize] = k as u32;
-                fill[j] += 1;
-            }
-        }
+        self.cut_blocks(n);
         self.x_ref.clear();
         self.x_ref.extend_from_slice(&p.x);
         &self.perm
+    }
+
+    /// Cut the particles into blocks of about equal work (pairs plus a
+    /// per-particle share) and index the pairs that cross between blocks.
+    fn cut_blocks(&mut self, n: usize) {
+        let m = self.pairs.len();
+        let nb = n.div_ceil(BLOCK_PARTICLES).max(1);
+        // Work of the pair phase up to particle i: a touching pair costs
+        // about ten times a pair that is only near (measured on the heap).
+        let mut cum = Vec::with_capacity(n + 1);
+        cum.push(0usize);
+        for i in 0..n {
+            let ks = self.first_start[i] as usize..self.first_start[i + 1] as usize;
+            let t = self.touch[ks.clone()].iter().filter(|&&t| t).count();
+            cum.push(cum[i] + 1 + ks.len() + 9 * t);
+        }
+        let work = |i: usize| cum[i];
+        let total = work(n);
+        self.block_start.clear();
+        self.block_start.push(0);
+        let mut i = 0;
+        for b in 1..nb {
+            let goal = total * b / nb;
+            while i < n && work(i) < goal {
+                i += 1;
+            }
+            if i > *self.block_start.last().unwrap() as usize {
+                self.block_start.push(i as u32);
+            }
+        }
+        self.block_start.push(n as u32);
+        let nb = self.block_start.len() - 1;
+        // Cross pairs: slot numbers in pair order, block by block.
+        self.cross_base.clear();
+        self.cross_start.clear();
+        self.cross_start.resize(n + 1, 0);
+        let mut slots = 0u32;
+        for b in 0..nb {
+            self.cross_base.push(slots);
+            let end = self.block_start[b + 1];
+            let (ks, ke) = (
+                self.first_start[self.block_start[b] as usize] as usize,
+                self.first_start[end as usize] as usize,
+            );
+            for pr in &self.pairs[ks..ke] {
+                if pr[1] >= end {
+                    self.cross_start[pr[1] as usize + 1] += 1;
+                    slots += 1;
+                }
+            }
+        }
+        self.cross_base.push(slots);
+        for i in 0..n {
+            self.cross_start[i + 1] += self.cross_start[i];
+        }
+        self.cross_slot.clear();
+        self.cross_slot.resize(slots as usize, 0);
+        let mut fill = self.cross_start.clone();
+        let mut slot = 0u32;
+        for b in 0..nb {
+            let end = self.block_start[b + 1];
+            let (ks, ke) = (
+                self.first_start[self.block_start[b] as usize] as usize,
+                self.first_start[end as usize] as usize,
+            );
+            for pr in &self.pairs[ks..ke] {
+                if pr[1] >= end {
+                    let j = pr[1] as usize;
+                    self.cross_slot[fill[j] as usize] = slot;
+                    fill[j] += 1;
+                    slot += 1;
+                }
+            }
+        }
+        debug_assert!(slots as usize <= m);
+        self.cross_out.clear();
+        self.cross_out.resize(slots as usize, CrossShare::default());
     }
 }

@@ -442,17 +442,28 @@ impl Simulation {
     pub fn materials(&self) -> &[u32] {
         &self.world.p.mat
     }
+    /// Blocks the particles are cut into for the force sum (depends on the
+    /// particle count only, never on the thread count).
+    pub fn block_count(&self) -> usize {
+        self.world.nl.block_start.len().saturating_sub(1)
+    }
+
     /// Bytes of per-particle and per-contact state now held.
     pub fn memory_bytes(&self) -> usize {
         use std::mem::size_of;
         let p = &self.world.p;
         let nl = &self.world.nl;
-        p.len() * (5 * size_of::<Vec3>() + 4 * 8 + 4 + 8)
+        // x, v, w, vp, wp, f, t; r, m, 1/m, 1/I; material; id
+        p.len() * (7 * size_of::<Vec3>() + 4 * 8 + 4 + 8)
             + nl.pairs.capacity() * size_of::<[u32; 2]>()
             + nl.hist.capacity() * size_of::<crate::dem::contact::ContactHistory>()
-            + nl.out.capacity() * size_of::<crate::dem::contact::ContactOut>()
+            + nl.cross_out.capacity() * size_of::<crate::dem::neighbor::CrossShare>()
             + nl.touch.capacity()
-            + (nl.first_start.capacity() + nl.second_start.capacity() + nl.second_idx.capacity())
+            + (nl.first_start.capacity()
+                + nl.block_start.capacity()
+                + nl.cross_base.capacity()
+                + nl.cross_start.capacity()
+                + nl.cross_slot.capacity())
                 * 4
             + nl.x_ref.capacity() * size_of::<Vec3>()
             + self.world.wc.capacity() * size_of::<crate::dem::engine::WallContact>()
