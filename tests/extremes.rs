@@ -479,9 +479,8 @@ fn bed_at_every_corner_is_stable_or_fails_by_name() {
 }
 
 /// 300 grains of 2 mm in a small funnel (the tiny scene of `scene_run.rs`,
-/// but at the published softest Y = 2.6e7 Pa: at its 5e6 Pa, below the
-/// published range, the e = 0.051 fill overlaps past the guard's 25 %):
-/// the cheapest scene that fills, discharges and heaps.
+/// but at the published softest Y = 2.6e7 Pa; its own 5e6 Pa lies below the
+/// published range): the cheapest scene that fills, discharges and heaps.
 fn tiny_heap() -> SceneSettings {
     SceneSettings::from_toml_table_str(
         r#"
@@ -550,11 +549,15 @@ fn heap_at_the_corners_gives_numbers_or_named_outcomes() {
                     "{name:12} failed in {stage}: {} ({secs:.1} s)",
                     cause_name(&failure.cause)
                 ));
-                // A named instability is a recorded outcome of a corner (the
-                // scene's e = 0.051 fill and steps of 0.5 and 1.0 stop this
-                // way; see the issue-8 report); an unnamed one fails above.
+                // A named instability is a recorded outcome only past the
+                // stability limit (a step of the whole Rayleigh time); every
+                // corner of the published ranges, e = 0.051 and a step of
+                // 0.5 included, must give numbers.
                 if failure.to_string().trim().is_empty() {
                     fail("solver failure without a cause".into());
+                }
+                if name != "step=1.0" {
+                    fail(format!("a corner inside the ranges failed: {failure}"));
                 }
             }
             Ok(Err(SceneError::Settings(msg))) => {

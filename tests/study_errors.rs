@@ -204,3 +204,41 @@ fn calibration_names_checked() {
     let e = err(&text);
     assert!(e.message.contains("`z`"), "{e}");
 }
+
+#[test]
+fn a_dem_study_asking_for_a_response_the_scene_does_not_measure() {
+    let text = r#"
+[study]
+name = "dem-typo"
+
+[simulator]
+kind = "dem"
+
+[scene.powder]
+grains = 300
+
+[[factors]]
+name = "mu_s"
+low = 0.2
+high = 0.8
+
+[[responses]]
+name = "aor_deg"
+
+[[responses]]
+name = "flow_g_per_25ms"
+"#;
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("dem.toml");
+    std::fs::write(&path, text).unwrap();
+    let s = Study::load(&path).unwrap();
+    let e = pipeline::build_simulator(&s)
+        .err()
+        .expect("an unknown DEM response is refused before any run")
+        .to_string();
+    assert!(
+        e.contains(&format!(":{}:", line_of(text, "name = \"flow_g"))),
+        "names the line: {e}"
+    );
+    assert!(e.contains("mdot_g_per_25ms"), "lists what it measures: {e}");
+}

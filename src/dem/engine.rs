@@ -307,7 +307,7 @@ impl World {
             Ptr::new(&mut self.p.v),
             Ptr::new(&mut self.p.w),
         );
-        let (vp, wp) = (Ptr::new(&mut self.p.vp), Ptr::new(&mut self.p.wp));
+        let vp = Ptr::new(&mut self.p.vp);
         let (f, t, im, ii, xr) = (
             &self.p.f,
             &self.p.t,
@@ -326,10 +326,10 @@ impl World {
                 for i in rg {
                     // SAFETY: chunks are disjoint ranges of particle indices.
                     let (xi, vi, wi) = unsafe { (x.at(i), v.at(i), w.at(i)) };
-                    let (vpi, wpi) = unsafe { (vp.at(i), wp.at(i)) };
+                    let vpi = unsafe { vp.at(i) };
                     let dv = f[i] * (dtf * im[i]);
                     let dw = t[i] * (dtf * ii[i]);
-                    let (nd, bd) = first_half(xi, vi, wi, vpi, wpi, dv, dw, dt, &xr[i], half_skin2);
+                    let (nd, bd) = first_half(xi, vi, wi, vpi, dv, dw, dt, &xr[i], half_skin2);
                     need |= nd;
                     bad |= bd;
                 }
@@ -439,7 +439,7 @@ impl World {
             Ptr::new(&mut self.p.w),
             Ptr::new(&mut self.p.x),
         );
-        let (vpp, wpp) = (Ptr::new(&mut self.p.vp), Ptr::new(&mut self.p.wp));
+        let vpp = Ptr::new(&mut self.p.vp);
         let wcp = Ptr::new(&mut self.wc);
         let p = &self.p;
         let (r, m, im, ii, mat) = (&p.r, &p.m, &p.inv_m, &p.inv_i, &p.mat);
@@ -466,7 +466,7 @@ impl World {
                     // chunk only; no shared reference to these arrays is used.
                     let (fi, ti, vi, wi, xi) =
                         unsafe { (fp.at(i), tp.at(i), vp.at(i), wp.at(i), xp.at(i)) };
-                    let (vpi, wpi) = unsafe { (vpp.at(i), wpp.at(i)) };
+                    let vpi = unsafe { vpp.at(i) };
                     let (mut f, mut t) = (*fi, *ti);
                     for &c in &cross_slot[cross_start[i] as usize..cross_start[i + 1] as usize] {
                         let c = &cross_out[c as usize];
@@ -486,7 +486,6 @@ impl World {
                             v: *vi,
                             w: *wi,
                             vp: *vpi,
-                            wp: *wpi,
                             mat: mat[i] as usize,
                             hist_dt,
                             limit,
@@ -538,7 +537,7 @@ impl World {
                         *wi += dw;
                         if fuse {
                             let (nd, bd) =
-                                first_half(xi, vi, wi, vpi, wpi, dv, dw, dt, &xr[i], half_skin2);
+                                first_half(xi, vi, wi, vpi, dv, dw, dt, &xr[i], half_skin2);
                             need |= nd;
                             bad |= bd;
                         }
@@ -576,7 +575,6 @@ impl World {
             // Set-up evaluation: forces of the current state, history not
             // advanced (as LIGGGHTS' setup does).
             self.p.vp.clone_from(&self.p.v);
-            self.p.wp.clone_from(&self.p.w);
             self.evaluate::<T, R, C>(false, false, 0.0);
             self.forces_valid = true;
         }
@@ -691,7 +689,6 @@ struct WallCtx {
     v: Vec3,
     w: Vec3,
     vp: Vec3,
-    wp: Vec3,
     mat: usize,
     hist_dt: f64,
     limit: f64,
@@ -729,8 +726,6 @@ fn wall_force<T: Tangential, R: Rolling, C: Cohesion>(
                 wi: ctx.w,
                 wj: Vec3::zeros(),
                 vr_p: ctx.vp,
-                wi_p: ctx.wp,
-                wj_p: Vec3::zeros(),
                 cri: ctx.r - 0.5 * h.delta,
                 crj: 0.0,
             };
@@ -756,7 +751,6 @@ fn first_half(
     v: &mut Vec3,
     w: &mut Vec3,
     vp: &mut Vec3,
-    wp: &mut Vec3,
     dv: Vec3,
     dw: Vec3,
     dt: f64,
@@ -766,11 +760,15 @@ fn first_half(
     *v += dv;
     *w += dw;
     *x += *v * dt;
-    // Dashpots see the velocity predicted at the end of the step
+    // The normal dashpot sees the velocity predicted at the end of the step
     // (v_{n+1/2} + dt/2 a_n) rather than the mid-step one: the damping force
-    // then lags by O(dt^2), not O(dt), which keeps low restitution accurate.
+    // then lags by O(dt^2), not O(dt), which keeps low restitution accurate
+    // (e = 0.051 within 1 % where the mid-step velocity, as in LIGGGHTS, is
+    // 5-30 % low). The tangential dashpot keeps the mid-step velocity: its
+    // effective mass includes the small rotational inertia (2/7 m), and a
+    // predicted velocity there feeds the damping back on itself and blows up
+    // dense, strongly damped packings (the e = 0.051 funnel fill did).
     *vp = *v + dv;
-    *wp = *w + dw;
     let need = (*x - xr).norm_squared() > half_skin2;
     let bad = !(x.x + x.y + x.z + w.x + w.y + w.z).is_finite();
     (need, bad)
@@ -819,8 +817,6 @@ fn pair_kernel<T: Tangential, R: Rolling, C: Cohesion>(
         wi: p.w[i],
         wj: p.w[j],
         vr_p: p.vp[i] - p.vp[j],
-        wi_p: p.wp[i],
-        wj_p: p.wp[j],
         cri: ri - 0.5 * delta,
         crj: rj - 0.5 * delta,
     };

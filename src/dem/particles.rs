@@ -11,10 +11,9 @@ pub struct Particles {
     pub x: Vec<Vec3>,
     pub v: Vec<Vec3>,
     pub w: Vec<Vec3>,
-    /// Velocities predicted at the end of the step (v_n + dt a_n), used by
-    /// the velocity-dependent (damping) forces; see engine.rs.
+    /// Velocities predicted at the end of the step (v_{n+1/2} + dt/2 a_n),
+    /// used by the normal dashpot; see engine.rs.
     pub vp: Vec<Vec3>,
-    pub wp: Vec<Vec3>,
     /// Force and torque of the last evaluation (gravity included).
     pub f: Vec<Vec3>,
     pub t: Vec<Vec3>,
@@ -43,7 +42,6 @@ impl Particles {
         self.v.push(v);
         self.w.push(w);
         self.vp.push(v);
-        self.wp.push(w);
         self.f.push(Vec3::zeros());
         self.t.push(Vec3::zeros());
         self.r.push(r);
@@ -70,7 +68,6 @@ impl Particles {
         p3(&mut self.v, perm, scratch3);
         p3(&mut self.w, perm, scratch3);
         p3(&mut self.vp, perm, scratch3);
-        p3(&mut self.wp, perm, scratch3);
         p3(&mut self.f, perm, scratch3);
         p3(&mut self.t, perm, scratch3);
         p1(&mut self.r, perm, scratch1);
@@ -94,7 +91,6 @@ impl Particles {
         r(&mut self.v, keep);
         r(&mut self.w, keep);
         r(&mut self.vp, keep);
-        r(&mut self.wp, keep);
         r(&mut self.f, keep);
         r(&mut self.t, keep);
         r(&mut self.r, keep);

@@ -453,8 +453,8 @@ impl Simulation {
         use std::mem::size_of;
         let p = &self.world.p;
         let nl = &self.world.nl;
-        // x, v, w, vp, wp, f, t; r, m, 1/m, 1/I; material; id
-        p.len() * (7 * size_of::<Vec3>() + 4 * 8 + 4 + 8)
+        // x, v, w, vp, f, t; r, m, 1/m, 1/I; material; id
+        p.len() * (6 * size_of::<Vec3>() + 4 * 8 + 4 + 8)
             + nl.pairs.capacity() * size_of::<[u32; 2]>()
             + nl.hist.capacity() * size_of::<crate::dem::contact::ContactHistory>()
             + nl.cross_out.capacity() * size_of::<crate::dem::neighbor::CrossShare>()

@@ -56,6 +56,17 @@ impl DemSimulator {
                 "see the scene reference in the book (dem.md)",
             )
         })?;
+        for (k, r) in study.responses.iter().enumerate() {
+            if !scene::RESPONSES.contains(&r.name.as_str()) {
+                return Err(study
+                    .response_error(
+                        k,
+                        format!("the DEM scene does not measure `{}`", r.name),
+                        &format!("use one of {}", scene::RESPONSES.join(", ")),
+                    )
+                    .into());
+            }
+        }
         for f in &study.factors {
             let probe = f.low;
             SceneParams::new().set(&f.name, probe).map_err(|e| {

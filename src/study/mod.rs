@@ -262,6 +262,16 @@ impl Study {
     }
 
     /// Locate an error in a sub-section that another module deserialises.
+    /// An error located at the `name` of the `index`-th `[[responses]]`.
+    pub fn response_error(&self, index: usize, message: String, fix: &str) -> StudyError {
+        let loc = Locator::new(&self.display_name(), &self.text);
+        loc.error(
+            &[Seg::Key("responses"), Seg::Index(index), Seg::Key("name")],
+            message,
+            fix,
+        )
+    }
+
     pub fn sub_table_error(
         &self,
         path: &[&str],

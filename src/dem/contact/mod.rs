@@ -46,10 +46,8 @@ pub struct ContactGeom {
     pub vr: Vec3,
     pub wi: Vec3,
     pub wj: Vec3,
-    /// The same predicted at the end of the step (drives the dashpots).
+    /// The same predicted at the end of the step (drives the normal dashpot).
     pub vr_p: Vec3,
-    pub wi_p: Vec3,
-    pub wj_p: Vec3,
     /// Levers R - delta/2.
     pub cri: f64,
     pub crj: f64,
@@ -86,10 +84,8 @@ pub fn contact_force<T: Tangential, R: Rolling>(
     if T::ACTIVE {
         let wr = g.wi * g.cri + g.wj * g.crj;
         let vt = g.vr - en * g.vr.dot(&en) + en.cross(&wr);
-        let wr_p = g.wi_p * g.cri + g.wj_p * g.crj;
-        let vt_p = g.vr_p - en * vn_p + en.cross(&wr_p);
         let gt = n.gn * pp.t_over_n;
-        let ft = T::force(&mut hist.xi, &vt, &vt_p, &en, kt, gt, pp.mu_s, fn_abs, dt);
+        let ft = T::force(&mut hist.xi, &vt, &en, kt, gt, pp.mu_s, fn_abs, dt);
         out.f += ft;
         let ec = en.cross(&ft);
         out.ti = -ec * g.cri;

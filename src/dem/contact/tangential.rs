@@ -16,11 +16,11 @@ pub trait Tangential: Copy + Send + Sync + 'static {
     /// Whether the model exists (false: no tangential force, history unused).
     const ACTIVE: bool;
     /// Update `xi` with the mid-step velocity `vt` and return F^t on i,
-    /// damped with the end-of-step velocity `vt_damp`.
+    /// damped with the same velocity (see engine.rs on why not the
+    /// predicted one).
     fn force(
         xi: &mut Vec3,
         vt: &Vec3,
-        vt_damp: &Vec3,
         en: &Vec3,
         kt: f64,
         gt: f64,
@@ -37,17 +37,7 @@ pub struct NoFriction;
 impl Tangential for NoFriction {
     const ACTIVE: bool = false;
     #[inline(always)]
-    fn force(
-        _: &mut Vec3,
-        _: &Vec3,
-        _: &Vec3,
-        _: &Vec3,
-        _: f64,
-        _: f64,
-        _: f64,
-        _: f64,
-        _: f64,
-    ) -> Vec3 {
+    fn force(_: &mut Vec3, _: &Vec3, _: &Vec3, _: f64, _: f64, _: f64, _: f64, _: f64) -> Vec3 {
         Vec3::zeros()
     }
 }
@@ -62,7 +52,6 @@ impl Tangential for Mindlin {
     fn force(
         xi: &mut Vec3,
         vt: &Vec3,
-        vt_damp: &Vec3,
         en: &Vec3,
         kt: f64,
         gt: f64,
@@ -84,7 +73,7 @@ impl Tangential for Mindlin {
                 ft = Vec3::zeros();
             }
         } else {
-            ft -= vt_damp * gt;
+            ft -= vt * gt;
         }
         *xi = s;
         ft
