@@ -4,7 +4,7 @@
 //! on the published data (prediction error against the number of runs).
 
 use crate::scene::SceneSettings;
-use crate::tradeoff::{output, study, summary, surrogate, surrogate_chart};
+use crate::tradeoff::{dem_surrogate, output, study, summary, surrogate, surrogate_chart};
 use anyhow::{Context, anyhow};
 use std::path::PathBuf;
 
@@ -36,8 +36,13 @@ pub struct TradeoffArgs {
     #[arg(long)]
     pub no_surrogate: bool,
     /// Folder of the published tables.
-    #[arg(long, default_value = "/work/shared/data")]
+    #[arg(long, default_value = "data")]
     pub data: PathBuf,
+    /// Also run the surrogate trade on a DEM study: full factorial, Latin
+    /// hypercube and D-optimal designs of the quickstart's three factors run
+    /// through the base scene, judged on an independent test set.
+    #[arg(long)]
+    pub dem_surrogate: bool,
     /// Seeds per (method, design size) in the surrogate trade.
     #[arg(long, default_value_t = 8)]
     pub surrogate_seeds: u64,
@@ -51,6 +56,9 @@ pub fn run(a: TradeoffArgs) -> anyhow::Result<()> {
     }
     if !a.no_surrogate {
         surrogate_trade(&a)?;
+    }
+    if a.dem_surrogate {
+        dem_surrogate_trade(&a)?;
     }
     eprintln!("tradeoff: done in {:.1} s", clock.elapsed().as_secs_f64());
     Ok(())
@@ -174,6 +182,70 @@ fn surrogate_trade(a: &TradeoffArgs) -> anyhow::Result<()> {
     )?;
     let svg = surrogate_chart::trade_svg(&rows, &names).map_err(|e| anyhow!(e))?;
     output::write_chart(&a.out.join("surrogate_trade.svg"), &svg).map_err(|e| anyhow!(e))?;
+    println!("{md}");
+    Ok(())
+}
+
+fn dem_surrogate_trade(a: &TradeoffArgs) -> anyhow::Result<()> {
+    use crate::study::factor::Factor;
+    let base = SceneSettings::from_toml_file(&a.base).map_err(|e| anyhow!(e))?;
+    let labelled = |name: &str, label: &str, lo: f64, hi: f64| {
+        let mut f = Factor::new(name, lo, hi);
+        f.label = label.into();
+        f
+    };
+    let plan = dem_surrogate::DemTradePlan {
+        name: format!("DEM, {}", a.base.display()),
+        factors: vec![
+            labelled("mu_s", "sliding friction", 0.4, 0.8),
+            labelled("mu_r", "rolling friction", 0.2, 0.6),
+            labelled("e", "restitution", 0.3, 0.6),
+        ],
+        sizes: vec![10, 14, 20],
+        test_runs: 20,
+        replicates: 4,
+        responses: vec![
+            "aor_deg".into(),
+            "porosity_pct".into(),
+            "mdot_g_per_25ms".into(),
+            "na_tke_mj_per_s".into(),
+        ],
+        seed: 8,
+    };
+    let pb = indicatif::ProgressBar::new(0);
+    pb.set_style(
+        indicatif::ProgressStyle::with_template("DEM surrogate trade {bar:30} {pos} runs  {msg}")
+            .expect("valid template"),
+    );
+    let log = |p: &dem_surrogate::DemPoint| {
+        pb.inc(1);
+        if let Some(f) = &p.failure {
+            pb.println(format!("run at {:?} failed: {f}", p.x));
+        }
+    };
+    let trade = dem_surrogate::dem_trade(&base, &plan, &log).map_err(|e| anyhow!(e))?;
+    pb.finish_and_clear();
+    let mut md = surrogate_chart::trade_markdown(&trade.rows);
+    md.push_str("\nNoise floor (centre-point seed-to-seed sd / test-set sd): ");
+    let floor: Vec<String> = trade
+        .noise_floor
+        .iter()
+        .map(|(k, v)| format!("{k} {v:.3}"))
+        .collect();
+    md.push_str(&floor.join(", "));
+    md.push_str(&format!(
+        ".\n{} scene runs in {:.0} s.\n",
+        trade.runs.len(),
+        trade.wall_s
+    ));
+    std::fs::write(a.out.join("dem_surrogate_trade.md"), &md)?;
+    std::fs::write(
+        a.out.join("dem_surrogate_trade.json"),
+        serde_json::to_string_pretty(&trade)?,
+    )?;
+    let svg = surrogate_chart::trade_svg(&trade.rows, std::slice::from_ref(&plan.name))
+        .map_err(|e| anyhow!(e))?;
+    output::write_chart(&a.out.join("dem_surrogate_trade.svg"), &svg).map_err(|e| anyhow!(e))?;
     println!("{md}");
     Ok(())
 }

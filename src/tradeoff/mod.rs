@@ -8,10 +8,13 @@
 //! - [`summary`]: errors, noise floor, cost, frontier and the presets;
 //! - [`output`]: table files, the frontier chart and preset files;
 //! - [`surrogate`]: the design-size trade on the published data;
-//! - [`surrogate_chart`]: its chart and table.
+//! - [`dem_surrogate`]: the same trade on real designs run through the DEM
+//!   scene, judged on an independent test set;
+//! - [`surrogate_chart`]: their chart and table.
 //!
 //! `repose tradeoff` (src/cli/tradeoff.rs) drives it.
 
+pub mod dem_surrogate;
 pub mod output;
 pub mod study;
 pub mod summary;

@@ -125,15 +125,30 @@ pub enum Method {
     DOptimal,
     Maximin,
     Random,
+    /// A real Latin-hypercube design (DEM trade only).
+    LatinHypercube,
+    /// The full factorial of the factors' levels (DEM trade only).
+    FullFactorial,
 }
 
 impl Method {
+    /// The subset methods of the replay trade.
     pub const ALL: [Method; 3] = [Method::DOptimal, Method::Maximin, Method::Random];
+    /// Every method, in table-column order.
+    pub const EVERY: [Method; 5] = [
+        Method::DOptimal,
+        Method::Maximin,
+        Method::Random,
+        Method::LatinHypercube,
+        Method::FullFactorial,
+    ];
     pub fn label(&self) -> &'static str {
         match self {
             Method::DOptimal => "D-optimal (exchange)",
             Method::Maximin => "space-filling (maximin)",
             Method::Random => "random",
+            Method::LatinHypercube => "Latin hypercube",
+            Method::FullFactorial => "full factorial",
         }
     }
 }
@@ -200,7 +215,7 @@ pub fn choose_subset(
     let mut all: Vec<usize> = (0..total).collect();
     all.shuffle(&mut rng);
     match method {
-        Method::Random => all[..n].to_vec(),
+        Method::Random | Method::LatinHypercube | Method::FullFactorial => all[..n].to_vec(),
         Method::DOptimal => {
             let rows: Vec<Vec<f64>> = table.coded.iter().map(|x| model_row(terms, x)).collect();
             exchange(all, n, |idx| log_det_info(&rows, idx))

@@ -3,7 +3,7 @@
 //! markdown table.
 
 use super::surrogate::{Method, TradeRow};
-use crate::report::charts::style::{BLUE, GREEN, GRID, INK, VERMILION};
+use crate::report::charts::style::{BLUE, GREEN, GRID, INK, ORANGE, PURPLE, VERMILION};
 use plotters::prelude::*;
 use std::fmt::Write as _;
 
@@ -12,6 +12,8 @@ fn colour(m: Method) -> RGBColor {
         Method::DOptimal => VERMILION,
         Method::Maximin => BLUE,
         Method::Random => GREEN,
+        Method::LatinHypercube => ORANGE,
+        Method::FullFactorial => PURPLE,
     }
 }
 
@@ -58,7 +60,10 @@ pub fn trade_svg(rows: &[TradeRow], tables: &[String]) -> Result<String, String>
                 .axis_desc_style(("sans-serif", 16).into_font().color(&INK))
                 .draw()
                 .map_err(|x| e(&x))?;
-            for m in Method::ALL {
+            for m in Method::EVERY {
+                if !mine.iter().any(|r| r.method == m) {
+                    continue;
+                }
                 let pts: Vec<(f64, f64)> = mine
                     .iter()
                     .filter(|r| r.method == m)
@@ -94,7 +99,7 @@ pub fn trade_svg(rows: &[TradeRow], tables: &[String]) -> Result<String, String>
 /// normalised RMSE over the responses and seeds).
 pub fn trade_markdown(rows: &[TradeRow]) -> String {
     let mut s = String::from(
-        "| data | runs | D-optimal | maximin | random | failed fits (D / maximin / random) |\n|---|---|---|---|---|---|\n",
+        "| data | runs | D-optimal | maximin | random | Latin hypercube | full factorial | failed fits (D / maximin / random / LHS / FF) |\n|---|---|---|---|---|---|---|---|\n",
     );
     let mut keys: Vec<(String, usize)> = rows.iter().map(|r| (r.table.clone(), r.runs)).collect();
     keys.dedup();
@@ -103,7 +108,7 @@ pub fn trade_markdown(rows: &[TradeRow]) -> String {
             rows.iter()
                 .find(|r| r.table == t && r.runs == n && r.method == m)
         };
-        let v: Vec<String> = Method::ALL
+        let v: Vec<String> = Method::EVERY
             .iter()
             .map(|&m| {
                 get(m)
@@ -111,7 +116,7 @@ pub fn trade_markdown(rows: &[TradeRow]) -> String {
                     .unwrap_or_default()
             })
             .collect();
-        let f: Vec<String> = Method::ALL
+        let f: Vec<String> = Method::EVERY
             .iter()
             .map(|&m| {
                 get(m)
