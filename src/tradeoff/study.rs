@@ -15,6 +15,8 @@ pub enum Knob {
     StepFraction,
     PowderMass,
     SettleCriterion,
+    /// Several knobs at once (stiffness and step together).
+    Combined,
 }
 
 impl Knob {
@@ -26,6 +28,7 @@ impl Knob {
             Knob::StepFraction => "step fraction",
             Knob::PowderMass => "powder mass",
             Knob::SettleCriterion => "settling criterion",
+            Knob::Combined => "combined",
         }
     }
 }
@@ -137,6 +140,20 @@ pub fn plan(base: &SceneSettings, seeds: usize, quick: bool) -> Plan {
             Knob::SettleCriterion,
             &|s: &mut Setting| s.settle_ke_j_per_kg *= k,
         );
+    }
+    if !quick {
+        // The knobs that cost least in accuracy, turned together: a softer
+        // powder (whose Rayleigh time is longer) at a larger fraction of it.
+        for (y, f) in [(0.5, 0.35), (0.125, 0.35)] {
+            add(
+                format!("Y x{y} + step {f}"),
+                Knob::Combined,
+                &|s: &mut Setting| {
+                    s.young_pa *= y;
+                    s.step_fraction = f;
+                },
+            );
+        }
     }
     Plan {
         settings: out,
