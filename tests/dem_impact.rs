@@ -231,6 +231,35 @@ fn overlap_beyond_the_limit_fails_naming_the_particle() {
     )
     .unwrap();
     let err = sim.step(1).expect_err("a 50 % overlap must fail");
-    assert!(matches!(err.cause, FailureCause::Overlap { .. }), "{err}");
+    let FailureCause::Overlap { ratio, limit } = err.cause else {
+        panic!("not an overlap failure: {err}");
+    };
+    // The ratio reported is the one the guard saw (0.5 R, less the first
+    // step's push apart), never one read after the particles moved on.
+    assert!(ratio > limit && (0.45..=0.5).contains(&ratio), "{err}");
     assert!(err.particle.is_some());
+}
+
+/// A sphere placed half a radius into a wall breaks the guard on the first
+/// step with the wall overlap it has (0.5 R), naming the sphere.
+#[test]
+fn wall_overlap_beyond_the_limit_reports_its_own_ratio() {
+    let mut sim = Simulation::new(config(2.6e7, 0.5, 0.2)).unwrap();
+    sim.add_wall(Wall::plane(Vec3::zeros(), Vec3::z()).unwrap(), 0)
+        .unwrap();
+    let id = sim
+        .add_particle(
+            Vec3::new(0.0, 0.0, 0.5 * R),
+            Vec3::zeros(),
+            Vec3::zeros(),
+            R,
+            0,
+        )
+        .unwrap();
+    let err = sim.step(1).expect_err("a 50 % wall overlap must fail");
+    let FailureCause::Overlap { ratio, limit } = err.cause else {
+        panic!("not an overlap failure: {err}");
+    };
+    assert!(ratio > limit && (0.45..=0.5).contains(&ratio), "{err}");
+    assert_eq!(err.particle, Some(id));
 }

@@ -29,6 +29,11 @@ pub struct TradeoffArgs {
     /// `scene-faithful.toml` (e.g. `studies`).
     #[arg(long)]
     pub presets_dir: Option<PathBuf>,
+    /// Summarise the scene runs already in OUT/tradeoff.json (same base,
+    /// seeds and --quick) instead of running them again: redraws the table
+    /// and chart and rewrites the presets.
+    #[arg(long)]
+    pub reuse: bool,
     /// Only the surrogate trade (no scene runs).
     #[arg(long)]
     pub surrogate_only: bool,
@@ -78,25 +83,45 @@ fn scene_trade(a: &TradeoffArgs) -> anyhow::Result<()> {
         plan.seeds.len(),
         a.base.display()
     );
-    let runs = study::run_plan(&base, &plan, |r| {
-        eprintln!(
-            "  {:14} seed {}  {:6.1} s  {:.3e} particle-steps  {}",
-            r.setting,
-            r.seed,
-            r.wall_seconds,
-            r.particle_steps as f64,
-            match (&r.responses, &r.failure) {
-                (Some(m), _) => m
-                    .iter()
-                    .map(|(k, v)| format!("{k} {v:.3}"))
-                    .collect::<Vec<_>>()
-                    .join(" "),
-                (None, Some(f)) => format!("FAILED: {f}"),
-                (None, None) => String::new(),
+    let runs = if a.reuse {
+        let path = a.out.join("tradeoff.json");
+        let text = std::fs::read_to_string(&path)
+            .with_context(|| format!("--reuse reads {}", path.display()))?;
+        let v: serde_json::Value = serde_json::from_str(&text)
+            .with_context(|| format!("{}: not a trade-off record", path.display()))?;
+        let runs: Vec<study::RunRecord> = serde_json::from_value(v["runs"].clone())
+            .with_context(|| format!("{}: its `runs` list", path.display()))?;
+        for s in &plan.settings {
+            if !runs.iter().any(|r| r.setting == s.name) {
+                return Err(anyhow!(
+                    "{}: no runs of setting `{}`; run without --reuse, or with the --seeds and --quick of the saved trade",
+                    path.display(),
+                    s.name
+                ));
             }
-        )
-    })
-    .map_err(|e| anyhow!(e))?;
+        }
+        runs
+    } else {
+        study::run_plan(&base, &plan, |r| {
+            eprintln!(
+                "  {:14} seed {}  {:6.1} s  {:.3e} particle-steps  {}",
+                r.setting,
+                r.seed,
+                r.wall_seconds,
+                r.particle_steps as f64,
+                match (&r.responses, &r.failure) {
+                    (Some(m), _) => m
+                        .iter()
+                        .map(|(k, v)| format!("{k} {v:.3}"))
+                        .collect::<Vec<_>>()
+                        .join(" "),
+                    (None, Some(f)) => format!("FAILED: {f}"),
+                    (None, None) => String::new(),
+                }
+            )
+        })
+        .map_err(|e| anyhow!(e))?
+    };
     let rows = summary::summarise(&plan.settings, &runs).map_err(|e| anyhow!(e))?;
     let choice = summary::choose(&rows, a.fast_tolerance);
     let md = output::markdown(&rows, &choice);
@@ -111,6 +136,7 @@ fn scene_trade(a: &TradeoffArgs) -> anyhow::Result<()> {
         .map_err(|e| anyhow!(e))?;
     output::write_chart(&a.out.join("tradeoff_frontier.svg"), &svg).map_err(|e| anyhow!(e))?;
     if let Some(dir) = &a.presets_dir {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         for (name, why) in [
             ("fast", &choice.fast_why),
             ("faithful", &choice.faithful_why),
@@ -201,7 +227,9 @@ fn dem_surrogate_trade(a: &TradeoffArgs) -> anyhow::Result<()> {
             labelled("mu_r", "rolling friction", 0.2, 0.6),
             labelled("e", "restitution", 0.3, 0.6),
         ],
-        sizes: vec![10, 14, 20],
+        // From two runs above the ten terms of the full quadratic (a
+        // saturated design leaves no residual to select terms with) to 20.
+        sizes: vec![12, 16, 20],
         test_runs: 20,
         replicates: 4,
         responses: vec![

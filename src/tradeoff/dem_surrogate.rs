@@ -278,7 +278,11 @@ pub fn dem_trade(
             table: plan.name.clone(),
             method: *method,
             runs: *n,
-            mean_nrmse: fin.iter().sum::<f64>() / fin.len().max(1) as f64,
+            mean_nrmse: if fin.is_empty() {
+                f64::NAN
+            } else {
+                fin.iter().sum::<f64>() / fin.len() as f64
+            },
             nrmse,
             failed_fits: failed,
             seeds: 1,

@@ -162,7 +162,7 @@ pub fn plan(base: &SceneSettings, seeds: usize, quick: bool) -> Plan {
 }
 
 /// One run of one setting.
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct RunRecord {
     pub setting: String,
     pub seed: u64,

@@ -377,7 +377,11 @@ pub fn trade(table: &Table, sizes: &[usize], seeds: u64) -> Vec<TradeRow> {
                 table: table.name.clone(),
                 method,
                 runs: n,
-                mean_nrmse: finite.iter().sum::<f64>() / finite.len().max(1) as f64,
+                mean_nrmse: if finite.is_empty() {
+                    f64::NAN
+                } else {
+                    finite.iter().sum::<f64>() / finite.len() as f64
+                },
                 nrmse,
                 failed_fits: failed,
                 seeds: seeds as usize,

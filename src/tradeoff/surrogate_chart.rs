@@ -112,7 +112,13 @@ pub fn trade_markdown(rows: &[TradeRow]) -> String {
             .iter()
             .map(|&m| {
                 get(m)
-                    .map(|r| format!("{:.3}", r.mean_nrmse))
+                    .map(|r| {
+                        if r.mean_nrmse.is_finite() {
+                            format!("{:.3}", r.mean_nrmse)
+                        } else {
+                            "no fit".to_string()
+                        }
+                    })
                     .unwrap_or_default()
             })
             .collect();
