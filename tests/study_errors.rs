@@ -222,6 +222,9 @@ name = "mu_s"
 low = 0.2
 high = 0.8
 
+[design]
+kind = "full_factorial"
+
 [[responses]]
 name = "aor_deg"
 
