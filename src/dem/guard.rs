@@ -48,7 +48,7 @@ impl std::fmt::Display for FailureCause {
             }
             FailureCause::Overlap { ratio, limit } => write!(
                 f,
-                "numerical instability: overlap reached {:.3} of the radius (limit {:.3}); the time step is probably too large",
+                "numerical instability: overlap reached {:.3} of the radius (limit {:.3}); the time step is probably too large, or the grains too soft for the load they carry",
                 ratio, limit
             ),
             FailureCause::EnergyBlowUp { energy, reference } => write!(

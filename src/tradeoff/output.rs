@@ -106,7 +106,12 @@ pub fn markdown(rows: &[Row], choice: &Choice) -> String {
                 None => cells.extend(["–".to_string(), "–".to_string()]),
             }
         }
-        cells.push(format!("{:.1}", r.max_rel_error_pct));
+        // A setting with no numbers has no error to show (not "0.0").
+        cells.push(if r.responses.is_empty() {
+            "–".to_string()
+        } else {
+            format!("{:.1}", r.max_rel_error_pct)
+        });
         cells.push(if r.within_noise { "yes" } else { "no" }.into());
         cells.push(if r.frontier { "yes" } else { "" }.into());
         if !r.missing.is_empty() {
