@@ -12,10 +12,10 @@
 //! centre point with other packing seeds, divided by the same sd) is the
 //! least any surrogate can reach.
 
-use super::surrogate::{Method, TradeRow};
+use super::surrogate::{Method, TradeRow, held_out_rmse};
 use crate::design::{self, SamplerSpec};
+use crate::fit::ResponseData;
 use crate::fit::terms::full_quadratic;
-use crate::fit::{FitOptions, ResponseData, TransformChoice, fit_response};
 use crate::scene::{SceneParams, SceneSettings, run_scene};
 use crate::study::factor::Factor;
 use rayon::prelude::*;
@@ -245,25 +245,11 @@ pub fn dem_trade(
                     })
                     .collect(),
             };
-            let opts = FitOptions {
-                terms: terms.clone(),
-                select: true,
-                alpha: 0.05,
-                transform: TransformChoice::None,
-                bootstrap: None,
-                seed: plan.seed,
-                exclude: Vec::new(),
-            };
-            let e = match fit_response(&data, &opts) {
-                Ok(m) => {
-                    let errs: Vec<f64> = test_runs
-                        .iter()
-                        .filter_map(|p| p.y.get(name).map(|y| (m.predict(&p.x) - y).powi(2)))
-                        .collect();
-                    (errs.iter().sum::<f64>() / errs.len() as f64).sqrt() / test_sd[r]
-                }
-                Err(_) => f64::NAN,
-            };
+            let test = test_runs
+                .iter()
+                .filter_map(|p| p.y.get(name).map(|&y| (&p.x[..], y)));
+            let e =
+                held_out_rmse(&data, &terms, plan.seed, test).map_or(f64::NAN, |e| e / test_sd[r]);
             if !e.is_finite() {
                 failed += 1;
             }

@@ -276,6 +276,31 @@ fn exchange(mut order: Vec<usize>, n: usize, score: impl Fn(&[usize]) -> f64) ->
     order
 }
 
+/// Fit the full quadratic with backward selection (α 0.05, no transform)
+/// to `data` and return the RMSE of its predictions at the held-out
+/// (natural x, observed y) points; `None` when the fit fails or nothing is
+/// held out.
+pub fn held_out_rmse<'a>(
+    data: &ResponseData,
+    terms: &[Term],
+    seed: u64,
+    test: impl Iterator<Item = (&'a [f64], f64)>,
+) -> Option<f64> {
+    let opts = FitOptions {
+        terms: terms.to_vec(),
+        select: true,
+        alpha: 0.05,
+        transform: TransformChoice::None,
+        bootstrap: None,
+        seed,
+        exclude: Vec::new(),
+    };
+    let m = fit_response(data, &opts).ok()?;
+    let errs: Vec<f64> = test.map(|(x, y)| (m.predict(x) - y).powi(2)).collect();
+    let mse = errs.iter().sum::<f64>() / errs.len() as f64;
+    mse.is_finite().then(|| mse.sqrt())
+}
+
 /// One cell of the trade table.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct TradeRow {
@@ -334,31 +359,16 @@ pub fn trade(table: &Table, sizes: &[usize], seeds: u64) -> Vec<TradeRow> {
                             })
                             .collect(),
                     };
-                    let opts = FitOptions {
-                        terms: terms.clone(),
-                        select: true,
-                        alpha: 0.05,
-                        transform: TransformChoice::None,
-                        bootstrap: None,
-                        seed,
-                        exclude: Vec::new(),
-                    };
-                    match fit_response(&data, &opts) {
-                        Ok(m) => {
-                            let errs: Vec<f64> = held
-                                .iter()
-                                .filter(|&&i| table.y[r][i].is_finite())
-                                .map(|&i| (m.predict(&table.natural[i]) - table.y[r][i]).powi(2))
-                                .collect();
-                            let mse = errs.iter().sum::<f64>() / errs.len() as f64;
-                            if mse.is_finite() {
-                                sums[r] += mse.sqrt() / sd[r];
-                                counts[r] += 1;
-                            } else {
-                                failed += 1;
-                            }
+                    let test = held
+                        .iter()
+                        .filter(|&&i| table.y[r][i].is_finite())
+                        .map(|&i| (&table.natural[i][..], table.y[r][i]));
+                    match held_out_rmse(&data, &terms, seed, test) {
+                        Some(rmse) => {
+                            sums[r] += rmse / sd[r];
+                            counts[r] += 1;
                         }
-                        Err(_) => failed += 1,
+                        None => failed += 1,
                     }
                 }
             }
