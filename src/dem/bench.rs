@@ -11,26 +11,7 @@ use crate::dem::*;
 /// step 20 % of the Rayleigh time (5.88956e-6 s), skin 0.7 mm.
 pub fn heap_scene(cohesion: bool, seed: u64) -> Result<Simulation, DemError> {
     let rp = 0.0007;
-    let mat = Material {
-        young: 2.6e7,
-        poisson: 0.3,
-        density: 1536.0,
-    };
-    let coeffs = PairCoeffs {
-        restitution: 0.5,
-        sliding_friction: 0.5,
-        rolling_friction: 0.4,
-        cohesion: if cohesion { 50_000.0 } else { 0.0 },
-    };
-    let cfg = SimConfig {
-        materials: vec![mat],
-        pairs: vec![(0, 0, coeffs)],
-        gravity: Vec3::new(0.0, 0.0, -9.81),
-        dt: 0.2 * rayleigh_time(rp, mat.density, mat.young, mat.poisson),
-        skin: 0.0007,
-        guards: Guards::default(),
-    };
-    let mut sim = Simulation::new(cfg)?;
+    let mut sim = Simulation::new(heap_config(rp, if cohesion { 50_000.0 } else { 0.0 }))?;
     sim.add_wall(Wall::plane(Vec3::zeros(), Vec3::z())?, 0)?;
     sim.add_wall(Wall::cylinder(Vec3::zeros(), Vec3::z(), 0.025, None)?, 0)?;
     let mut ins = Insertion::new(
@@ -56,7 +37,7 @@ pub fn heap_scene(cohesion: bool, seed: u64) -> Result<Simulation, DemError> {
 pub fn bed_scene(n: usize, settle_steps: u64, seed: u64) -> Result<Simulation, DemError> {
     use rand::{RngExt, SeedableRng};
     let rp = 0.0007;
-    let mut sim = heap_like_config(rp)?;
+    let mut sim = Simulation::new(heap_config(rp, 0.0))?;
     let side = (n as f64 / 20.0).sqrt().ceil() as usize;
     let pitch = 2.0 * rp * 1.02;
     let l = side as f64 * pitch;
@@ -89,7 +70,9 @@ pub fn bed_scene(n: usize, settle_steps: u64, seed: u64) -> Result<Simulation, D
     Ok(sim)
 }
 
-fn heap_like_config(rp: f64) -> Result<Simulation, DemError> {
+/// The heap's materials, pair coefficients (cohesion `c` J/m³), gravity,
+/// step (20 % of the Rayleigh time) and skin.
+fn heap_config(rp: f64, c: f64) -> SimConfig {
     let mat = Material {
         young: 2.6e7,
         poisson: 0.3,
@@ -99,14 +82,14 @@ fn heap_like_config(rp: f64) -> Result<Simulation, DemError> {
         restitution: 0.5,
         sliding_friction: 0.5,
         rolling_friction: 0.4,
-        cohesion: 0.0,
+        cohesion: c,
     };
-    Simulation::new(SimConfig {
+    SimConfig {
         materials: vec![mat],
         pairs: vec![(0, 0, coeffs)],
         gravity: Vec3::new(0.0, 0.0, -9.81),
         dt: 0.2 * rayleigh_time(rp, mat.density, mat.young, mat.poisson),
         skin: 0.0007,
         guards: Guards::default(),
-    })
+    }
 }
