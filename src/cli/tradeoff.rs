@@ -213,20 +213,13 @@ fn surrogate_trade(a: &TradeoffArgs) -> anyhow::Result<()> {
 }
 
 fn dem_surrogate_trade(a: &TradeoffArgs) -> anyhow::Result<()> {
-    use crate::study::factor::Factor;
     let base = SceneSettings::from_toml_file(&a.base).map_err(|e| anyhow!(e))?;
-    let labelled = |name: &str, label: &str, lo: f64, hi: f64| {
-        let mut f = Factor::new(name, lo, hi);
-        f.label = label.into();
-        f
-    };
+    // The quickstart's factors (μs, μr, e and their ranges), from the
+    // embedded study itself rather than a copy of it.
+    let quickstart = super::common::load_study(None)?;
     let plan = dem_surrogate::DemTradePlan {
         name: format!("DEM, {}", a.base.display()),
-        factors: vec![
-            labelled("mu_s", "sliding friction", 0.4, 0.8),
-            labelled("mu_r", "rolling friction", 0.2, 0.6),
-            labelled("e", "restitution", 0.3, 0.6),
-        ],
+        factors: quickstart.factors.clone(),
         // From two runs above the ten terms of the full quadratic (a
         // saturated design leaves no residual to select terms with) to 20.
         sizes: vec![12, 16, 20],

@@ -97,10 +97,12 @@ fn chunks<R: Send + Sync + Copy>(
     if n <= size || rayon::current_num_threads() == 1 {
         return if n == 0 { id } else { f(0..n) };
     }
-    (0..n.div_ceil(size))
-        .into_par_iter()
-        .map(|c| f(c * size..((c + 1) * size).min(n)))
-        .reduce(|| id, &comb)
+    over_blocks(
+        n.div_ceil(size),
+        id,
+        |c| f(c * size..((c + 1) * size).min(n)),
+        comb,
+    )
 }
 
 /// Run `f` for every block, in parallel when the current rayon pool has

@@ -215,7 +215,11 @@ pub fn choose_subset(
     let mut all: Vec<usize> = (0..total).collect();
     all.shuffle(&mut rng);
     match method {
-        Method::Random | Method::LatinHypercube | Method::FullFactorial => all[..n].to_vec(),
+        Method::Random => all[..n].to_vec(),
+        Method::LatinHypercube | Method::FullFactorial => unreachable!(
+            "{} is a real design (dem_surrogate.rs), not a subset of recorded runs",
+            method.label()
+        ),
         Method::DOptimal => {
             let rows: Vec<Vec<f64>> = table.coded.iter().map(|x| model_row(terms, x)).collect();
             exchange(all, n, |idx| log_det_info(&rows, idx))
