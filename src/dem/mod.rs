@@ -69,6 +69,7 @@
 
 pub mod bench;
 pub mod contact;
+mod crew;
 pub mod engine;
 pub mod guard;
 pub mod insert;
@@ -77,6 +78,7 @@ pub mod neighbor;
 pub mod particles;
 pub mod setup;
 pub mod simulation;
+mod step;
 pub mod vtk;
 pub mod walls;
 

@@ -27,6 +27,10 @@ pub struct Neighbors {
     /// First `cross_out` slot of each block's cross pairs (slots follow the
     /// pair order).
     pub cross_base: Vec<u32>,
+    /// Per block, the end of its first particles that are second members of
+    /// cross pairs (the block's start when none): the particles an earlier
+    /// block's pairs touch.
+    pub cross_end: Vec<u32>,
     /// CSR by second member of the cross pairs' slots, in pair order.
     pub cross_start: Vec<u32>,
     pub cross_slot: Vec<u32>,
@@ -44,6 +48,20 @@ pub struct Neighbors {
     old: Vec<(u32, u32, ContactHistory)>,
     s3: Vec<Vec3>,
     s1: Vec<f64>,
+    s_cum: Vec<usize>,
+}
+
+/// Particles per run of the pair search (runs are searched in parallel).
+const SEARCH_RUN: usize = 256;
+
+/// The pairs of one run of particles: `start[k]` is the first pair of the
+/// run's k-th particle, counted from the run's first pair.
+#[derive(Default)]
+struct Found {
+    start: Vec<u32>,
+    pairs: Vec<[u32; 2]>,
+    hist: Vec<ContactHistory>,
+    touch: Vec<bool>,
 }
 
 /// Force and torque a cross pair applies to its second member.
@@ -53,10 +71,18 @@ pub struct CrossShare {
     pub t: Vec3,
 }
 
-/// Particles per block (the block count is the particle count over this,
-/// rounded up): small enough to balance two or more threads, large enough
-/// that few pairs cross between blocks.
+/// Particles per block: small enough to balance two or more threads, large
+/// enough that few pairs cross between blocks (each halving costs about 3 %
+/// on one thread).
 pub const BLOCK_PARTICLES: usize = 1000;
+
+/// Blocks for `n` particles: n / BLOCK_PARTICLES rounded up, and then up to
+/// an even count, so two threads get equal shares. A function of the count
+/// only, never of the threads, so the summation order is the same for any.
+pub fn block_count(n: usize) -> usize {
+    let nb = n.div_ceil(BLOCK_PARTICLES).max(1);
+    if nb > 1 { nb.next_multiple_of(2) } else { nb }
+}
 
 impl Neighbors {
     /// Drop particles (keep[i] false) from the lists, keeping history of the
@@ -92,7 +118,8 @@ impl Neighbors {
     }
 
     /// Sort particles by cell and rebuild the pair list. Returns the
-    /// permutation applied (new index -> old index).
+    /// permutation applied (new index -> old index). The blocks must be cut
+    /// ([`Neighbors::cut_blocks`]) before the next force evaluation.
     pub fn rebuild(&mut self, p: &mut Particles, skin: f64) -> &[u32] {
         let n = p.len();
         // Old contacts with history, by old index.
@@ -123,12 +150,20 @@ impl Neighbors {
         while count(cell) > max_cells {
             cell *= 1.26;
         }
-        let dims = [0, 1, 2].map(|k| (ext[k] / cell).floor() as usize + 1);
+        // Cell axes from fastest to slowest varying: the slowest is the one
+        // with most cells, so the blocks (runs of cells) are cut across the
+        // longest extent and few pairs cross between them (a flat heap cut
+        // by height would have most of its grains next to a cut).
+        let span = [0, 1, 2].map(|k| (ext[k] / cell).floor() as usize + 1);
+        let mut axes = [0, 1, 2];
+        axes.sort_by_key(|&k| (span[k], std::cmp::Reverse(k)));
+        let dims = axes.map(|k| span[k]);
         let ncell = dims[0] * dims[1] * dims[2];
         let inv = 1.0 / cell;
         self.cell_of.clear();
         self.cell_of.extend(p.x.iter().map(|x| {
-            let c = [0, 1, 2].map(|k| (((x[k] - lo[k]) * inv) as usize).min(dims[k] - 1));
+            let c =
+                [0, 1, 2].map(|k| (((x[axes[k]] - lo[axes[k]]) * inv) as usize).min(dims[k] - 1));
             ((c[2] * dims[1] + c[1]) * dims[0] + c[0]) as u32
         }));
         // Counting sort (stable): perm[new] = old.
@@ -187,80 +222,87 @@ impl Neighbors {
             .iter()
             .map(|&o| self.cell_of[o as usize])
             .collect();
-        // Pairs.
+        // Pairs, found in runs of particles (in parallel when the pool has
+        // threads) and joined in particle order: the same list either way.
+        let found: Vec<Found> = {
+            let (cell_start, carry, carry_start) =
+                (&self.cell_start[..], &self.carry[..], &self.carry_start[..]);
+            let (px, pr) = (&p.x[..], &p.r[..]);
+            let search = |run: usize| {
+                let mut f = Found::default();
+                for i in run * SEARCH_RUN..((run + 1) * SEARCH_RUN).min(n) {
+                    f.start.push(f.pairs.len() as u32);
+                    let c = cell_new[i] as usize;
+                    let cx = c % dims[0];
+                    let cy = (c / dims[0]) % dims[1];
+                    let cz = c / (dims[0] * dims[1]);
+                    let (xi, ri) = (px[i], pr[i]);
+                    let carried = &carry[carry_start[i] as usize..carry_start[i + 1] as usize];
+                    for z in cz.max(1)..=(cz + 2).min(dims[2]) {
+                        for y in cy.max(1)..=(cy + 2).min(dims[1]) {
+                            for x in cx.max(1)..=(cx + 2).min(dims[0]) {
+                                let c2 = ((z - 1) * dims[1] + (y - 1)) * dims[0] + (x - 1);
+                                if c2 < c {
+                                    continue;
+                                }
+                                let (s, e) = (cell_start[c2] as usize, cell_start[c2 + 1] as usize);
+                                let s = if c2 == c { i + 1 } else { s };
+                                for j in s..e {
+                                    let cut = ri + pr[j] + skin;
+                                    if (xi - px[j]).norm_squared() < cut * cut {
+                                        let h = carried.iter().find(|(b, _)| *b as usize == j);
+                                        f.pairs.push([i as u32, j as u32]);
+                                        f.hist.push(h.map(|x| x.1).unwrap_or_default());
+                                        f.touch.push(h.is_some());
+                                    }
+                                }
+                            }
+                        }
+                    }
+                }
+                f
+            };
+            let runs = n.div_ceil(SEARCH_RUN);
+            if rayon::current_num_threads() > 1 && runs > 1 {
+                use rayon::prelude::*;
+                (0..runs).into_par_iter().map(search).collect()
+            } else {
+                (0..runs).map(search).collect()
+            }
+        };
         self.pairs.clear();
         self.hist.clear();
         self.touch.clear();
         self.first_start.clear();
         self.first_start.reserve(n + 1);
-        #[allow(clippy::needless_range_loop)]
-        for i in 0..n {
-            self.first_start.push(self.pairs.len() as u32);
-            let c = cell_new[i] as usize;
-            let cx = c % dims[0];
-            let cy = (c / dims[0]) % dims[1];
-            let cz = c / (dims[0] * dims[1]);
-            let xi = p.x[i];
-            let ri = p.r[i];
-            let carried =
-                &self.carry[self.carry_start[i] as usize..self.carry_start[i + 1] as usize];
-            for dz in 0..3usize {
-                let z = cz + dz;
-                if z == 0 || z > dims[2] {
-                    continue;
-                }
-                for dy in 0..3usize {
-                    let y = cy + dy;
-                    if y == 0 || y > dims[1] {
-                        continue;
-                    }
-                    for dx in 0..3usize {
-                        let x = cx + dx;
-                        if x == 0 || x > dims[0] {
-                            continue;
-                        }
-                        let c2 = ((z - 1) * dims[1] + (y - 1)) * dims[0] + (x - 1);
-                        if c2 < c {
-                            continue;
-                        }
-                        let (s, e) = (
-                            self.cell_start[c2] as usize,
-                            self.cell_start[c2 + 1] as usize,
-                        );
-                        let s = if c2 == c { i + 1 } else { s };
-                        for j in s..e {
-                            let cut = ri + p.r[j] + skin;
-                            if (xi - p.x[j]).norm_squared() < cut * cut {
-                                let h = carried.iter().find(|(b, _)| *b as usize == j);
-                                self.pairs.push([i as u32, j as u32]);
-                                self.hist.push(h.map(|x| x.1).unwrap_or_default());
-                                self.touch.push(h.is_some());
-                            }
-                        }
-                    }
-                }
-            }
+        for f in found {
+            let base = self.pairs.len() as u32;
+            self.first_start.extend(f.start.iter().map(|&k| k + base));
+            self.pairs.extend_from_slice(&f.pairs);
+            self.hist.extend_from_slice(&f.hist);
+            self.touch.extend_from_slice(&f.touch);
         }
         self.first_start.push(self.pairs.len() as u32);
-        self.cut_blocks(n);
         self.x_ref.clear();
         self.x_ref.extend_from_slice(&p.x);
         &self.perm
     }
 
-    /// Cut the particles into blocks of about equal work (pairs plus a
-    /// per-particle share) and index the pairs that cross between blocks.
-    fn cut_blocks(&mut self, n: usize) {
+    /// Cut the particles into blocks of about equal work (their pairs and
+    /// their particle pass, `pass_work(i)` in the same units: a pair that is
+    /// only near costs 1) and index the pairs that cross between blocks.
+    pub fn cut_blocks(&mut self, n: usize, pass_work: impl Fn(usize) -> usize) {
         let m = self.pairs.len();
-        let nb = n.div_ceil(BLOCK_PARTICLES).max(1);
-        // Work of the pair phase up to particle i: a touching pair costs
-        // about ten times a pair that is only near (measured on the heap).
-        let mut cum = Vec::with_capacity(n + 1);
+        let nb = block_count(n);
+        // A touching pair costs about ten times a pair that is only near
+        // (measured on the heap).
+        let mut cum = std::mem::take(&mut self.s_cum);
+        cum.clear();
         cum.push(0usize);
         for i in 0..n {
             let ks = self.first_start[i] as usize..self.first_start[i + 1] as usize;
             let t = self.touch[ks.clone()].iter().filter(|&&t| t).count();
-            cum.push(cum[i] + 1 + ks.len() + 9 * t);
+            cum.push(cum[i] + ks.len() + 9 * t + pass_work(i));
         }
         let work = |i: usize| cum[i];
         let total = work(n);
@@ -277,6 +319,7 @@ impl Neighbors {
             }
         }
         self.block_start.push(n as u32);
+        self.s_cum = cum;
         let nb = self.block_start.len() - 1;
         // Cross pairs: slot numbers in pair order, block by block.
         self.cross_base.clear();
@@ -298,6 +341,15 @@ impl Neighbors {
             }
         }
         self.cross_base.push(slots);
+        self.cross_end.clear();
+        for b in 0..nb {
+            let (s, e) = (
+                self.block_start[b] as usize,
+                self.block_start[b + 1] as usize,
+            );
+            let last = (s..e).rev().find(|&i| self.cross_start[i + 1] > 0);
+            self.cross_end.push(last.map_or(s, |i| i + 1) as u32);
+        }
         for i in 0..n {
             self.cross_start[i + 1] += self.cross_start[i];
         }

@@ -462,6 +462,7 @@ impl Simulation {
             + (nl.first_start.capacity()
                 + nl.block_start.capacity()
                 + nl.cross_base.capacity()
+                + nl.cross_end.capacity()
                 + nl.cross_start.capacity()
                 + nl.cross_slot.capacity())
                 * 4

@@ -1,0 +1,649 @@
+//! One step's work, cut into block units for the crew (crew.rs): the pair
+//! forces of a block and the particle pass of a block, monomorphised over
+//! the contact model's parts.
+//!
+//! PAIR b zeroes its particles' sums and adds its pairs in pair order,
+//! straight into both members when they share the block, else into the first
+//! member, parking the second member's share in `cross_out`. PASS b adds, per
+//! particle, the shares of its cross pairs in pair order, its wall contacts
+//! and gravity, the second half kick and (fused) the next step's first half
+//! kick and drift. Every particle thus sums its forces in one fixed order,
+//! whatever thread ran which unit.
+//!
+//! The units run concurrently on disjoint parts of the same arrays, so they
+//! reach the arrays through raw views ([`Arr`]) taken at the start of a
+//! segment; no array is reallocated before the segment ends.
+
+use crate::dem::contact::{
+    Cohesion, ContactGeom, ContactHistory, ContactOut, Rolling, Tangential, contact_force,
+};
+use crate::dem::crew::{Part, Units};
+use crate::dem::engine::{WallContact, WallSlot, World};
+use crate::dem::material::PairTable;
+use crate::dem::neighbor::CrossShare;
+use crate::dem::particles::Vec3;
+use crate::dem::walls::{Feature, Hit, Wall};
+use std::marker::PhantomData;
+use std::ops::Range;
+
+/// A raw view of an array shared by the units of a segment.
+pub(crate) struct Arr<T>(*mut T, usize);
+
+impl<T> Clone for Arr<T> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<T> Copy for Arr<T> {}
+// SAFETY: the units access disjoint elements, or elements no unit writes.
+unsafe impl<T: Send> Send for Arr<T> {}
+unsafe impl<T: Send> Sync for Arr<T> {}
+
+impl<T> Arr<T> {
+    fn rw(v: &mut [T]) -> Self {
+        Arr(v.as_mut_ptr(), v.len())
+    }
+    /// A view that is only ever read.
+    fn ro(v: &[T]) -> Self {
+        Arr(v.as_ptr() as *mut T, v.len())
+    }
+    /// # Safety
+    /// `i` in bounds, and no unit writes element `i` meanwhile.
+    #[inline(always)]
+    unsafe fn get(&self, i: usize) -> T
+    where
+        T: Copy,
+    {
+        debug_assert!(i < self.1);
+        unsafe { *self.0.add(i) }
+    }
+    /// # Safety
+    /// `i` in bounds, and no other live reference to element `i`.
+    #[inline(always)]
+    #[allow(clippy::mut_from_ref)]
+    unsafe fn at(&self, i: usize) -> &mut T {
+        debug_assert!(i < self.1);
+        unsafe { &mut *self.0.add(i) }
+    }
+    /// # Safety
+    /// `r` in bounds, and no unit writes these elements meanwhile.
+    #[inline(always)]
+    unsafe fn slice(&self, r: Range<usize>) -> &[T] {
+        debug_assert!(r.start <= r.end && r.end <= self.1);
+        unsafe { std::slice::from_raw_parts(self.0.add(r.start), r.end - r.start) }
+    }
+    /// # Safety
+    /// `r` in bounds, and no other live reference to these elements.
+    #[inline(always)]
+    #[allow(clippy::mut_from_ref)]
+    unsafe fn slice_mut(&self, r: Range<usize>) -> &mut [T] {
+        debug_assert!(r.start <= r.end && r.end <= self.1);
+        unsafe { std::slice::from_raw_parts_mut(self.0.add(r.start), r.end - r.start) }
+    }
+}
+
+/// The worst overlap beyond the guard in one evaluation: ratio to the
+/// smaller radius (0 when none) and the particle's index.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Worst {
+    pub ratio: f64,
+    pub particle: u32,
+}
+
+impl Default for Worst {
+    fn default() -> Self {
+        Worst::NONE
+    }
+}
+
+impl Worst {
+    pub const NONE: Worst = Worst {
+        ratio: 0.0,
+        particle: u32::MAX,
+    };
+    fn at(ratio: f64, particle: usize) -> Self {
+        Worst {
+            ratio,
+            particle: particle as u32,
+        }
+    }
+    /// Larger ratio, ties to the lower index: a total order, so the result
+    /// does not depend on how the blocks were split among threads.
+    pub fn max(self, o: Worst) -> Worst {
+        if self.ratio > o.ratio || (self.ratio == o.ratio && self.particle <= o.particle) {
+            self
+        } else {
+            o
+        }
+    }
+}
+
+/// Mechanical energy of a block at the end of a step (full-step
+/// velocities), for the energy guard.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Energy {
+    /// Kinetic (translational and rotational) plus gravitational (zero at
+    /// the origin).
+    pub mechanical: f64,
+    /// Kinetic plus sum m |g| R: the guard's scale.
+    pub scale: f64,
+    /// The particle of largest translational kinetic energy (its m v^2),
+    /// named when the guard trips.
+    pub top: (f64, u32),
+}
+
+impl Energy {
+    /// Blocks' energies in block order (a fixed order of summation).
+    pub fn sum(parts: impl IntoIterator<Item = Energy>) -> Energy {
+        parts.into_iter().fold(Energy::default(), |a, b| Energy {
+            mechanical: a.mechanical + b.mechanical,
+            scale: a.scale + b.scale,
+            top: if b.top.0 > a.top.0 { b.top } else { a.top },
+        })
+    }
+}
+
+/// What a block's particle pass reports.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct PassOut {
+    pub worst: Worst,
+    /// A particle moved beyond half the skin (fused drift).
+    pub need_rebuild: bool,
+    /// A position or angular velocity is not finite (fused drift).
+    pub bad: bool,
+    /// Only on the steps the energy guard reads.
+    pub energy: Energy,
+}
+
+/// Raw views of what a step reads and writes.
+#[derive(Clone, Copy)]
+pub(crate) struct StepArrays {
+    x: Arr<Vec3>,
+    v: Arr<Vec3>,
+    w: Arr<Vec3>,
+    vp: Arr<Vec3>,
+    f: Arr<Vec3>,
+    t: Arr<Vec3>,
+    r: Arr<f64>,
+    m: Arr<f64>,
+    inv_m: Arr<f64>,
+    inv_i: Arr<f64>,
+    mat: Arr<u32>,
+    x_ref: Arr<Vec3>,
+    pairs: Arr<[u32; 2]>,
+    first_start: Arr<u32>,
+    hist: Arr<ContactHistory>,
+    touch: Arr<bool>,
+    block_start: Arr<u32>,
+    cross_base: Arr<u32>,
+    cross_end: Arr<u32>,
+    cross_start: Arr<u32>,
+    cross_slot: Arr<u32>,
+    cross_out: Arr<CrossShare>,
+    wc_start: Arr<u32>,
+    wc: Arr<WallContact>,
+    walls: Arr<WallSlot>,
+    table: *const PairTable,
+}
+
+// SAFETY: as for `Arr`; the pair table is only read.
+unsafe impl Send for StepArrays {}
+unsafe impl Sync for StepArrays {}
+
+impl StepArrays {
+    pub fn of(w: &mut World) -> Self {
+        let (p, nl) = (&mut w.p, &mut w.nl);
+        StepArrays {
+            x: Arr::rw(&mut p.x),
+            v: Arr::rw(&mut p.v),
+            w: Arr::rw(&mut p.w),
+            vp: Arr::rw(&mut p.vp),
+            f: Arr::rw(&mut p.f),
+            t: Arr::rw(&mut p.t),
+            r: Arr::ro(&p.r),
+            m: Arr::ro(&p.m),
+            inv_m: Arr::ro(&p.inv_m),
+            inv_i: Arr::ro(&p.inv_i),
+            mat: Arr::ro(&p.mat),
+            x_ref: Arr::ro(&nl.x_ref),
+            pairs: Arr::ro(&nl.pairs),
+            first_start: Arr::ro(&nl.first_start),
+            hist: Arr::rw(&mut nl.hist),
+            touch: Arr::rw(&mut nl.touch),
+            block_start: Arr::ro(&nl.block_start),
+            cross_base: Arr::ro(&nl.cross_base),
+            cross_end: Arr::ro(&nl.cross_end),
+            cross_start: Arr::ro(&nl.cross_start),
+            cross_slot: Arr::ro(&nl.cross_slot),
+            cross_out: Arr::rw(&mut nl.cross_out),
+            wc_start: Arr::ro(&w.wc_start),
+            wc: Arr::rw(&mut w.wc),
+            walls: Arr::ro(&w.walls),
+            table: &w.table,
+        }
+    }
+
+    pub fn blocks(&self) -> usize {
+        self.block_start.1 - 1
+    }
+
+    fn block(&self, b: usize) -> Range<usize> {
+        // SAFETY: block_start has blocks() + 1 entries.
+        unsafe { self.block_start.get(b) as usize..self.block_start.get(b + 1) as usize }
+    }
+
+    /// The particles of one part of block `b`'s pass.
+    fn part(&self, b: usize, part: Part) -> Range<usize> {
+        let r = self.block(b);
+        // SAFETY: cross_end has one entry per block.
+        let mid = unsafe { self.cross_end.get(b) as usize };
+        match part {
+            Part::Cross => r.start..mid,
+            Part::Own => mid..r.end,
+        }
+    }
+}
+
+/// One step of the model (T, R, C) over the arrays of a segment.
+pub(crate) struct Step<T, R, C> {
+    pub a: StepArrays,
+    pub dt: f64,
+    /// Step of the spring histories (0 in the set-up evaluation).
+    pub hist_dt: f64,
+    /// Overlap guard (ratio of the smaller radius).
+    pub limit: f64,
+    pub gravity: Vec3,
+    pub half_skin2: f64,
+    /// Second half kick (false in the set-up evaluation).
+    pub kick: bool,
+    /// The energy guard reads every this many steps (0: never).
+    pub energy_every: u64,
+    /// Steps done before the segment's first step.
+    pub steps_before: u64,
+    pub model: PhantomData<Model<T, R, C>>,
+}
+
+/// The contact model's parts, as a marker (Send and Sync whatever they are).
+pub(crate) type Model<T, R, C> = fn() -> (T, R, C);
+
+impl<T, R, C> Step<T, R, C> {
+    /// Whether step `s` of the segment reports the energy.
+    pub fn energy_step(&self, s: usize) -> bool {
+        let end = self.steps_before + s as u64 + 1;
+        self.kick && self.energy_every > 0 && end.is_multiple_of(self.energy_every)
+    }
+}
+
+impl<T: Tangential, R: Rolling, C: Cohesion> Units for Step<T, R, C> {
+    type PairOut = Worst;
+    type PassOut = PassOut;
+
+    fn pair(&self, b: usize, _s: usize) -> Worst {
+        let a = &self.a;
+        let (ps, pe) = {
+            let r = a.block(b);
+            (r.start, r.end)
+        };
+        let mut worst = Worst::NONE;
+        // SAFETY: the particles ps..pe, their pairs (first member in ps..pe)
+        // and the block's cross slots belong to this unit only; the other
+        // members' state is only read, and no PASS writes it meanwhile (a
+        // PASS of a later block waits for this unit).
+        unsafe {
+            for i in ps..pe {
+                *a.f.at(i) = Vec3::zeros();
+                *a.t.at(i) = Vec3::zeros();
+            }
+            let table = &*a.table;
+            let mut slot = a.cross_base.get(b) as usize;
+            let ks = a.first_start.get(ps) as usize..a.first_start.get(pe) as usize;
+            for (k, &[i, j]) in ks.clone().zip(a.pairs.slice(ks)) {
+                let (i, j) = (i as usize, j as usize);
+                let (h, tc) = (a.hist.at(k), a.touch.at(k));
+                let res = pair_kernel::<T, R, C>(a, table, i, j, h, tc, self.hist_dt, self.limit);
+                let intra = j < pe;
+                let Some((o, ratio)) = res else {
+                    if !intra {
+                        *a.cross_out.at(slot) = CrossShare::default();
+                        slot += 1;
+                    }
+                    continue;
+                };
+                if ratio > 0.0 {
+                    let small = if a.r.get(i) <= a.r.get(j) { i } else { j };
+                    worst = worst.max(Worst::at(ratio, small));
+                }
+                *a.f.at(i) += o.f;
+                *a.t.at(i) += o.ti;
+                if intra {
+                    *a.f.at(j) -= o.f;
+                    *a.t.at(j) += o.tj;
+                } else {
+                    *a.cross_out.at(slot) = CrossShare { f: -o.f, t: o.tj };
+                    slot += 1;
+                }
+            }
+        }
+        worst
+    }
+
+    fn pass(&self, b: usize, s: usize, part: Part, fuse: bool) -> PassOut {
+        let a = &self.a;
+        let rg = a.part(b, part);
+        let (dt, dtf, g) = (self.dt, 0.5 * self.dt, self.gravity);
+        let mut out = PassOut::default();
+        let mut en = Energy::default();
+        let gnorm = g.norm();
+        let want_energy = self.energy_step(s);
+        // SAFETY: particle i, its wall entries and its force sums belong to
+        // this unit only; the cross shares it reads were written by PAIR
+        // units that are done; walls and the pair table are only read.
+        unsafe {
+            let walls = a.walls.slice(0..a.walls.1);
+            let table = &*a.table;
+            for i in rg {
+                let (xi, vi, wi) = (a.x.at(i), a.v.at(i), a.w.at(i));
+                let vpi = a.vp.at(i);
+                let (mut f, mut t) = (a.f.get(i), a.t.get(i));
+                let cs = a.cross_start.get(i) as usize..a.cross_start.get(i + 1) as usize;
+                for &c in a.cross_slot.slice(cs) {
+                    let c = a.cross_out.get(c as usize);
+                    f += c.f;
+                    t += c.t;
+                }
+                let (s, e) = (a.wc_start.get(i) as usize, a.wc_start.get(i + 1) as usize);
+                if s < e {
+                    let ents = a.wc.slice_mut(s..e);
+                    let ri = a.r.get(i);
+                    let ctx = WallCtx {
+                        r: ri,
+                        m: a.m.get(i),
+                        v: *vi,
+                        w: *wi,
+                        vp: *vpi,
+                        mat: a.mat.get(i) as usize,
+                        hist_dt: self.hist_dt,
+                        limit: self.limit,
+                    };
+                    let ratio =
+                        wall_contacts::<T, R, C>(&ctx, ents, xi, walls, table, &mut f, &mut t);
+                    if ratio > 0.0 {
+                        out.worst = out.worst.max(Worst::at(ratio, i));
+                    }
+                }
+                let mi = a.m.get(i);
+                f += g * mi;
+                *a.f.at(i) = f;
+                *a.t.at(i) = t;
+                if self.kick {
+                    let dv = f * (dtf * a.inv_m.get(i));
+                    let dw = t * (dtf * a.inv_i.get(i));
+                    *vi += dv;
+                    *wi += dw;
+                    if want_energy {
+                        let kt = 0.5 * mi * vi.norm_squared();
+                        let kin = kt + 0.5 / a.inv_i.get(i) * wi.norm_squared();
+                        en.mechanical += kin - mi * g.dot(xi);
+                        en.scale += kin + mi * gnorm * a.r.get(i);
+                        if 2.0 * kt > en.top.0 {
+                            en.top = (2.0 * kt, i as u32);
+                        }
+                    }
+                    if fuse {
+                        let (nd, bd) = first_half(
+                            xi,
+                            vi,
+                            wi,
+                            vpi,
+                            dv,
+                            dw,
+                            dt,
+                            &a.x_ref.get(i),
+                            self.half_skin2,
+                        );
+                        out.need_rebuild |= nd;
+                        out.bad |= bd;
+                    }
+                }
+            }
+        }
+        out.energy = en;
+        out
+    }
+}
+
+/// The particle's side of a wall contact.
+struct WallCtx {
+    r: f64,
+    m: f64,
+    v: Vec3,
+    w: Vec3,
+    vp: Vec3,
+    mat: usize,
+    hist_dt: f64,
+    limit: f64,
+}
+
+/// Forces of one particle's wall candidates `ents` into (f, t). Primitive
+/// walls: contact and force at once; mesh triangles: all hits first, then
+/// the duplicates at shared edges and vertices dropped. Returns the worst
+/// overlap ratio beyond the guard (0 when none).
+#[inline(always)]
+fn wall_contacts<T: Tangential, R: Rolling, C: Cohesion>(
+    ctx: &WallCtx,
+    ents: &mut [WallContact],
+    x: &Vec3,
+    walls: &[WallSlot],
+    table: &PairTable,
+    f: &mut Vec3,
+    t: &mut Vec3,
+) -> f64 {
+    let mut worst: f64 = 0.0;
+    let mut any_mesh = false;
+    for c in ents.iter_mut() {
+        let slot = &walls[c.wall as usize];
+        let h = if slot.enabled {
+            slot.wall.hit(c.sub, x, ctx.r)
+        } else {
+            None
+        };
+        if matches!(slot.wall, Wall::Mesh(_)) {
+            c.hit = h;
+            any_mesh = true;
+        } else {
+            c.hit = None;
+            worst = worst.max(wall_force::<T, R, C>(ctx, c, h, walls, table, f, t));
+        }
+    }
+    if any_mesh {
+        dedupe_mesh(ents, walls);
+        for c in ents.iter_mut() {
+            if matches!(walls[c.wall as usize].wall, Wall::Mesh(_)) {
+                let h = c.hit;
+                worst = worst.max(wall_force::<T, R, C>(ctx, c, h, walls, table, f, t));
+            }
+        }
+    }
+    worst
+}
+
+/// Force of one wall contact (or clearing of its history when apart);
+/// returns the overlap ratio when it exceeds the guard, else 0.
+#[inline(always)]
+fn wall_force<T: Tangential, R: Rolling, C: Cohesion>(
+    ctx: &WallCtx,
+    c: &mut WallContact,
+    h: Option<Hit>,
+    walls: &[WallSlot],
+    table: &PairTable,
+    f: &mut Vec3,
+    t: &mut Vec3,
+) -> f64 {
+    match h {
+        None => {
+            if c.touch {
+                c.touch = false;
+                c.hist = ContactHistory::default();
+            }
+            0.0
+        }
+        Some(h) => {
+            c.touch = true;
+            let pp = table.get(ctx.mat, walls[c.wall as usize].material as usize);
+            let geom = ContactGeom {
+                en: h.en,
+                delta: h.delta,
+                reff: ctx.r,
+                meff: ctx.m,
+                vr: ctx.v,
+                wi: ctx.w,
+                wj: Vec3::zeros(),
+                vr_p: ctx.vp,
+                cri: ctx.r - 0.5 * h.delta,
+                crj: 0.0,
+            };
+            let fc = C::wall(pp.cohesion, ctx.r, h.h);
+            let o = contact_force::<T, R>(&geom, pp, &mut c.hist, fc, ctx.hist_dt);
+            *f += o.f;
+            *t += o.ti;
+            if h.delta > ctx.limit * ctx.r {
+                h.delta / ctx.r
+            } else {
+                0.0
+            }
+        }
+    }
+}
+
+/// First half kick (dv, dw = dt/2 a) and drift of one particle. Returns
+/// (moved beyond half the skin, non-finite).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn first_half(
+    x: &mut Vec3,
+    v: &mut Vec3,
+    w: &mut Vec3,
+    vp: &mut Vec3,
+    dv: Vec3,
+    dw: Vec3,
+    dt: f64,
+    xr: &Vec3,
+    half_skin2: f64,
+) -> (bool, bool) {
+    *v += dv;
+    *w += dw;
+    *x += *v * dt;
+    // The normal dashpot sees the velocity predicted at the end of the step
+    // (v_{n+1/2} + dt/2 a_n) rather than the mid-step one: the damping force
+    // then lags by O(dt^2), not O(dt), which keeps low restitution accurate
+    // (e = 0.051 within 1 % where the mid-step velocity, as in LIGGGHTS, is
+    // 5-30 % low). The tangential dashpot keeps the mid-step velocity: its
+    // effective mass includes the small rotational inertia (2/7 m), and a
+    // predicted velocity there feeds the damping back on itself and blows up
+    // dense, strongly damped packings (the e = 0.051 funnel fill did).
+    *vp = *v + dv;
+    let need = (*x - xr).norm_squared() > half_skin2;
+    let bad = !(x.x + x.y + x.z + w.x + w.y + w.z).is_finite();
+    (need, bad)
+}
+
+/// Contact of pair (i, j): None when apart (history cleared); with the
+/// overlap ratio (overlap / smaller radius) when it exceeds `limit`, else 0.
+///
+/// # Safety
+/// i and j in bounds; no unit writes their state meanwhile.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+unsafe fn pair_kernel<T: Tangential, R: Rolling, C: Cohesion>(
+    a: &StepArrays,
+    table: &PairTable,
+    i: usize,
+    j: usize,
+    hist: &mut ContactHistory,
+    touch: &mut bool,
+    hist_dt: f64,
+    limit: f64,
+) -> Option<(ContactOut, f64)> {
+    let d = unsafe { a.x.get(i) - a.x.get(j) };
+    let rsq = d.norm_squared();
+    let (ri, rj) = unsafe { (a.r.get(i), a.r.get(j)) };
+    let rs = ri + rj;
+    if rsq >= rs * rs {
+        if *touch {
+            *touch = false;
+            *hist = ContactHistory::default();
+        }
+        return None;
+    }
+    *touch = true;
+    let dist = rsq.sqrt();
+    let inv = 1.0 / dist;
+    let en = d * inv;
+    let delta = rs - dist;
+    let (mi, mj) = unsafe { (a.m.get(i), a.m.get(j)) };
+    let ms = mi + mj;
+    // one division for both reduced radius and mass
+    let q = 1.0 / (rs * ms);
+    let geom = unsafe {
+        ContactGeom {
+            en,
+            delta,
+            reff: ri * rj * ms * q,
+            meff: mi * mj * rs * q,
+            vr: a.v.get(i) - a.v.get(j),
+            wi: a.w.get(i),
+            wj: a.w.get(j),
+            vr_p: a.vp.get(i) - a.vp.get(j),
+            cri: ri - 0.5 * delta,
+            crj: rj - 0.5 * delta,
+        }
+    };
+    let pp = unsafe { table.get(a.mat.get(i) as usize, a.mat.get(j) as usize) };
+    let fc = C::pair(pp.cohesion, dist, ri, rj);
+    let o = contact_force::<T, R>(&geom, pp, hist, fc, hist_dt);
+    let rmin = ri.min(rj);
+    let ratio = if delta > limit * rmin {
+        delta / rmin
+    } else {
+        0.0
+    };
+    Some((o, ratio))
+}
+
+/// Keep each mesh contact once: faces always; an edge unless a face contact
+/// on a triangle containing it exists or the same edge was kept; a vertex
+/// unless a face or edge contact on a triangle containing it exists or the
+/// same vertex was kept.
+fn dedupe_mesh(ents: &mut [WallContact], walls: &[WallSlot]) {
+    for a in 0..ents.len() {
+        let Some(ha) = ents[a].hit else { continue };
+        let fa = ha.feature;
+        if matches!(fa, Feature::Primitive | Feature::Face) {
+            continue;
+        }
+        let Wall::Mesh(mesh) = &walls[ents[a].wall as usize].wall else {
+            continue;
+        };
+        let mut drop = false;
+        for b in 0..ents.len() {
+            if b == a || ents[b].wall != ents[a].wall {
+                continue;
+            }
+            let Some(hb) = ents[b].hit else { continue };
+            let covers = match (fa, hb.feature) {
+                (Feature::Edge(..), Feature::Face) => mesh.touches(ents[b].sub, fa),
+                (Feature::Vertex(_), Feature::Face | Feature::Edge(..)) => {
+                    mesh.touches(ents[b].sub, fa)
+                }
+                (x, y) => x == y && b < a,
+            };
+            if covers {
+                drop = true;
+                break;
+            }
+        }
+        if drop {
+            ents[a].hit = None;
+        }
+    }
+}
