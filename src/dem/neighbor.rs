@@ -14,6 +14,7 @@
 
 use crate::dem::contact::ContactHistory;
 use crate::dem::particles::{Particles, Vec3};
+use std::ops::Range;
 
 #[derive(Clone, Debug, Default)]
 pub struct Neighbors {
@@ -53,6 +54,18 @@ pub struct Neighbors {
 
 /// Particles per run of the pair search (runs are searched in parallel).
 const SEARCH_RUN: usize = 256;
+
+/// Push the particles j of `range` closer to the sphere (xi, reach - skin)
+/// than reach + r_j, in order.
+#[inline(always)]
+fn scan(px: &[Vec3], pr: &[f64], xi: Vec3, reach: f64, range: Range<usize>, out: &mut Vec<u32>) {
+    for (j, (x, r)) in range.clone().zip(px[range.clone()].iter().zip(&pr[range])) {
+        let cut = reach + r;
+        if (xi - x).norm_squared() < cut * cut {
+            out.push(j as u32);
+        }
+    }
+}
 
 /// The pairs of one run of particles: `start[k]` is the first pair of the
 /// run's k-th particle, counted from the run's first pair.
@@ -230,34 +243,39 @@ impl Neighbors {
             let (px, pr) = (&p.x[..], &p.r[..]);
             let search = |run: usize| {
                 let mut f = Found::default();
+                let mut near = Vec::new();
                 for i in run * SEARCH_RUN..((run + 1) * SEARCH_RUN).min(n) {
                     f.start.push(f.pairs.len() as u32);
                     let c = cell_new[i] as usize;
                     let cx = c % dims[0];
                     let cy = (c / dims[0]) % dims[1];
                     let cz = c / (dims[0] * dims[1]);
-                    let (xi, ri) = (px[i], pr[i]);
-                    let carried = &carry[carry_start[i] as usize..carry_start[i + 1] as usize];
-                    for z in cz.max(1)..=(cz + 2).min(dims[2]) {
-                        for y in cy.max(1)..=(cy + 2).min(dims[1]) {
-                            for x in cx.max(1)..=(cx + 2).min(dims[0]) {
-                                let c2 = ((z - 1) * dims[1] + (y - 1)) * dims[0] + (x - 1);
-                                if c2 < c {
-                                    continue;
-                                }
-                                let (s, e) = (cell_start[c2] as usize, cell_start[c2 + 1] as usize);
-                                let s = if c2 == c { i + 1 } else { s };
-                                for j in s..e {
-                                    let cut = ri + pr[j] + skin;
-                                    if (xi - px[j]).norm_squared() < cut * cut {
-                                        let h = carried.iter().find(|(b, _)| *b as usize == j);
-                                        f.pairs.push([i as u32, j as u32]);
-                                        f.hist.push(h.map(|x| x.1).unwrap_or_default());
-                                        f.touch.push(h.is_some());
-                                    }
-                                }
-                            }
+                    let (xi, reach) = (px[i], pr[i] + skin);
+                    // The half stencil as runs of particles: the three cells
+                    // of a row in x are consecutive in cell order, so their
+                    // particles are too. Rows before this cell's row are the
+                    // other half; in its own row the particles after i.
+                    let (x0, x1) = (cx.saturating_sub(1), (cx + 1).min(dims[0] - 1));
+                    near.clear();
+                    for z in cz..=(cz + 1).min(dims[2] - 1) {
+                        let y0 = if z == cz { cy } else { cy.saturating_sub(1) };
+                        for y in y0..=(cy + 1).min(dims[1] - 1) {
+                            let row = (z * dims[1] + y) * dims[0];
+                            let s = if z == cz && y == cy {
+                                i + 1
+                            } else {
+                                cell_start[row + x0] as usize
+                            };
+                            let e = cell_start[row + x1 + 1] as usize;
+                            scan(px, pr, xi, reach, s..e, &mut near);
                         }
+                    }
+                    let carried = &carry[carry_start[i] as usize..carry_start[i + 1] as usize];
+                    for &j in &near {
+                        let h = carried.iter().find(|(b, _)| *b == j);
+                        f.pairs.push([i as u32, j]);
+                        f.hist.push(h.map(|x| x.1).unwrap_or_default());
+                        f.touch.push(h.is_some());
                     }
                 }
                 f

@@ -373,8 +373,13 @@ impl<T: Tangential, R: Rolling, C: Cohesion> Units for Step<T, R, C> {
                 }
                 let mi = a.m.get(i);
                 f += g * mi;
-                *a.f.at(i) = f;
-                *a.t.at(i) = t;
+                // A fused step's sums are dead: the next step's PAIR zeroes
+                // them before anything reads them. The batch's last step
+                // keeps them for the next batch's first half kick.
+                if !fuse {
+                    *a.f.at(i) = f;
+                    *a.t.at(i) = t;
+                }
                 if self.kick {
                     let dv = f * (dtf * a.inv_m.get(i));
                     let dw = t * (dtf * a.inv_i.get(i));
