@@ -6,10 +6,12 @@
 //! parts: OWN b, the particles no earlier block's pairs touch, needs only
 //! PAIR b; CROSS b, the particles that receive shares of pairs summed by
 //! earlier blocks (the first cell layers of the block), needs PAIR a for
-//! every a <= b. Every PAIR of the next step needs every pass of this one. Handing each phase to rayon afresh costs a fork, a join and,
-//! between phases, usually a futex wake-up of the sleeping worker: measured
-//! at about a fifth of the run on two threads, plus the cache traffic of a
-//! particle pass done on another core than the block's pairs. The crew
+//! every a <= b. Every PAIR of the next step needs every pass of this one.
+//!
+//! Handing each phase to rayon afresh costs a fork, a join and, between
+//! phases, usually a futex wake-up of the sleeping worker: measured at about
+//! a fifth of the run on two threads, plus the cache traffic of a particle
+//! pass done on another core than the block's pairs. The crew
 //! instead keeps its helpers spinning for the whole segment, lets a pass
 //! start as soon as the pairs it needs are done (one synchronisation per
 //! step, not two), and gives each thread its own blocks first, so a block's
