@@ -12,7 +12,7 @@ pub struct Particles {
     pub v: Vec<Vec3>,
     pub w: Vec<Vec3>,
     /// Velocities predicted at the end of the step (v_{n+1/2} + dt/2 a_n),
-    /// used by the normal dashpot; see engine.rs.
+    /// used by the normal dashpot; see `first_half` in step.rs.
     pub vp: Vec<Vec3>,
     /// Force and torque of the last evaluation (gravity included).
     pub f: Vec<Vec3>,

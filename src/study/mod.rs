@@ -261,7 +261,6 @@ impl Study {
         crate::fit::terms::hierarchical_closure(&all)
     }
 
-    /// Locate an error in a sub-section that another module deserialises.
     /// An error located at the `name` of the `index`-th `[[responses]]`.
     pub fn response_error(&self, index: usize, message: String, fix: &str) -> StudyError {
         let loc = Locator::new(&self.display_name(), &self.text);
@@ -272,6 +271,7 @@ impl Study {
         )
     }
 
+    /// Locate an error in a sub-section that another module deserialises.
     pub fn sub_table_error(
         &self,
         path: &[&str],

@@ -19,6 +19,7 @@ use crate::fit::terms::full_quadratic;
 use crate::scene::{SceneParams, SceneSettings, run_scene};
 use crate::study::factor::Factor;
 use rayon::prelude::*;
+use statrs::statistics::Statistics;
 use std::collections::BTreeMap;
 
 /// The plan of the DEM surrogate trade.
@@ -113,11 +114,6 @@ fn run_points(
         .collect()
 }
 
-fn sd(v: &[f64]) -> f64 {
-    let m = v.iter().sum::<f64>() / v.len() as f64;
-    (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() as f64 - 1.0)).sqrt()
-}
-
 /// Run the trade. Every design point gets its own packing seed (from the
 /// plan's seed and the point), so a point shared by two designs (the
 /// D-optimal designs are subsets of the full factorial) is run once.
@@ -210,7 +206,7 @@ pub fn dem_trade(
                 .iter()
                 .filter_map(|p| p.y.get(r).copied())
                 .collect();
-            if v.len() > 2 { sd(&v) } else { f64::NAN }
+            if v.len() > 2 { v.std_dev() } else { f64::NAN }
         })
         .collect();
     for (r, name) in plan.responses.iter().enumerate() {
@@ -218,7 +214,7 @@ pub fn dem_trade(
         floor.push((
             name.clone(),
             if v.len() > 1 {
-                sd(&v) / test_sd[r]
+                v.std_dev() / test_sd[r]
             } else {
                 f64::NAN
             },
@@ -255,24 +251,14 @@ pub fn dem_trade(
             }
             nrmse.push((name.clone(), e));
         }
-        let fin: Vec<f64> = nrmse
-            .iter()
-            .map(|p| p.1)
-            .filter(|v| v.is_finite())
-            .collect();
-        rows.push(TradeRow {
-            table: plan.name.clone(),
-            method: *method,
-            runs: *n,
-            mean_nrmse: if fin.is_empty() {
-                f64::NAN
-            } else {
-                fin.iter().sum::<f64>() / fin.len() as f64
-            },
+        rows.push(TradeRow::new(
+            plan.name.clone(),
+            *method,
+            *n,
             nrmse,
-            failed_fits: failed,
-            seeds: 1,
-        });
+            failed,
+            1,
+        ));
     }
     rows.sort_by_key(|r| (r.runs, r.method as u8));
     Ok(DemTrade {

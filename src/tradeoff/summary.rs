@@ -7,6 +7,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use super::study::{Knob, RunRecord, Setting};
+use statrs::statistics::Statistics;
 use std::collections::BTreeMap;
 
 /// The responses compared (the scene's, cost aside).
@@ -55,15 +56,9 @@ pub struct Row {
     pub frontier: bool,
 }
 
+/// Sample mean and standard deviation (NaN below two values).
 fn mean_sd(v: &[f64]) -> (f64, f64) {
-    let n = v.len() as f64;
-    let m = v.iter().sum::<f64>() / n;
-    let sd = if v.len() > 1 {
-        (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
-    } else {
-        f64::NAN
-    };
-    (m, sd)
+    (v.mean(), v.std_dev())
 }
 
 /// Build the table. The first setting is the reference.

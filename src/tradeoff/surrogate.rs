@@ -320,6 +320,39 @@ pub struct TradeRow {
     pub seeds: usize,
 }
 
+impl TradeRow {
+    /// A row from its scores; the mean is over the responses whose score
+    /// is finite (NaN when none is).
+    pub fn new(
+        table: String,
+        method: Method,
+        runs: usize,
+        nrmse: Vec<(String, f64)>,
+        failed_fits: usize,
+        seeds: usize,
+    ) -> Self {
+        let finite: Vec<f64> = nrmse
+            .iter()
+            .map(|p| p.1)
+            .filter(|v| v.is_finite())
+            .collect();
+        let mean_nrmse = if finite.is_empty() {
+            f64::NAN
+        } else {
+            finite.iter().sum::<f64>() / finite.len() as f64
+        };
+        TradeRow {
+            table,
+            method,
+            runs,
+            nrmse,
+            mean_nrmse,
+            failed_fits,
+            seeds,
+        }
+    }
+}
+
 /// The trade for one table over the design sizes `sizes`.
 pub fn trade(table: &Table, sizes: &[usize], seeds: u64) -> Vec<TradeRow> {
     let k = table.factors.len();
@@ -382,24 +415,14 @@ pub fn trade(table: &Table, sizes: &[usize], seeds: u64) -> Vec<TradeRow> {
                 .zip(sums.iter().zip(&counts))
                 .map(|(n, (s, c))| (n.clone(), if *c > 0 { s / *c as f64 } else { f64::NAN }))
                 .collect();
-            let finite: Vec<f64> = nrmse
-                .iter()
-                .map(|p| p.1)
-                .filter(|v| v.is_finite())
-                .collect();
-            out.push(TradeRow {
-                table: table.name.clone(),
+            out.push(TradeRow::new(
+                table.name.clone(),
                 method,
-                runs: n,
-                mean_nrmse: if finite.is_empty() {
-                    f64::NAN
-                } else {
-                    finite.iter().sum::<f64>() / finite.len() as f64
-                },
+                n,
                 nrmse,
-                failed_fits: failed,
-                seeds: seeds as usize,
-            });
+                failed,
+                seeds as usize,
+            ));
         }
     }
     out

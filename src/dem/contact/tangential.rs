@@ -16,7 +16,7 @@ pub trait Tangential: Copy + Send + Sync + 'static {
     /// Whether the model exists (false: no tangential force, history unused).
     const ACTIVE: bool;
     /// Update `xi` with the mid-step velocity `vt` and return F^t on i,
-    /// damped with the same velocity (see engine.rs on why not the
+    /// damped with the same velocity (see `first_half` in step.rs on why not the
     /// predicted one).
     fn force(
         xi: &mut Vec3,
