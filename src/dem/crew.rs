@@ -1,21 +1,19 @@
 //! Work distribution for a segment of steps (the steps between two
 //! neighbour rebuilds).
 //!
-//! A step is three units per block: the block's pair forces (PAIR b) and
-//! its particle pass (cross shares, walls, kicks and the next drift) in two
-//! parts: OWN b, the particles no earlier block's pairs touch, needs only
-//! PAIR b; CROSS b, the particles that receive shares of pairs summed by
-//! earlier blocks (the first cell layers of the block), needs PAIR a for
-//! every a <= b. Every PAIR of the next step needs every pass of this one.
+//! A step is one unit per block: the block's pair forces, then its particle
+//! pass (walls, kicks and the next drift). The units of a step do not depend
+//! on each other: a block's pairs read the kinematics the previous step
+//! wrote, and its pass writes the other of two buffers (step.rs), so only
+//! the next step waits for this one (one synchronisation per step).
 //!
-//! Handing each phase to rayon afresh costs a fork, a join and, between
-//! phases, usually a futex wake-up of the sleeping worker: measured at about
-//! a fifth of the run on two threads, plus the cache traffic of a particle
-//! pass done on another core than the block's pairs. The crew
-//! instead keeps its helpers spinning for the whole segment, lets a pass
-//! start as soon as the pairs it needs are done (one synchronisation per
-//! step, not two), and gives each thread its own blocks first, so a block's
-//! pair and pass run on the same core.
+//! Handing each step to rayon afresh costs a fork, a join and usually a
+//! futex wake-up of the sleeping worker: measured at about a fifth of the
+//! run on two threads. The crew instead keeps its helpers spinning for the
+//! whole segment and gives each thread its own blocks first, so a block's
+//! particles stay in one core's cache from step to step; a thread takes
+//! another's block only when it has nothing of its own left (a whole block
+//! moved to another core costs more than it balances).
 //!
 //! No thread ever waits for another to *start*: the leader (the caller) can
 //! claim every unit itself, so a helper whose pool is busy with other work
@@ -26,31 +24,21 @@
 use std::cell::UnsafeCell;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
-/// The two parts of a block's particle pass.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Part {
-    /// Particles that only the block's own pairs touch.
-    Own,
-    /// Particles that receive shares of earlier blocks' pairs.
-    Cross,
-}
-
-/// The kinds of unit of a step, per block.
+/// The work of a step, per block.
 pub trait Units: Sync {
     type PairOut: Copy + Send + Default;
     type PassOut: Copy + Send + Default;
     /// Pair forces of block `b` in step `s` of the segment.
     fn pair(&self, b: usize, s: usize) -> Self::PairOut;
-    /// Part of the particle pass of block `b` in step `s`; `fuse`: also the
-    /// next step's first half.
-    fn pass(&self, b: usize, s: usize, part: Part, fuse: bool) -> Self::PassOut;
+    /// Particle pass of block `b` in step `s`, after its pairs; `fuse`:
+    /// also the next step's first half.
+    fn pass(&self, b: usize, s: usize, fuse: bool) -> Self::PassOut;
 }
 
 /// Run up to `max_steps` steps of `nb` blocks; every step but the last of
 /// the segment is fused. After each step (all its units done, nothing
 /// running) the leader calls `after(step, pair results, pass results)`, in
-/// block order (the passes as OWN 0, CROSS 0, OWN 1, ...); it returns
-/// whether to go on.
+/// block order; it returns whether to go on.
 pub fn run_segment<U: Units>(
     units: &U,
     nb: usize,
@@ -59,14 +47,13 @@ pub fn run_segment<U: Units>(
 ) {
     let threads = rayon::current_num_threads().min(nb);
     let mut pr = vec![U::PairOut::default(); nb];
-    let mut qr = vec![U::PassOut::default(); 2 * nb];
+    let mut qr = vec![U::PassOut::default(); nb];
     if threads < 2 || max_steps == 0 {
         for s in 0..max_steps {
-            for (b, r) in pr.iter_mut().enumerate() {
-                *r = units.pair(b, s);
-            }
-            for (k, r) in qr.iter_mut().enumerate() {
-                *r = units.pass(k / 2, s, PART[k % 2], s + 1 < max_steps);
+            let fuse = s + 1 < max_steps;
+            for b in 0..nb {
+                pr[b] = units.pair(b, s);
+                qr[b] = units.pass(b, s, fuse);
             }
             if !after(s, &pr, &qr) {
                 return;
@@ -117,30 +104,22 @@ pub fn run_segment<U: Units>(
     });
 }
 
-/// The pass parts in unit order.
-const PART: [Part; 2] = [Part::Own, Part::Cross];
-
 /// One value alone on its cache lines, so polling it does not slow the
 /// writes next to it.
 #[repr(align(128))]
 struct Line<T>(T);
 
 struct Shared<U: Units> {
-    /// Steps published by the leader: the PAIR units of step s may start
-    /// once go > s.
+    /// Steps published by the leader: the units of step s may start once
+    /// go > s.
     go: Line<AtomicUsize>,
     stop: Line<AtomicBool>,
     max_steps: usize,
-    /// Units of each block claimed so far: unit u is step u / 3, and PAIR,
-    /// OWN or CROSS as u % 3 is 0, 1 or 2.
+    /// Steps of each block claimed so far.
     claim: Vec<Line<AtomicUsize>>,
-    /// Steps whose PAIR of the block is done.
-    pair_done: Vec<Line<AtomicUsize>>,
-    /// Pass parts of the block done (two per step: OWN and CROSS may finish
-    /// in either order on different threads).
-    pass_done: Vec<Line<AtomicUsize>>,
+    /// Steps of each block done.
+    done: Vec<Line<AtomicUsize>>,
     pair_out: Vec<UnsafeCell<U::PairOut>>,
-    /// OWN and CROSS results, two per block.
     pass_out: Vec<UnsafeCell<U::PassOut>>,
     poisoned: AtomicBool,
 }
@@ -165,12 +144,11 @@ impl<U: Units> Shared<U> {
             stop: Line(AtomicBool::new(false)),
             max_steps,
             claim: lines(),
-            pair_done: lines(),
-            pass_done: lines(),
+            done: lines(),
             pair_out: (0..nb)
                 .map(|_| UnsafeCell::new(Default::default()))
                 .collect(),
-            pass_out: (0..2 * nb)
+            pass_out: (0..nb)
                 .map(|_| UnsafeCell::new(Default::default()))
                 .collect(),
             poisoned: AtomicBool::new(false),
@@ -178,53 +156,39 @@ impl<U: Units> Shared<U> {
     }
 
     fn step_done(&self, s: usize) -> bool {
-        self.pass_done
-            .iter()
-            .all(|d| d.0.load(Ordering::Acquire) >= 2 * (s + 1))
+        self.done.iter().all(|d| d.0.load(Ordering::Acquire) > s)
     }
 
-    /// Try the next unit of each block in `order`; whether one was done.
+    /// Run units while any is ready, always the first ready one in `order`
+    /// (so a thread finishes its own blocks before it takes another's);
+    /// whether one was done.
     fn work(&self, units: &U, order: &[usize]) -> bool {
         let mut did = false;
-        for &b in order {
-            did |= self.try_unit(units, b);
+        while order.iter().any(|&b| self.try_unit(units, b)) {
+            did = true;
         }
         did
     }
 
-    /// Claim and run block `b`'s next unit if its inputs are ready.
+    /// Claim and run block `b`'s next unit if its step has begun.
     fn try_unit(&self, units: &U, b: usize) -> bool {
-        let u = self.claim[b].0.load(Ordering::Acquire);
-        let (s, kind) = (u / 3, u % 3);
-        if s >= self.max_steps {
-            return false;
-        }
-        // OWN follows PAIR of the same block in the claim order, and the
-        // block's PAIR is done when its OWN is claimable.
-        let ready = match kind {
-            0 => self.go.0.load(Ordering::Acquire) > s,
-            1 => self.pair_done[b].0.load(Ordering::Acquire) > s,
-            _ => self.pair_done[..b]
-                .iter()
-                .all(|d| d.0.load(Ordering::Acquire) > s),
-        };
-        if !ready
+        let s = self.claim[b].0.load(Ordering::Acquire);
+        if s >= self.max_steps
+            || self.go.0.load(Ordering::Acquire) <= s
             || self.claim[b]
                 .0
-                .compare_exchange(u, u + 1, Ordering::AcqRel, Ordering::Relaxed)
+                .compare_exchange(s, s + 1, Ordering::AcqRel, Ordering::Relaxed)
                 .is_err()
         {
             return false;
         }
         let run = std::panic::AssertUnwindSafe(|| {
-            if kind == 0 {
-                let r = units.pair(b, s);
-                // SAFETY: this thread claimed the unit; see `Sync` above.
-                unsafe { *self.pair_out[b].get() = r };
-            } else {
-                let part = PART[kind - 1];
-                let r = units.pass(b, s, part, s + 1 < self.max_steps);
-                unsafe { *self.pass_out[2 * b + kind - 1].get() = r };
+            let p = units.pair(b, s);
+            let q = units.pass(b, s, s + 1 < self.max_steps);
+            // SAFETY: this thread claimed the unit; see `Sync` above.
+            unsafe {
+                *self.pair_out[b].get() = p;
+                *self.pass_out[b].get() = q;
             }
         });
         if std::panic::catch_unwind(run).is_err() {
@@ -232,11 +196,7 @@ impl<U: Units> Shared<U> {
             // re-raises.
             self.poisoned.store(true, Ordering::Release);
         }
-        if kind == 0 {
-            self.pair_done[b].0.store(s + 1, Ordering::Release);
-        } else {
-            self.pass_done[b].0.fetch_add(1, Ordering::AcqRel);
-        }
+        self.done[b].0.store(s + 1, Ordering::Release);
         true
     }
 
@@ -266,14 +226,12 @@ mod tests {
     use super::*;
     use std::sync::atomic::AtomicU64;
 
-    /// Checks the order constraints: each pass part that the PAIRs it needs
-    /// are done, each PAIR that the previous step is done and that no part
-    /// that needs it has run.
+    /// Checks the order constraints: each pass that its block's pairs are
+    /// done, each pair that every block's pass of the previous step is done.
     struct Check {
         nb: usize,
         pair_steps: Vec<AtomicU64>,
-        own_steps: Vec<AtomicU64>,
-        cross_steps: Vec<AtomicU64>,
+        pass_steps: Vec<AtomicU64>,
     }
 
     impl Check {
@@ -282,8 +240,7 @@ mod tests {
             Check {
                 nb,
                 pair_steps: zeros(),
-                own_steps: zeros(),
-                cross_steps: zeros(),
+                pass_steps: zeros(),
             }
         }
     }
@@ -295,29 +252,22 @@ mod tests {
             let s = self.pair_steps[b].load(Ordering::SeqCst);
             assert_eq!(s, step as u64);
             for c in 0..self.nb {
-                let own = self.own_steps[c].load(Ordering::SeqCst);
-                let cross = self.cross_steps[c].load(Ordering::SeqCst);
-                assert!(own == s || own == s + 1 && c != b, "pair {b}: own {c}");
-                assert!(cross == s || cross == s + 1 && c < b, "pair {b}: cross {c}");
+                let pass = self.pass_steps[c].load(Ordering::SeqCst);
+                assert!(pass == s || pass == s + 1 && c != b, "pair {b}: pass {c}");
             }
             self.pair_steps[b].fetch_add(1, Ordering::SeqCst);
             s * 100 + b as u64
         }
-        fn pass(&self, b: usize, step: usize, part: Part, fuse: bool) -> (u64, bool) {
-            let (mine, needs) = match part {
-                Part::Own => (&self.own_steps, b..b + 1),
-                Part::Cross => (&self.cross_steps, 0..b + 1),
-            };
-            let s = mine[b].load(Ordering::SeqCst);
+        fn pass(&self, b: usize, step: usize, fuse: bool) -> (u64, bool) {
+            let s = self.pass_steps[b].load(Ordering::SeqCst);
             assert_eq!(s, step as u64);
-            for a in needs {
-                assert_eq!(self.pair_steps[a].load(Ordering::SeqCst), s + 1, "pass {b}");
+            assert_eq!(self.pair_steps[b].load(Ordering::SeqCst), s + 1, "pass {b}");
+            for c in 0..self.nb {
+                let pair = self.pair_steps[c].load(Ordering::SeqCst);
+                assert!(pair == s + 1 || pair == s && c != b, "pass {b}: pair {c}");
             }
-            mine[b].fetch_add(1, Ordering::SeqCst);
-            (
-                s * 1000 + 10 * b as u64 + (part == Part::Cross) as u64,
-                fuse,
-            )
+            self.pass_steps[b].fetch_add(1, Ordering::SeqCst);
+            (s * 1000 + 10 * b as u64, fuse)
         }
     }
 

@@ -1,18 +1,18 @@
 //! The stepping engine: the state of one simulation and the batch loop.
 //! One step is, in a fixed order: half kick + drift (and the displacement
-//! check), neighbour rebuild when needed, pair forces block by block, then
-//! per particle the shares of its cross pairs in pair order, its wall
-//! contacts, gravity and the second half kick (step.rs). The steps between
-//! two rebuilds form a segment that the crew runs in parallel (crew.rs). The
-//! blocks depend on the particle count and state only, so the result is
-//! identical for any thread count.
+//! check), neighbour rebuild when needed, then block by block the pair
+//! forces (a block's own pairs, then the pairs earlier blocks share with it)
+//! and per particle its wall contacts, gravity and the second half kick
+//! (step.rs). The steps between two rebuilds form a segment that the crew
+//! runs in parallel (crew.rs). The blocks depend on the particle count and
+//! state only, so the result is identical for any thread count.
 
 use crate::dem::contact::{Cohesion, ContactHistory, Rolling, Tangential};
 use crate::dem::crew;
 use crate::dem::guard::{FailureCause, Guards, SimFailure};
 use crate::dem::material::PairTable;
 use crate::dem::neighbor::Neighbors;
-use crate::dem::particles::{Particles, Vec3};
+use crate::dem::particles::{Kinematics, Particles, Vec3};
 use crate::dem::step::{Energy, Step, StepArrays, Worst, first_half};
 use crate::dem::walls::{Hit, Wall};
 use std::marker::PhantomData;
@@ -40,6 +40,8 @@ pub struct WallContact {
 #[derive(Clone, Debug)]
 pub struct World {
     pub p: Particles,
+    /// The kinematics a step writes (swapped with `p`'s after each step).
+    pub kin_spare: Kinematics,
     pub walls: Vec<WallSlot>,
     pub table: PairTable,
     pub densities: Vec<f64>,
@@ -74,6 +76,7 @@ impl World {
     ) -> Self {
         Self {
             p: Particles::default(),
+            kin_spare: Kinematics::default(),
             walls: Vec::new(),
             table,
             densities,
@@ -251,6 +254,7 @@ impl World {
     /// The block units of one step over the current arrays (valid until
     /// the next rebuild or change of particles).
     fn step_units<T, R, C>(&mut self, kick: bool, hist_dt: f64) -> Step<T, R, C> {
+        self.kin_spare.fit(self.p.len());
         Step {
             a: StepArrays::of(self),
             dt: self.dt,
@@ -278,7 +282,10 @@ impl World {
             // advanced (as LIGGGHTS' setup does).
             self.p.vp.clone_from(&self.p.v);
             let units = self.step_units::<T, R, C>(false, 0.0);
-            crew::run_segment(&units, units.a.blocks(), 1, |_, _, _| false);
+            crew::run_segment(&units, units.a.blocks(), 1, |_, _, _| {
+                self.kin_spare.swap_with(&mut self.p);
+                false
+            });
             self.forces_valid = true;
         }
         if self.energy_ref.is_none() && self.guards.energy_check_every > 0 {
@@ -311,6 +318,9 @@ impl World {
                 units.a.blocks(),
                 (n - done) as usize,
                 |s, pairs, passes| {
+                    // The step wrote the spare set: it becomes the state
+                    // (the units' views follow the step's parity).
+                    self.kin_spare.swap_with(&mut self.p);
                     let worst = pairs
                         .iter()
                         .chain(passes.iter().map(|q| &q.worst))

@@ -6,11 +6,15 @@
 //! The particles (in cell order, so spatially compact runs) are cut into
 //! blocks of about equal work whose number depends on the particle count
 //! only, never on the thread count. A pair whose members share a block is
-//! summed straight into both particles by that block's task; a pair that
-//! crosses into a later block ("cross pair") is summed into its first member
-//! and its second member's share is parked in `cross_out`, to be added by the
-//! second member in increasing pair order. Every particle thus sums its
-//! forces in one fixed order, whatever the number of threads.
+//! summed straight into both particles by that block's unit; a pair that
+//! crosses into a later block ("cross pair") is evaluated by both blocks:
+//! the first member's block sums it into the first member, the second
+//! member's block evaluates the same pair again (same arguments, same
+//! order, so the same bits, with its own copy of the history) and sums it
+//! into the second member after its own pairs, in increasing pair order.
+//! Every particle thus sums its forces in one fixed order, whatever the
+//! number of threads, and no block writes what another reads in the same
+//! step.
 
 use crate::dem::contact::ContactHistory;
 use crate::dem::particles::{Particles, Vec3};
@@ -25,18 +29,19 @@ pub struct Neighbors {
     pub first_start: Vec<u32>,
     /// Particle ranges of the blocks: block b is block_start[b]..block_start[b+1].
     pub block_start: Vec<u32>,
-    /// First `cross_out` slot of each block's cross pairs (slots follow the
-    /// pair order).
-    pub cross_base: Vec<u32>,
     /// Per block, the end of its first particles that are second members of
     /// cross pairs (the block's start when none): the particles an earlier
     /// block's pairs touch.
     pub cross_end: Vec<u32>,
-    /// CSR by second member of the cross pairs' slots, in pair order.
+    /// CSR by second member of the cross pairs ("mirrors"): particle j's
+    /// are mirrors cross_start[j]..cross_start[j+1], in pair order.
     pub cross_start: Vec<u32>,
-    pub cross_slot: Vec<u32>,
-    /// The second member's share of each cross pair (zero when apart).
-    pub cross_out: Vec<CrossShare>,
+    /// The pair of each mirror.
+    pub mirror_pair: Vec<u32>,
+    /// The second member's copy of each cross pair's history and contact
+    /// flag (equal to the first member's at every step).
+    pub mirror_hist: Vec<ContactHistory>,
+    pub mirror_touch: Vec<bool>,
     /// Positions at the last rebuild.
     pub x_ref: Vec<Vec3>,
     // scratch, kept to avoid allocating at every rebuild
@@ -50,6 +55,7 @@ pub struct Neighbors {
     s3: Vec<Vec3>,
     s1: Vec<f64>,
     s_cum: Vec<usize>,
+    s_fill: Vec<u32>,
 }
 
 /// Particles per run of the pair search (runs are searched in parallel).
@@ -75,13 +81,6 @@ struct Found {
     pairs: Vec<[u32; 2]>,
     hist: Vec<ContactHistory>,
     touch: Vec<bool>,
-}
-
-/// Force and torque a cross pair applies to its second member.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct CrossShare {
-    pub f: Vec3,
-    pub t: Vec3,
 }
 
 /// Particles per block: small enough to balance two or more threads, large
@@ -339,13 +338,11 @@ impl Neighbors {
         self.block_start.push(n as u32);
         self.s_cum = cum;
         let nb = self.block_start.len() - 1;
-        // Cross pairs: slot numbers in pair order, block by block.
-        self.cross_base.clear();
+        // Cross pairs, indexed by second member.
         self.cross_start.clear();
         self.cross_start.resize(n + 1, 0);
         let mut slots = 0u32;
         for b in 0..nb {
-            self.cross_base.push(slots);
             let end = self.block_start[b + 1];
             let (ks, ke) = (
                 self.first_start[self.block_start[b] as usize] as usize,
@@ -358,7 +355,6 @@ impl Neighbors {
                 }
             }
         }
-        self.cross_base.push(slots);
         self.cross_end.clear();
         for b in 0..nb {
             let (s, e) = (
@@ -371,27 +367,34 @@ impl Neighbors {
         for i in 0..n {
             self.cross_start[i + 1] += self.cross_start[i];
         }
-        self.cross_slot.clear();
-        self.cross_slot.resize(slots as usize, 0);
-        let mut fill = self.cross_start.clone();
-        let mut slot = 0u32;
+        // Pairs are sorted by (i, j), so filling block by block in pair
+        // order leaves each particle's mirrors in pair order.
+        self.mirror_pair.clear();
+        self.mirror_pair.resize(slots as usize, 0);
+        let mut fill = std::mem::take(&mut self.s_fill);
+        fill.clear();
+        fill.extend_from_slice(&self.cross_start);
         for b in 0..nb {
             let end = self.block_start[b + 1];
             let (ks, ke) = (
                 self.first_start[self.block_start[b] as usize] as usize,
                 self.first_start[end as usize] as usize,
             );
-            for pr in &self.pairs[ks..ke] {
+            for (k, pr) in (ks..ke).zip(&self.pairs[ks..ke]) {
                 if pr[1] >= end {
                     let j = pr[1] as usize;
-                    self.cross_slot[fill[j] as usize] = slot;
+                    self.mirror_pair[fill[j] as usize] = k as u32;
                     fill[j] += 1;
-                    slot += 1;
                 }
             }
         }
+        self.s_fill = fill;
+        self.mirror_hist.clear();
+        self.mirror_touch.clear();
+        for &k in &self.mirror_pair {
+            self.mirror_hist.push(self.hist[k as usize]);
+            self.mirror_touch.push(self.touch[k as usize]);
+        }
         debug_assert!(slots as usize <= m);
-        self.cross_out.clear();
-        self.cross_out.resize(slots as usize, CrossShare::default());
     }
 }

@@ -101,3 +101,38 @@ impl Particles {
         r(&mut self.id, keep);
     }
 }
+
+/// A second set of the kinematic arrays (x, v, w, vp): each step reads one
+/// set and writes the other (step.rs), so a block's pass never writes what
+/// another block's pairs read in the same step. Its contents between
+/// segments are scratch.
+#[derive(Clone, Debug, Default)]
+pub struct Kinematics {
+    pub x: Vec<Vec3>,
+    pub v: Vec<Vec3>,
+    pub w: Vec<Vec3>,
+    pub vp: Vec<Vec3>,
+}
+
+impl Kinematics {
+    /// Make room for `n` particles.
+    pub fn fit(&mut self, n: usize) {
+        for a in [&mut self.x, &mut self.v, &mut self.w, &mut self.vp] {
+            a.resize(n, Vec3::zeros());
+        }
+    }
+
+    /// Exchange these arrays with the particles' (a step's written set
+    /// becomes the current state).
+    pub fn swap_with(&mut self, p: &mut Particles) {
+        std::mem::swap(&mut self.x, &mut p.x);
+        std::mem::swap(&mut self.v, &mut p.v);
+        std::mem::swap(&mut self.w, &mut p.w);
+        std::mem::swap(&mut self.vp, &mut p.vp);
+    }
+
+    pub fn capacity_bytes(&self) -> usize {
+        (self.x.capacity() + self.v.capacity() + self.w.capacity() + self.vp.capacity())
+            * std::mem::size_of::<Vec3>()
+    }
+}

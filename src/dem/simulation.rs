@@ -455,16 +455,17 @@ impl Simulation {
         let nl = &self.world.nl;
         // x, v, w, vp, f, t; r, m, 1/m, 1/I; material; id
         p.len() * (6 * size_of::<Vec3>() + 4 * 8 + 4 + 8)
+            + self.world.kin_spare.capacity_bytes()
             + nl.pairs.capacity() * size_of::<[u32; 2]>()
-            + nl.hist.capacity() * size_of::<crate::dem::contact::ContactHistory>()
-            + nl.cross_out.capacity() * size_of::<crate::dem::neighbor::CrossShare>()
+            + (nl.hist.capacity() + nl.mirror_hist.capacity())
+                * size_of::<crate::dem::contact::ContactHistory>()
             + nl.touch.capacity()
+            + nl.mirror_touch.capacity()
             + (nl.first_start.capacity()
                 + nl.block_start.capacity()
-                + nl.cross_base.capacity()
                 + nl.cross_end.capacity()
                 + nl.cross_start.capacity()
-                + nl.cross_slot.capacity())
+                + nl.mirror_pair.capacity())
                 * 4
             + nl.x_ref.capacity() * size_of::<Vec3>()
             + self.world.wc.capacity() * size_of::<crate::dem::engine::WallContact>()

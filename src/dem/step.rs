@@ -4,11 +4,19 @@
 //!
 //! PAIR b zeroes its particles' sums and adds its pairs in pair order,
 //! straight into both members when they share the block, else into the first
-//! member, parking the second member's share in `cross_out`. PASS b adds, per
-//! particle, the shares of its cross pairs in pair order, its wall contacts
-//! and gravity, the second half kick and (fused) the next step's first half
-//! kick and drift. Every particle thus sums its forces in one fixed order,
+//! member only; then, for each of its particles that earlier blocks' pairs
+//! reach, it evaluates those pairs again (the mirrors, neighbor.rs) and adds
+//! them in pair order. PASS b adds, per particle, its wall contacts and
+//! gravity, the second half kick and (fused) the next step's first half kick
+//! and drift. Every particle thus sums its forces in one fixed order,
 //! whatever thread ran which unit.
+//!
+//! The kinematics (x, v, w, vp) come in two sets: step s reads set s % 2 and
+//! writes set (s + 1) % 2, so a pass may run while another block's pairs
+//! still read its particles, and the units of a step need nothing from each
+//! other. Re-evaluating the few cross pairs costs less than handing their
+//! shares from core to core: each share was a cache miss on the receiving
+//! core, and its pass had to wait for the other block's pairs.
 //!
 //! The units run concurrently on disjoint parts of the same arrays, so they
 //! reach the arrays through raw views ([`Arr`]) taken at the start of a
@@ -17,10 +25,9 @@
 use crate::dem::contact::{
     Cohesion, ContactGeom, ContactHistory, ContactOut, Rolling, Tangential, contact_force,
 };
-use crate::dem::crew::{Part, Units};
+use crate::dem::crew::Units;
 use crate::dem::engine::{WallContact, WallSlot, World};
 use crate::dem::material::PairTable;
-use crate::dem::neighbor::CrossShare;
 use crate::dem::particles::Vec3;
 use crate::dem::walls::{Feature, Hit, Wall};
 use std::marker::PhantomData;
@@ -155,13 +162,20 @@ pub(crate) struct PassOut {
     pub energy: Energy,
 }
 
-/// Raw views of what a step reads and writes.
+/// One set of the kinematics.
 #[derive(Clone, Copy)]
-pub(crate) struct StepArrays {
+struct Kin {
     x: Arr<Vec3>,
     v: Arr<Vec3>,
     w: Arr<Vec3>,
     vp: Arr<Vec3>,
+}
+
+/// Raw views of what a step reads and writes.
+#[derive(Clone, Copy)]
+pub(crate) struct StepArrays {
+    /// The particles' set and the spare one.
+    kin: [Kin; 2],
     f: Arr<Vec3>,
     t: Arr<Vec3>,
     r: Arr<f64>,
@@ -175,11 +189,11 @@ pub(crate) struct StepArrays {
     hist: Arr<ContactHistory>,
     touch: Arr<bool>,
     block_start: Arr<u32>,
-    cross_base: Arr<u32>,
     cross_end: Arr<u32>,
     cross_start: Arr<u32>,
-    cross_slot: Arr<u32>,
-    cross_out: Arr<CrossShare>,
+    mirror_pair: Arr<u32>,
+    mirror_hist: Arr<ContactHistory>,
+    mirror_touch: Arr<bool>,
     wc_start: Arr<u32>,
     wc: Arr<WallContact>,
     walls: Arr<WallSlot>,
@@ -192,12 +206,23 @@ unsafe impl Sync for StepArrays {}
 
 impl StepArrays {
     pub fn of(w: &mut World) -> Self {
-        let (p, nl) = (&mut w.p, &mut w.nl);
+        let (p, nl, q) = (&mut w.p, &mut w.nl, &mut w.kin_spare);
+        debug_assert_eq!(q.x.len(), p.x.len());
         StepArrays {
-            x: Arr::rw(&mut p.x),
-            v: Arr::rw(&mut p.v),
-            w: Arr::rw(&mut p.w),
-            vp: Arr::rw(&mut p.vp),
+            kin: [
+                Kin {
+                    x: Arr::rw(&mut p.x),
+                    v: Arr::rw(&mut p.v),
+                    w: Arr::rw(&mut p.w),
+                    vp: Arr::rw(&mut p.vp),
+                },
+                Kin {
+                    x: Arr::rw(&mut q.x),
+                    v: Arr::rw(&mut q.v),
+                    w: Arr::rw(&mut q.w),
+                    vp: Arr::rw(&mut q.vp),
+                },
+            ],
             f: Arr::rw(&mut p.f),
             t: Arr::rw(&mut p.t),
             r: Arr::ro(&p.r),
@@ -211,11 +236,11 @@ impl StepArrays {
             hist: Arr::rw(&mut nl.hist),
             touch: Arr::rw(&mut nl.touch),
             block_start: Arr::ro(&nl.block_start),
-            cross_base: Arr::ro(&nl.cross_base),
             cross_end: Arr::ro(&nl.cross_end),
             cross_start: Arr::ro(&nl.cross_start),
-            cross_slot: Arr::ro(&nl.cross_slot),
-            cross_out: Arr::rw(&mut nl.cross_out),
+            mirror_pair: Arr::ro(&nl.mirror_pair),
+            mirror_hist: Arr::rw(&mut nl.mirror_hist),
+            mirror_touch: Arr::rw(&mut nl.mirror_touch),
             wc_start: Arr::ro(&w.wc_start),
             wc: Arr::rw(&mut w.wc),
             walls: Arr::ro(&w.walls),
@@ -232,15 +257,9 @@ impl StepArrays {
         unsafe { self.block_start.get(b) as usize..self.block_start.get(b + 1) as usize }
     }
 
-    /// The particles of one part of block `b`'s pass.
-    fn part(&self, b: usize, part: Part) -> Range<usize> {
-        let r = self.block(b);
-        // SAFETY: cross_end has one entry per block.
-        let mid = unsafe { self.cross_end.get(b) as usize };
-        match part {
-            Part::Cross => r.start..mid,
-            Part::Own => mid..r.end,
-        }
+    /// The set step `s` of the segment reads, and the one it writes.
+    fn kin(&self, s: usize) -> (&Kin, &Kin) {
+        (&self.kin[s % 2], &self.kin[(s + 1) % 2])
     }
 }
 
@@ -278,79 +297,86 @@ impl<T: Tangential, R: Rolling, C: Cohesion> Units for Step<T, R, C> {
     type PairOut = Worst;
     type PassOut = PassOut;
 
-    fn pair(&self, b: usize, _s: usize) -> Worst {
+    fn pair(&self, b: usize, s: usize) -> Worst {
         let a = &self.a;
         let (ps, pe) = {
             let r = a.block(b);
             (r.start, r.end)
         };
+        let (rd, _) = a.kin(s);
         let mut worst = Worst::NONE;
-        // SAFETY: the particles ps..pe, their pairs (first member in ps..pe)
-        // and the block's cross slots belong to this unit only; the other
-        // members' state is only read, and no PASS writes it meanwhile (a
-        // PASS of a later block waits for this unit).
+        let mut note = |ratio: f64, i: usize, j: usize| {
+            if ratio > 0.0 {
+                // SAFETY: radii are only read.
+                let small = unsafe { if a.r.get(i) <= a.r.get(j) { i } else { j } };
+                worst = worst.max(Worst::at(ratio, small));
+            }
+        };
+        // SAFETY: the particles ps..pe's sums, their pairs (first member in
+        // ps..pe) and their mirrors belong to this unit only; the read set
+        // of the kinematics is written by no unit of this step.
         unsafe {
             for i in ps..pe {
                 *a.f.at(i) = Vec3::zeros();
                 *a.t.at(i) = Vec3::zeros();
             }
             let table = &*a.table;
-            let mut slot = a.cross_base.get(b) as usize;
             let ks = a.first_start.get(ps) as usize..a.first_start.get(pe) as usize;
             for (k, &[i, j]) in ks.clone().zip(a.pairs.slice(ks)) {
                 let (i, j) = (i as usize, j as usize);
                 let (h, tc) = (a.hist.at(k), a.touch.at(k));
-                let res = pair_kernel::<T, R, C>(a, table, i, j, h, tc, self.hist_dt, self.limit);
-                let intra = j < pe;
-                let Some((o, ratio)) = res else {
-                    if !intra {
-                        *a.cross_out.at(slot) = CrossShare::default();
-                        slot += 1;
-                    }
-                    continue;
-                };
-                if ratio > 0.0 {
-                    let small = if a.r.get(i) <= a.r.get(j) { i } else { j };
-                    worst = worst.max(Worst::at(ratio, small));
-                }
+                let res =
+                    pair_kernel::<T, R, C>(a, rd, table, i, j, h, tc, self.hist_dt, self.limit);
+                let Some((o, ratio)) = res else { continue };
+                note(ratio, i, j);
                 *a.f.at(i) += o.f;
                 *a.t.at(i) += o.ti;
-                if intra {
+                if j < pe {
                     *a.f.at(j) -= o.f;
                     *a.t.at(j) += o.tj;
-                } else {
-                    *a.cross_out.at(slot) = CrossShare { f: -o.f, t: o.tj };
-                    slot += 1;
+                }
+            }
+            // The pairs earlier blocks share with this one, evaluated with
+            // the same arguments in the same order as there (so the same
+            // bits), summed into their second member.
+            for j in ps..a.cross_end.get(b) as usize {
+                let cs = a.cross_start.get(j) as usize..a.cross_start.get(j + 1) as usize;
+                for c in cs {
+                    let k = a.mirror_pair.get(c) as usize;
+                    let i = a.pairs.get(k)[0] as usize;
+                    let (h, tc) = (a.mirror_hist.at(c), a.mirror_touch.at(c));
+                    let res =
+                        pair_kernel::<T, R, C>(a, rd, table, i, j, h, tc, self.hist_dt, self.limit);
+                    let Some((o, ratio)) = res else { continue };
+                    note(ratio, i, j);
+                    *a.f.at(j) -= o.f;
+                    *a.t.at(j) += o.tj;
                 }
             }
         }
         worst
     }
 
-    fn pass(&self, b: usize, s: usize, part: Part, fuse: bool) -> PassOut {
+    fn pass(&self, b: usize, s: usize, fuse: bool) -> PassOut {
         let a = &self.a;
-        let rg = a.part(b, part);
+        let rg = a.block(b);
+        let (rd, wr) = a.kin(s);
         let (dt, dtf, g) = (self.dt, 0.5 * self.dt, self.gravity);
         let mut out = PassOut::default();
         let mut en = Energy::default();
         let gnorm = g.norm();
         let want_energy = self.energy_step(s);
-        // SAFETY: particle i, its wall entries and its force sums belong to
-        // this unit only; the cross shares it reads were written by PAIR
-        // units that are done; walls and the pair table are only read.
+        // SAFETY: particle i's entry of the written set, its wall entries
+        // and its force sums belong to this unit only; the read set, walls
+        // and the pair table are only read.
         unsafe {
             let walls = a.walls.slice(0..a.walls.1);
             let table = &*a.table;
             for i in rg {
-                let (xi, vi, wi) = (a.x.at(i), a.v.at(i), a.w.at(i));
-                let vpi = a.vp.at(i);
+                let (mut xi, mut vi) = (rd.x.get(i), rd.v.get(i));
+                let (mut wi, mut vpi) = (rd.w.get(i), rd.vp.get(i));
+                let (xi, vi, wi, vpi) = (&mut xi, &mut vi, &mut wi, &mut vpi);
                 let (mut f, mut t) = (a.f.get(i), a.t.get(i));
-                let cs = a.cross_start.get(i) as usize..a.cross_start.get(i + 1) as usize;
-                for &c in a.cross_slot.slice(cs) {
-                    let c = a.cross_out.get(c as usize);
-                    f += c.f;
-                    t += c.t;
-                }
                 let (s, e) = (a.wc_start.get(i) as usize, a.wc_start.get(i + 1) as usize);
                 if s < e {
                     let ents = a.wc.slice_mut(s..e);
@@ -410,6 +436,10 @@ impl<T: Tangential, R: Rolling, C: Cohesion> Units for Step<T, R, C> {
                         out.bad |= bd;
                     }
                 }
+                *wr.x.at(i) = *xi;
+                *wr.v.at(i) = *vi;
+                *wr.w.at(i) = *wi;
+                *wr.vp.at(i) = *vpi;
             }
         }
         out.energy = en;
@@ -561,6 +591,7 @@ pub(crate) fn first_half(
 #[allow(clippy::too_many_arguments)]
 unsafe fn pair_kernel<T: Tangential, R: Rolling, C: Cohesion>(
     a: &StepArrays,
+    k: &Kin,
     table: &PairTable,
     i: usize,
     j: usize,
@@ -569,7 +600,7 @@ unsafe fn pair_kernel<T: Tangential, R: Rolling, C: Cohesion>(
     hist_dt: f64,
     limit: f64,
 ) -> Option<(ContactOut, f64)> {
-    let d = unsafe { a.x.get(i) - a.x.get(j) };
+    let d = unsafe { k.x.get(i) - k.x.get(j) };
     let rsq = d.norm_squared();
     let (ri, rj) = unsafe { (a.r.get(i), a.r.get(j)) };
     let rs = ri + rj;
@@ -595,10 +626,10 @@ unsafe fn pair_kernel<T: Tangential, R: Rolling, C: Cohesion>(
             delta,
             reff: ri * rj * ms * q,
             meff: mi * mj * rs * q,
-            vr: a.v.get(i) - a.v.get(j),
-            wi: a.w.get(i),
-            wj: a.w.get(j),
-            vr_p: a.vp.get(i) - a.vp.get(j),
+            vr: k.v.get(i) - k.v.get(j),
+            wi: k.w.get(i),
+            wj: k.w.get(j),
+            vr_p: k.vp.get(i) - k.vp.get(j),
             cri: ri - 0.5 * delta,
             crj: rj - 0.5 * delta,
         }
