@@ -65,6 +65,14 @@ impl<T> Arr<T> {
         unsafe { *self.0.add(i) }
     }
     /// # Safety
+    /// `i` in bounds, and no unit writes element `i` while the reference
+    /// lives.
+    #[inline(always)]
+    unsafe fn get_ref(&self, i: usize) -> &T {
+        debug_assert!(i < self.1);
+        unsafe { &*self.0.add(i) }
+    }
+    /// # Safety
     /// `i` in bounds, and no other live reference to element `i`.
     #[inline(always)]
     #[allow(clippy::mut_from_ref)]
@@ -391,8 +399,12 @@ impl<T: Tangential, R: Rolling, C: Cohesion> Units for Step<T, R, C> {
                         hist_dt: self.hist_dt,
                         limit: self.limit,
                     };
+                    // The position in the read set, not the local copy: the
+                    // wall tests load it in pieces that a fresh store to the
+                    // stack could not forward.
+                    let x_now = rd.x.get_ref(i);
                     let ratio =
-                        wall_contacts::<T, R, C>(&ctx, ents, xi, walls, table, &mut f, &mut t);
+                        wall_contacts::<T, R, C>(&ctx, ents, x_now, walls, table, &mut f, &mut t);
                     if ratio > 0.0 {
                         out.worst = out.worst.max(Worst::at(ratio, i));
                     }
@@ -477,18 +489,24 @@ fn wall_contacts<T: Tangential, R: Rolling, C: Cohesion>(
     let mut any_mesh = false;
     for c in ents.iter_mut() {
         let slot = &walls[c.wall as usize];
+        // A primitive's hit goes straight to the force, never through
+        // memory (stored in pieces and reloaded whole it stalled the pass).
+        if let Wall::Mesh(m) = &slot.wall {
+            c.hit = if slot.enabled {
+                m.hit(c.sub, x, ctx.r)
+            } else {
+                None
+            };
+            any_mesh = true;
+            continue;
+        }
+        c.hit = None;
         let h = if slot.enabled {
             slot.wall.hit(c.sub, x, ctx.r)
         } else {
             None
         };
-        if matches!(slot.wall, Wall::Mesh(_)) {
-            c.hit = h;
-            any_mesh = true;
-        } else {
-            c.hit = None;
-            worst = worst.max(wall_force::<T, R, C>(ctx, c, h, walls, table, f, t));
-        }
+        worst = worst.max(wall_force::<T, R, C>(ctx, c, h, walls, table, f, t));
     }
     if any_mesh {
         dedupe_mesh(ents, walls);

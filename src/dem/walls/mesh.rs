@@ -143,7 +143,8 @@ impl TriMesh {
         }
     }
 
-    #[inline]
+    // Large; kept out of the pass (meshes are rare in the inner loop).
+    #[inline(never)]
     pub(crate) fn hit(&self, k: u32, x: &Vec3, r: f64) -> Option<Hit> {
         let t = self.tris[k as usize];
         let (p, region) = closest_on_triangle(x, &self.corners(k));

@@ -198,7 +198,10 @@ impl Wall {
     }
 
     /// The contact of a sphere (centre `x`, radius `r`) with part `sub`.
-    #[inline]
+    /// Inlined into the particle pass: returned through memory, the hit's
+    /// fields were stored in pieces and reloaded whole, a store-forwarding
+    /// stall that cost more than the test itself.
+    #[inline(always)]
     pub(crate) fn hit(&self, sub: u32, x: &Vec3, r: f64) -> Option<Hit> {
         match self {
             Wall::Plane(p) => p.hit(x, r),
