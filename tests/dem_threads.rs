@@ -1,5 +1,7 @@
-//! Same seed, 1 thread and 2 threads: the final state is identical bit for
-//! bit (forces per pair in parallel, summed per particle in a fixed order).
+//! Same seed, 1, 2 and 3 threads: the final state is identical bit for bit
+//! (forces per pair in parallel, summed per particle in one order that does
+//! not depend on where the blocks are cut: here 3, 4 and 3 blocks, their
+//! boundaries moved by the threads' measured speed).
 
 use repose::dem::*;
 

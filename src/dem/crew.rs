@@ -22,7 +22,8 @@
 //! does not depend on who did which unit.
 
 use std::cell::UnsafeCell;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::time::Instant;
 
 /// The work of a step, per block.
 pub trait Units: Sync {
@@ -38,13 +39,15 @@ pub trait Units: Sync {
 /// Run up to `max_steps` steps of `nb` blocks; every step but the last of
 /// the segment is fused. After each step (all its units done, nothing
 /// running) the leader calls `after(step, pair results, pass results)`, in
-/// block order; it returns whether to go on.
+/// block order; it returns whether to go on. Returns, with more than one
+/// thread, each block's busy time in nanoseconds (for the next cut), else
+/// nothing.
 pub fn run_segment<U: Units>(
     units: &U,
     nb: usize,
     max_steps: usize,
     mut after: impl FnMut(usize, &[U::PairOut], &[U::PassOut]) -> bool,
-) {
+) -> Vec<u64> {
     let threads = rayon::current_num_threads().min(nb);
     let mut pr = vec![U::PairOut::default(); nb];
     let mut qr = vec![U::PassOut::default(); nb];
@@ -56,10 +59,10 @@ pub fn run_segment<U: Units>(
                 qr[b] = units.pass(b, s, fuse);
             }
             if !after(s, &pr, &qr) {
-                return;
+                break;
             }
         }
-        return;
+        return Vec::new();
     }
     let sh = Shared::<U>::new(nb, max_steps);
     let sh = &sh;
@@ -102,6 +105,10 @@ pub fn run_segment<U: Units>(
             }
         }
     });
+    sh.busy
+        .iter()
+        .map(|b| b.0.load(Ordering::Acquire))
+        .collect()
 }
 
 /// One value alone on its cache lines, so polling it does not slow the
@@ -119,6 +126,8 @@ struct Shared<U: Units> {
     claim: Vec<Line<AtomicUsize>>,
     /// Steps of each block done.
     done: Vec<Line<AtomicUsize>>,
+    /// Nanoseconds each block's units took.
+    busy: Vec<Line<AtomicU64>>,
     pair_out: Vec<UnsafeCell<U::PairOut>>,
     pass_out: Vec<UnsafeCell<U::PassOut>>,
     poisoned: AtomicBool,
@@ -145,6 +154,7 @@ impl<U: Units> Shared<U> {
             max_steps,
             claim: lines(),
             done: lines(),
+            busy: (0..nb).map(|_| Line(AtomicU64::new(0))).collect(),
             pair_out: (0..nb)
                 .map(|_| UnsafeCell::new(Default::default()))
                 .collect(),
@@ -182,6 +192,7 @@ impl<U: Units> Shared<U> {
         {
             return false;
         }
+        let t0 = Instant::now();
         let run = std::panic::AssertUnwindSafe(|| {
             let p = units.pair(b, s);
             let q = units.pass(b, s, s + 1 < self.max_steps);
@@ -196,6 +207,8 @@ impl<U: Units> Shared<U> {
             // re-raises.
             self.poisoned.store(true, Ordering::Release);
         }
+        let ns = t0.elapsed().as_nanos() as u64;
+        self.busy[b].0.fetch_add(ns, Ordering::Relaxed);
         self.done[b].0.store(s + 1, Ordering::Release);
         true
     }
@@ -224,7 +237,6 @@ impl<U: Units> Shared<U> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::sync::atomic::AtomicU64;
 
     /// Checks the order constraints: each pass that its block's pairs are
     /// done, each pair that every block's pass of the previous step is done.

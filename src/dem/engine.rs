@@ -11,7 +11,7 @@ use crate::dem::contact::{Cohesion, ContactHistory, Rolling, Tangential};
 use crate::dem::crew;
 use crate::dem::guard::{FailureCause, Guards, SimFailure};
 use crate::dem::material::PairTable;
-use crate::dem::neighbor::Neighbors;
+use crate::dem::neighbor::{Neighbors, block_count};
 use crate::dem::particles::{Kinematics, Particles, Vec3};
 use crate::dem::step::{Energy, Step, StepArrays, Worst, first_half};
 use crate::dem::walls::{Hit, Wall};
@@ -62,6 +62,10 @@ pub struct World {
     pub rebuilds: u64,
     /// (reference mechanical energy, scale) of the energy guard.
     pub energy_ref: Option<(f64, f64)>,
+    /// Relative work each block is given at the next cut, learnt from the
+    /// blocks' busy times (a core that runs slower gets less). Timing moves
+    /// the cut, never the result: the sums do not depend on it.
+    pub block_share: Vec<f64>,
     pub next_id: u64,
 }
 
@@ -96,6 +100,7 @@ impl World {
             particle_steps: 0,
             rebuilds: 0,
             energy_ref: None,
+            block_share: Vec::new(),
             next_id: 0,
         }
     }
@@ -180,7 +185,8 @@ impl World {
         // contact (measured on the heap, whose floor contacts would
         // otherwise load the lowest block).
         let (wc, wc_start) = (&self.wc, &self.wc_start);
-        self.nl.cut_blocks(n, |i| {
+        let nb = block_count(n, rayon::current_num_threads());
+        self.nl.cut_blocks(n, nb, &self.block_share, |i| {
             let ents = &wc[wc_start[i] as usize..wc_start[i + 1] as usize];
             8 + 2 * ents.len() + 8 * ents.iter().filter(|c| c.touch).count()
         });
@@ -313,7 +319,8 @@ impl World {
             let units = self.step_units::<T, R, C>(true, self.dt);
             let np = self.p.len() as u64;
             let mut outcome = Ok(());
-            crew::run_segment(
+            let done_before = done;
+            let busy = crew::run_segment(
                 &units,
                 units.a.blocks(),
                 (n - done) as usize,
@@ -357,9 +364,37 @@ impl World {
                     fused && !need && !bad
                 },
             );
+            self.learn_shares(&busy, done - done_before);
             outcome?;
         }
         Ok(())
+    }
+
+    /// Move the next cut towards equal busy times: a block's ideal share is
+    /// inversely proportional to its time per unit of work in the segment
+    /// just run, and the shares follow it halfway (segments are short and
+    /// their times noisy).
+    fn learn_shares(&mut self, busy: &[u64], steps: u64) {
+        let work = &self.nl.block_work;
+        let nb = work.len();
+        if nb < 2 || busy.len() != nb || steps < 20 {
+            return;
+        }
+        let speed: Vec<f64> = busy
+            .iter()
+            .zip(work)
+            .map(|(&t, &w)| w as f64 / t as f64)
+            .collect();
+        if !speed.iter().all(|s| s.is_finite() && *s > 0.0) {
+            return;
+        }
+        let mean = speed.iter().sum::<f64>() / nb as f64;
+        if self.block_share.len() != nb {
+            self.block_share = vec![1.0; nb];
+        }
+        for (share, s) in self.block_share.iter_mut().zip(speed) {
+            *share = 0.5 * *share + 0.5 * s / mean;
+        }
     }
 
     fn first_non_finite(&self) -> Option<usize> {

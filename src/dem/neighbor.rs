@@ -29,6 +29,8 @@ pub struct Neighbors {
     pub first_start: Vec<u32>,
     /// Particle ranges of the blocks: block b is block_start[b]..block_start[b+1].
     pub block_start: Vec<u32>,
+    /// Each block's work at the cut (in the cut's units).
+    pub block_work: Vec<usize>,
     /// Per block, the end of its first particles that are second members of
     /// cross pairs (the block's start when none): the particles an earlier
     /// block's pairs touch.
@@ -83,17 +85,22 @@ struct Found {
     touch: Vec<bool>,
 }
 
-/// Particles per block: small enough to balance two or more threads, large
-/// enough that few pairs cross between blocks (each halving costs about 3 %
-/// on one thread).
+/// Particles per block: small enough that a block's particles stay in a
+/// core's cache from its pairs to its pass, large enough that few pairs
+/// cross between blocks (each crossing pair is evaluated twice).
 pub const BLOCK_PARTICLES: usize = 1000;
 
-/// Blocks for `n` particles: n / BLOCK_PARTICLES rounded up, and then up to
-/// an even count, so two threads get equal shares. A function of the count
-/// only, never of the threads, so the summation order is the same for any.
-pub fn block_count(n: usize) -> usize {
+/// Blocks for `n` particles on `threads` threads: n / BLOCK_PARTICLES
+/// rounded up, and then up to a multiple of the threads, so each gets an
+/// equal share. The sums do not depend on the cut (step.rs), so neither does
+/// the trajectory.
+pub fn block_count(n: usize, threads: usize) -> usize {
     let nb = n.div_ceil(BLOCK_PARTICLES).max(1);
-    if nb > 1 { nb.next_multiple_of(2) } else { nb }
+    if nb > 1 {
+        nb.next_multiple_of(threads.max(1))
+    } else {
+        nb
+    }
 }
 
 impl Neighbors {
@@ -305,12 +312,18 @@ impl Neighbors {
         &self.perm
     }
 
-    /// Cut the particles into blocks of about equal work (their pairs and
-    /// their particle pass, `pass_work(i)` in the same units: a pair that is
-    /// only near costs 1) and index the pairs that cross between blocks.
-    pub fn cut_blocks(&mut self, n: usize, pass_work: impl Fn(usize) -> usize) {
+    /// Cut the particles into `nb` blocks whose work (their pairs and their
+    /// particle pass, `pass_work(i)` in the same units: a pair that is only
+    /// near costs 1) is in proportion to `share` (equal when its length is
+    /// not `nb`), and index the pairs that cross between blocks.
+    pub fn cut_blocks(
+        &mut self,
+        n: usize,
+        nb: usize,
+        share: &[f64],
+        pass_work: impl Fn(usize) -> usize,
+    ) {
         let m = self.pairs.len();
-        let nb = block_count(n);
         // A touching pair costs about ten times a pair that is only near
         // (measured on the heap).
         let mut cum = std::mem::take(&mut self.s_cum);
@@ -325,9 +338,14 @@ impl Neighbors {
         let total = work(n);
         self.block_start.clear();
         self.block_start.push(0);
+        let equal = vec![1.0; nb];
+        let share = if share.len() == nb { share } else { &equal };
+        let sum: f64 = share.iter().sum();
         let mut i = 0;
-        for b in 1..nb {
-            let goal = total * b / nb;
+        let mut before = 0.0;
+        for &sh in &share[..nb - 1] {
+            before += sh;
+            let goal = (total as f64 * before / sum) as usize;
             while i < n && work(i) < goal {
                 i += 1;
             }
@@ -336,6 +354,11 @@ impl Neighbors {
             }
         }
         self.block_start.push(n as u32);
+        self.block_work.clear();
+        for w in self.block_start.windows(2) {
+            self.block_work
+                .push(cum[w[1] as usize] - cum[w[0] as usize]);
+        }
         self.s_cum = cum;
         let nb = self.block_start.len() - 1;
         // Cross pairs, indexed by second member.

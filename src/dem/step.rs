@@ -2,14 +2,16 @@
 //! forces of a block and the particle pass of a block, monomorphised over
 //! the contact model's parts.
 //!
-//! PAIR b zeroes its particles' sums and adds its pairs in pair order,
-//! straight into both members when they share the block, else into the first
-//! member only; then, for each of its particles that earlier blocks' pairs
-//! reach, it evaluates those pairs again (the mirrors, neighbor.rs) and adds
-//! them in pair order. PASS b adds, per particle, its wall contacts and
-//! gravity, the second half kick and (fused) the next step's first half kick
-//! and drift. Every particle thus sums its forces in one fixed order,
-//! whatever thread ran which unit.
+//! PAIR b zeroes its particles' sums; for each of its particles that earlier
+//! blocks' pairs reach, it evaluates those pairs again (the mirrors,
+//! neighbor.rs) and adds them; then it adds its own pairs in pair order,
+//! into both members when they share the block, else into the first member
+//! only. PASS b adds, per particle, its wall contacts and gravity, the
+//! second half kick and (fused) the next step's first half kick and drift.
+//! Every particle thus sums its forces in one order (pairs where it is the
+//! second member by increasing first member, then those where it is the
+//! first by increasing second, then walls), whatever thread ran which unit
+//! and wherever the blocks were cut.
 //!
 //! The kinematics (x, v, w, vp) come in two sets: step s reads set s % 2 and
 //! writes set (s + 1) % 2, so a pass may run while another block's pairs
@@ -329,6 +331,27 @@ impl<T: Tangential, R: Rolling, C: Cohesion> Units for Step<T, R, C> {
                 *a.t.at(i) = Vec3::zeros();
             }
             let table = &*a.table;
+            // First the pairs earlier blocks share with this one, evaluated
+            // with the same arguments as there (so the same bits), summed
+            // into their second member by increasing first member; then the
+            // block's own pairs in pair order. Each particle thus adds the
+            // pairs where it is second by increasing first member, then
+            // those where it is first by increasing second: one order,
+            // wherever the blocks are cut.
+            for j in ps..a.cross_end.get(b) as usize {
+                let cs = a.cross_start.get(j) as usize..a.cross_start.get(j + 1) as usize;
+                for c in cs {
+                    let k = a.mirror_pair.get(c) as usize;
+                    let i = a.pairs.get(k)[0] as usize;
+                    let (h, tc) = (a.mirror_hist.at(c), a.mirror_touch.at(c));
+                    let res =
+                        pair_kernel::<T, R, C>(a, rd, table, i, j, h, tc, self.hist_dt, self.limit);
+                    let Some((o, ratio)) = res else { continue };
+                    note(ratio, i, j);
+                    *a.f.at(j) -= o.f;
+                    *a.t.at(j) += o.tj;
+                }
+            }
             let ks = a.first_start.get(ps) as usize..a.first_start.get(pe) as usize;
             for (k, &[i, j]) in ks.clone().zip(a.pairs.slice(ks)) {
                 let (i, j) = (i as usize, j as usize);
@@ -340,23 +363,6 @@ impl<T: Tangential, R: Rolling, C: Cohesion> Units for Step<T, R, C> {
                 *a.f.at(i) += o.f;
                 *a.t.at(i) += o.ti;
                 if j < pe {
-                    *a.f.at(j) -= o.f;
-                    *a.t.at(j) += o.tj;
-                }
-            }
-            // The pairs earlier blocks share with this one, evaluated with
-            // the same arguments in the same order as there (so the same
-            // bits), summed into their second member.
-            for j in ps..a.cross_end.get(b) as usize {
-                let cs = a.cross_start.get(j) as usize..a.cross_start.get(j + 1) as usize;
-                for c in cs {
-                    let k = a.mirror_pair.get(c) as usize;
-                    let i = a.pairs.get(k)[0] as usize;
-                    let (h, tc) = (a.mirror_hist.at(c), a.mirror_touch.at(c));
-                    let res =
-                        pair_kernel::<T, R, C>(a, rd, table, i, j, h, tc, self.hist_dt, self.limit);
-                    let Some((o, ratio)) = res else { continue };
-                    note(ratio, i, j);
                     *a.f.at(j) -= o.f;
                     *a.t.at(j) += o.tj;
                 }
