@@ -42,7 +42,10 @@ pub fn run(args: PlotArgs) -> Result<()> {
             study.fit.alpha,
         )
         .with_context(|| format!("drawing the charts of {}", r.name))?;
-        n += files.len();
+        for (chart, why) in &files.not_drawn {
+            println!("{}: {chart} not drawn: {why}", r.name);
+        }
+        n += files.written.len();
     }
     if let Ok(Some(_)) =
         crate::report::figures::write_time_series_chart(&out, &points, &study.factor_names(), 8)

@@ -380,7 +380,7 @@ pub fn fit_all(
                 let labels: Vec<String> = study.factors.iter().map(|f| f.axis_label()).collect();
                 // A chart that cannot be drawn is said, never allowed to
                 // lose the fit (an intercept-only model has no Pareto bars).
-                if let Err(e) = crate::report::figures::write_model_charts(
+                match crate::report::figures::write_model_charts(
                     out,
                     &m,
                     &spec.axis_label(),
@@ -388,7 +388,12 @@ pub fn fit_all(
                     points,
                     study.fit.alpha,
                 ) {
-                    println!("  {name}: charts not drawn: {e}");
+                    Ok(charts) => {
+                        for (chart, why) in charts.not_drawn {
+                            println!("  {name}: {chart} not drawn: {why}");
+                        }
+                    }
+                    Err(e) => println!("  {name}: charts not drawn: {e}"),
                 }
                 out_rows.push(FitSummaryRow::from_model(&m));
                 results.push((name, Ok(m)));

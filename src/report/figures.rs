@@ -214,31 +214,59 @@ pub fn write_model_charts(
     factor_labels: &[String],
     design: &[(String, Vec<f64>)],
     alpha: f64,
-) -> Result<Vec<PathBuf>, ChartError> {
+) -> Result<ModelCharts, ChartError> {
     let c = dir.join("charts");
     std::fs::create_dir_all(&c).map_err(|e| ChartError::Draw(format!("{}: {e}", c.display())))?;
     let r = &m.response;
-    let mut out = Vec::new();
-    let mut put = |name: String, svg: String| -> Result<(), ChartError> {
-        let p = c.join(name);
-        charts::write_svg(&p, &svg)
-            .map_err(|e| ChartError::Draw(format!("{}: {e}", p.display())))?;
-        out.push(p);
-        Ok(())
-    };
-    put(
-        format!("{r}_pareto.svg"),
-        charts::pareto_graph(&pareto_input(m, response_label, alpha, ParetoOrder::Signed))?,
-    )?;
-    put(
-        format!("{r}_adjusted.svg"),
-        charts::adjusted_response_graph(&adjusted_input(m, response_label, factor_labels, design))?,
-    )?;
-    put(
-        format!("{r}_diagnostics.svg"),
-        charts::diagnostics_graph(&diagnostics_input(m, response_label))?,
-    )?;
+    let mut out = ModelCharts::default();
+    // Each chart on its own: one that cannot be drawn (an intercept-only
+    // model has no Pareto bars) neither stops the others nor leaves an
+    // older run's file behind to be taken for this one.
+    let charts: [(String, Result<String, ChartError>); 3] = [
+        (
+            format!("{r}_pareto.svg"),
+            charts::pareto_graph(&pareto_input(m, response_label, alpha, ParetoOrder::Signed)),
+        ),
+        (
+            format!("{r}_adjusted.svg"),
+            charts::adjusted_response_graph(&adjusted_input(
+                m,
+                response_label,
+                factor_labels,
+                design,
+            )),
+        ),
+        (
+            format!("{r}_diagnostics.svg"),
+            charts::diagnostics_graph(&diagnostics_input(m, response_label)),
+        ),
+    ];
+    for (name, svg) in charts {
+        let p = c.join(&name);
+        match svg {
+            Ok(svg) => {
+                charts::write_svg(&p, &svg)
+                    .map_err(|e| ChartError::Draw(format!("{}: {e}", p.display())))?;
+                out.written.push(p);
+            }
+            Err(e) => {
+                if p.exists() {
+                    std::fs::remove_file(&p)
+                        .map_err(|e| ChartError::Draw(format!("{}: {e}", p.display())))?;
+                }
+                out.not_drawn.push((name, e.to_string()));
+            }
+        }
+    }
     Ok(out)
+}
+
+/// The charts of one model: the files written, and the charts that could
+/// not be drawn with the reason.
+#[derive(Debug, Default)]
+pub struct ModelCharts {
+    pub written: Vec<PathBuf>,
+    pub not_drawn: Vec<(String, String)>,
 }
 
 /// Read a run's time series (`series.csv`: t_s, discharged_g, in_funnel_g,

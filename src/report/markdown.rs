@@ -145,12 +145,37 @@ pub fn write_report(
     for (name, f) in fits {
         let Ok(m) = f else { continue };
         let _ = writeln!(s, "### {name}\n");
-        let _ = writeln!(
-            s,
-            "![Pareto graph of effects](charts/{name}_pareto.svg)\n\n![Adjusted response graph](charts/{name}_adjusted.svg)\n\n[Diagnostics: predicted against observed, residuals, normal quantiles](charts/{name}_diagnostics.svg)\n"
-        );
+        // Only the charts this run drew (pipeline/mod.rs says why one is
+        // missing, e.g. no Pareto bars for an intercept-only model).
+        let drawn = |chart: &str| {
+            out.join("charts")
+                .join(format!("{name}_{chart}.svg"))
+                .exists()
+        };
+        for (chart, title, image) in [
+            ("pareto", "Pareto graph of effects", true),
+            ("adjusted", "Adjusted response graph", true),
+            (
+                "diagnostics",
+                "Diagnostics: predicted against observed, residuals, normal quantiles",
+                false,
+            ),
+        ] {
+            let bang = if image { "!" } else { "" };
+            let _ = if drawn(chart) {
+                writeln!(s, "{bang}[{title}](charts/{name}_{chart}.svg)\n")
+            } else {
+                writeln!(s, "*{title}: not drawn for this model.*\n")
+            };
+        }
         let model_row = m.anova.iter().find(|a| a.source == "Model");
-        if let Some(a) = model_row {
+        if model_row.is_some_and(|a| a.df == 0.0) {
+            // No F test without terms (it would print F = -inf on 0 df).
+            let _ = writeln!(
+                s,
+                "No terms beyond the intercept: the model is the mean of the runs."
+            );
+        } else if let Some(a) = model_row {
             let _ = writeln!(
                 s,
                 "Model F = {:.3} on {} and {} df, p = {}.",
