@@ -115,7 +115,8 @@ pub fn run_segment<U: Units>(
 /// one, so the waiting thread leaves the core's resources to a working
 /// thread that may share it (a hyperthread, or a virtual CPU on one) and
 /// polls the other threads' lines less often. About a microsecond at most
-/// added to a wake-up; measured 5 % faster on two threads here.
+/// added to a wake-up; measured 0-5 % faster on two threads here (three
+/// alternating A/B runs on this noisy two-core VM).
 #[inline(always)]
 fn idle_pause() {
     for _ in 0..16 {
