@@ -1,11 +1,13 @@
 //! The stepping engine: the state of one simulation and the batch loop.
 //! One step is, in a fixed order: half kick + drift (and the displacement
 //! check), neighbour rebuild when needed, then block by block the pair
-//! forces (a block's own pairs, then the pairs earlier blocks share with it)
-//! and per particle its wall contacts, gravity and the second half kick
+//! forces (the pairs earlier blocks share with the block, then its own) and
+//! per particle its wall contacts, gravity and the second half kick
 //! (step.rs). The steps between two rebuilds form a segment that the crew
-//! runs in parallel (crew.rs). The blocks depend on the particle count and
-//! state only, so the result is identical for any thread count.
+//! runs in parallel (crew.rs). Every particle sums its forces in an order
+//! that does not depend on the blocks, so the cut may follow the threads
+//! and their measured speed while the result stays identical for any
+//! thread count.
 
 use crate::dem::contact::{Cohesion, ContactHistory, Rolling, Tangential};
 use crate::dem::crew;

@@ -4,17 +4,16 @@
 //! old list to the new one by matching pairs, so it survives rebuilds.
 //!
 //! The particles (in cell order, so spatially compact runs) are cut into
-//! blocks of about equal work whose number depends on the particle count
-//! only, never on the thread count. A pair whose members share a block is
-//! summed straight into both particles by that block's unit; a pair that
-//! crosses into a later block ("cross pair") is evaluated by both blocks:
-//! the first member's block sums it into the first member, the second
-//! member's block evaluates the same pair again (same arguments, same
-//! order, so the same bits, with its own copy of the history) and sums it
-//! into the second member after its own pairs, in increasing pair order.
-//! Every particle thus sums its forces in one fixed order, whatever the
-//! number of threads, and no block writes what another reads in the same
-//! step.
+//! blocks of given shares of the work, a multiple of the thread count. A
+//! pair whose members share a block is summed straight into both particles
+//! by that block's unit; a pair that crosses into a later block ("cross
+//! pair") is evaluated by both blocks: the first member's block sums it into
+//! the first member, the second member's block evaluates the same pair
+//! again (same arguments, so the same bits, with its own copy of the
+//! history) and sums it into the second member before its own pairs, by
+//! increasing first member. Every particle thus sums its forces in one
+//! order wherever the cut falls (step.rs), and no block writes what another
+//! reads in the same step.
 
 use crate::dem::contact::ContactHistory;
 use crate::dem::particles::{Particles, Vec3};
