@@ -181,6 +181,17 @@ struct Kin {
     vp: Arr<Vec3>,
 }
 
+impl Kin {
+    fn rw(x: &mut [Vec3], v: &mut [Vec3], w: &mut [Vec3], vp: &mut [Vec3]) -> Self {
+        Kin {
+            x: Arr::rw(x),
+            v: Arr::rw(v),
+            w: Arr::rw(w),
+            vp: Arr::rw(vp),
+        }
+    }
+}
+
 /// Raw views of what a step reads and writes.
 #[derive(Clone, Copy)]
 pub(crate) struct StepArrays {
@@ -220,18 +231,8 @@ impl StepArrays {
         debug_assert_eq!(q.x.len(), p.x.len());
         StepArrays {
             kin: [
-                Kin {
-                    x: Arr::rw(&mut p.x),
-                    v: Arr::rw(&mut p.v),
-                    w: Arr::rw(&mut p.w),
-                    vp: Arr::rw(&mut p.vp),
-                },
-                Kin {
-                    x: Arr::rw(&mut q.x),
-                    v: Arr::rw(&mut q.v),
-                    w: Arr::rw(&mut q.w),
-                    vp: Arr::rw(&mut q.vp),
-                },
+                Kin::rw(&mut p.x, &mut p.v, &mut p.w, &mut p.vp),
+                Kin::rw(&mut q.x, &mut q.v, &mut q.w, &mut q.vp),
             ],
             f: Arr::rw(&mut p.f),
             t: Arr::rw(&mut p.t),
