@@ -224,11 +224,11 @@ pub fn write_model_charts(
     // older run's file behind to be taken for this one.
     let charts: [(String, Result<String, ChartError>); 3] = [
         (
-            format!("{r}_pareto.svg"),
+            model_chart_file(r, "pareto"),
             charts::pareto_graph(&pareto_input(m, response_label, alpha, ParetoOrder::Signed)),
         ),
         (
-            format!("{r}_adjusted.svg"),
+            model_chart_file(r, "adjusted"),
             charts::adjusted_response_graph(&adjusted_input(
                 m,
                 response_label,
@@ -237,7 +237,7 @@ pub fn write_model_charts(
             )),
         ),
         (
-            format!("{r}_diagnostics.svg"),
+            model_chart_file(r, "diagnostics"),
             charts::diagnostics_graph(&diagnostics_input(m, response_label)),
         ),
     ];
@@ -259,6 +259,12 @@ pub fn write_model_charts(
         }
     }
     Ok(out)
+}
+
+/// The file under `charts/` of a model chart (`kind`: pareto, adjusted or
+/// diagnostics), for the writer and the report that links it.
+pub fn model_chart_file(response: &str, kind: &str) -> String {
+    format!("{response}_{kind}.svg")
 }
 
 /// The charts of one model: the files written, and the charts that could

@@ -147,11 +147,8 @@ pub fn write_report(
         let _ = writeln!(s, "### {name}\n");
         // Only the charts this run drew (pipeline/mod.rs says why one is
         // missing, e.g. no Pareto bars for an intercept-only model).
-        let drawn = |chart: &str| {
-            out.join("charts")
-                .join(format!("{name}_{chart}.svg"))
-                .exists()
-        };
+        let file = |chart: &str| crate::report::figures::model_chart_file(name, chart);
+        let drawn = |chart: &str| out.join("charts").join(file(chart)).exists();
         for (chart, title, image) in [
             ("pareto", "Pareto graph of effects", true),
             ("adjusted", "Adjusted response graph", true),
@@ -163,7 +160,7 @@ pub fn write_report(
         ] {
             let bang = if image { "!" } else { "" };
             let _ = if drawn(chart) {
-                writeln!(s, "{bang}[{title}](charts/{name}_{chart}.svg)\n")
+                writeln!(s, "{bang}[{title}](charts/{})\n", file(chart))
             } else {
                 writeln!(s, "*{title}: not drawn for this model.*\n")
             };
