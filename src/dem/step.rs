@@ -373,96 +373,140 @@ impl<T: Tangential, R: Rolling, C: Cohesion> Units for Step<T, R, C> {
     }
 
     fn pass(&self, b: usize, s: usize, fuse: bool) -> PassOut {
-        let a = &self.a;
-        let rg = a.block(b);
-        let (rd, wr) = a.kin(s);
-        let (dt, dtf, g) = (self.dt, 0.5 * self.dt, self.gravity);
-        let mut out = PassOut::default();
-        let mut en = Energy::default();
-        let gnorm = g.norm();
-        let want_energy = self.energy_step(s);
+        let rg = self.a.block(b);
+        let (rd, wr) = self.a.kin(s);
         // SAFETY: particle i's entry of the written set, its wall entries
         // and its force sums belong to this unit only; the read set, walls
         // and the pair table are only read.
         unsafe {
+            let worst = self.walls(rg.clone(), rd);
+            let mut out = match (self.kick, fuse, self.energy_step(s)) {
+                (false, _, _) => self.integrate::<false, false, false>(rg, rd, wr),
+                (true, false, false) => self.integrate::<true, false, false>(rg, rd, wr),
+                (true, false, true) => self.integrate::<true, false, true>(rg, rd, wr),
+                (true, true, false) => self.integrate::<true, true, false>(rg, rd, wr),
+                (true, true, true) => self.integrate::<true, true, true>(rg, rd, wr),
+            };
+            out.worst = worst;
+            out
+        }
+    }
+}
+
+impl<T: Tangential, R: Rolling, C: Cohesion> Step<T, R, C> {
+    /// The wall contacts of particles `rg`, added to their pair sums (the
+    /// order the sums had when the walls were added in the kick loop).
+    /// Apart from that loop, which then keeps its values in registers:
+    /// with the wall code inside it spilled most of them to the stack.
+    ///
+    /// # Safety
+    /// As for `pass`.
+    unsafe fn walls(&self, rg: Range<usize>, rd: &Kin) -> Worst {
+        let a = &self.a;
+        let mut worst = Worst::NONE;
+        unsafe {
             let walls = a.walls.slice(0..a.walls.1);
             let table = &*a.table;
+            let mut s = a.wc_start.get(rg.start) as usize;
+            for i in rg {
+                let e = a.wc_start.get(i + 1) as usize;
+                if s == e {
+                    continue;
+                }
+                let ents = a.wc.slice_mut(s..e);
+                s = e;
+                let ctx = WallCtx {
+                    r: a.r.get(i),
+                    m: a.m.get(i),
+                    v: rd.v.get(i),
+                    w: rd.w.get(i),
+                    vp: rd.vp.get(i),
+                    mat: a.mat.get(i) as usize,
+                    hist_dt: self.hist_dt,
+                    limit: self.limit,
+                };
+                let (f, t) = (a.f.at(i), a.t.at(i));
+                let x = rd.x.get_ref(i);
+                let ratio = wall_contacts::<T, R, C>(&ctx, ents, x, walls, table, f, t);
+                if ratio > 0.0 {
+                    worst = worst.max(Worst::at(ratio, i));
+                }
+            }
+        }
+        worst
+    }
+}
+
+impl<T, R, C> Step<T, R, C> {
+    /// Gravity, the second half kick (KICK), the next step's first half
+    /// kick and drift (FUSE) and the energy (ENERGY) of particles `rg`,
+    /// read from `rd` and written to `wr`. The variants are separate loops
+    /// so the common one (fused, no energy) carries nothing else.
+    ///
+    /// # Safety
+    /// As for `pass`.
+    #[inline(always)]
+    unsafe fn integrate<const KICK: bool, const FUSE: bool, const ENERGY: bool>(
+        &self,
+        rg: Range<usize>,
+        rd: &Kin,
+        wr: &Kin,
+    ) -> PassOut {
+        let a = &self.a;
+        let (dt, dtf, g) = (self.dt, 0.5 * self.dt, self.gravity);
+        let gnorm = g.norm();
+        let half_skin2 = self.half_skin2;
+        let mut en = Energy::default();
+        let (mut need, mut bad) = (false, false);
+        unsafe {
             for i in rg {
                 let (mut xi, mut vi) = (rd.x.get(i), rd.v.get(i));
                 let (mut wi, mut vpi) = (rd.w.get(i), rd.vp.get(i));
-                let (xi, vi, wi, vpi) = (&mut xi, &mut vi, &mut wi, &mut vpi);
-                let (mut f, mut t) = (a.f.get(i), a.t.get(i));
-                let (s, e) = (a.wc_start.get(i) as usize, a.wc_start.get(i + 1) as usize);
-                if s < e {
-                    let ents = a.wc.slice_mut(s..e);
-                    let ri = a.r.get(i);
-                    let ctx = WallCtx {
-                        r: ri,
-                        m: a.m.get(i),
-                        v: *vi,
-                        w: *wi,
-                        vp: *vpi,
-                        mat: a.mat.get(i) as usize,
-                        hist_dt: self.hist_dt,
-                        limit: self.limit,
-                    };
-                    // The position in the read set, not the local copy: the
-                    // wall tests load it in pieces that a fresh store to the
-                    // stack could not forward.
-                    let x_now = rd.x.get_ref(i);
-                    let ratio =
-                        wall_contacts::<T, R, C>(&ctx, ents, x_now, walls, table, &mut f, &mut t);
-                    if ratio > 0.0 {
-                        out.worst = out.worst.max(Worst::at(ratio, i));
-                    }
-                }
                 let mi = a.m.get(i);
-                f += g * mi;
+                let f = a.f.get(i) + g * mi;
                 // A fused step's sums are dead: the next step's PAIR zeroes
                 // them before anything reads them. The batch's last step
-                // keeps them for the next batch's first half kick.
-                if !fuse {
+                // keeps them (the torque is there already) for the next
+                // batch's first half kick.
+                if !FUSE {
                     *a.f.at(i) = f;
-                    *a.t.at(i) = t;
                 }
-                if self.kick {
+                if KICK {
+                    let t = a.t.get(i);
                     let dv = f * (dtf * a.inv_m.get(i));
                     let dw = t * (dtf * a.inv_i.get(i));
-                    *vi += dv;
-                    *wi += dw;
-                    if want_energy {
+                    vi += dv;
+                    wi += dw;
+                    if ENERGY {
                         let kt = 0.5 * mi * vi.norm_squared();
                         let kin = kt + 0.5 / a.inv_i.get(i) * wi.norm_squared();
-                        en.mechanical += kin - mi * g.dot(xi);
+                        en.mechanical += kin - mi * g.dot(&xi);
                         en.scale += kin + mi * gnorm * a.r.get(i);
                         if 2.0 * kt > en.top.0 {
                             en.top = (2.0 * kt, i as u32);
                         }
                     }
-                    if fuse {
+                    if FUSE {
+                        let xr = a.x_ref.get(i);
                         let (nd, bd) = first_half(
-                            xi,
-                            vi,
-                            wi,
-                            vpi,
-                            dv,
-                            dw,
-                            dt,
-                            &a.x_ref.get(i),
-                            self.half_skin2,
+                            &mut xi, &mut vi, &mut wi, &mut vpi, dv, dw, dt, &xr, half_skin2,
                         );
-                        out.need_rebuild |= nd;
-                        out.bad |= bd;
+                        need |= nd;
+                        bad |= bd;
                     }
                 }
-                *wr.x.at(i) = *xi;
-                *wr.v.at(i) = *vi;
-                *wr.w.at(i) = *wi;
-                *wr.vp.at(i) = *vpi;
+                *wr.x.at(i) = xi;
+                *wr.v.at(i) = vi;
+                *wr.w.at(i) = wi;
+                *wr.vp.at(i) = vpi;
             }
         }
-        out.energy = en;
-        out
+        PassOut {
+            worst: Worst::NONE,
+            need_rebuild: need,
+            bad,
+            energy: en,
+        }
     }
 }
 
