@@ -24,6 +24,11 @@ pub struct Neighbors {
     pub pairs: Vec<[u32; 2]>,
     pub hist: Vec<ContactHistory>,
     pub touch: Vec<bool>,
+    /// Reduced radius and mass (R*, m*) of each pair, fixed between
+    /// rebuilds: computed here, not in every step's contact (its division
+    /// shared the divider with the contact's five square roots and
+    /// divisions).
+    pub reduced: Vec<[f64; 2]>,
     /// CSR of pairs by first member: pairs first_start[i]..first_start[i+1].
     pub first_start: Vec<u32>,
     /// Particle ranges of the blocks: block b is block_start[b]..block_start[b+1].
@@ -57,6 +62,15 @@ pub struct Neighbors {
     s1: Vec<f64>,
     s_cum: Vec<usize>,
     s_fill: Vec<u32>,
+}
+
+/// Reduced radius and mass of two spheres, [R*, m*], with one division for
+/// both.
+#[inline]
+pub fn reduced(ri: f64, rj: f64, mi: f64, mj: f64) -> [f64; 2] {
+    let (rs, ms) = (ri + rj, mi + mj);
+    let q = 1.0 / (rs * ms);
+    [ri * rj * ms * q, mi * mj * rs * q]
 }
 
 /// Particles per run of the pair search (runs are searched in parallel).
@@ -306,6 +320,11 @@ impl Neighbors {
             self.touch.extend_from_slice(&f.touch);
         }
         self.first_start.push(self.pairs.len() as u32);
+        self.reduced.clear();
+        self.reduced.extend(self.pairs.iter().map(|&[i, j]| {
+            let (i, j) = (i as usize, j as usize);
+            reduced(p.r[i], p.r[j], p.m[i], p.m[j])
+        }));
         self.x_ref.clear();
         self.x_ref.extend_from_slice(&p.x);
         &self.perm

@@ -460,6 +460,7 @@ impl Simulation {
             + (nl.hist.capacity() + nl.mirror_hist.capacity())
                 * size_of::<crate::dem::contact::ContactHistory>()
             + nl.touch.capacity()
+            + nl.reduced.capacity() * size_of::<[f64; 2]>()
             + nl.mirror_touch.capacity()
             + (nl.first_start.capacity()
                 + nl.block_start.capacity()

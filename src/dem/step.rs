@@ -209,6 +209,7 @@ pub(crate) struct StepArrays {
     first_start: Arr<u32>,
     hist: Arr<ContactHistory>,
     touch: Arr<bool>,
+    reduced: Arr<[f64; 2]>,
     block_start: Arr<u32>,
     cross_end: Arr<u32>,
     cross_start: Arr<u32>,
@@ -246,6 +247,7 @@ impl StepArrays {
             first_start: Arr::ro(&nl.first_start),
             hist: Arr::rw(&mut nl.hist),
             touch: Arr::rw(&mut nl.touch),
+            reduced: Arr::ro(&nl.reduced),
             block_start: Arr::ro(&nl.block_start),
             cross_end: Arr::ro(&nl.cross_end),
             cross_start: Arr::ro(&nl.cross_start),
@@ -345,8 +347,18 @@ impl<T: Tangential, R: Rolling, C: Cohesion> Units for Step<T, R, C> {
                     let k = a.mirror_pair.get(c) as usize;
                     let i = a.pairs.get(k)[0] as usize;
                     let (h, tc) = (a.mirror_hist.at(c), a.mirror_touch.at(c));
-                    let res =
-                        pair_kernel::<T, R, C>(a, rd, table, i, j, h, tc, self.hist_dt, self.limit);
+                    let res = pair_kernel::<T, R, C>(
+                        a,
+                        rd,
+                        table,
+                        k,
+                        i,
+                        j,
+                        h,
+                        tc,
+                        self.hist_dt,
+                        self.limit,
+                    );
                     let Some((o, ratio)) = res else { continue };
                     note(ratio, i, j);
                     *a.f.at(j) -= o.f;
@@ -358,7 +370,7 @@ impl<T: Tangential, R: Rolling, C: Cohesion> Units for Step<T, R, C> {
                 let (i, j) = (i as usize, j as usize);
                 let (h, tc) = (a.hist.at(k), a.touch.at(k));
                 let res =
-                    pair_kernel::<T, R, C>(a, rd, table, i, j, h, tc, self.hist_dt, self.limit);
+                    pair_kernel::<T, R, C>(a, rd, table, k, i, j, h, tc, self.hist_dt, self.limit);
                 let Some((o, ratio)) = res else { continue };
                 note(ratio, i, j);
                 *a.f.at(i) += o.f;
@@ -660,8 +672,9 @@ pub(crate) fn first_half(
 #[allow(clippy::too_many_arguments)]
 unsafe fn pair_kernel<T: Tangential, R: Rolling, C: Cohesion>(
     a: &StepArrays,
-    k: &Kin,
+    kin: &Kin,
     table: &PairTable,
+    pair: usize,
     i: usize,
     j: usize,
     hist: &mut ContactHistory,
@@ -669,7 +682,7 @@ unsafe fn pair_kernel<T: Tangential, R: Rolling, C: Cohesion>(
     hist_dt: f64,
     limit: f64,
 ) -> Option<(ContactOut, f64)> {
-    let d = unsafe { k.x.get(i) - k.x.get(j) };
+    let d = unsafe { kin.x.get(i) - kin.x.get(j) };
     let rsq = d.norm_squared();
     let (ri, rj) = unsafe { (a.r.get(i), a.r.get(j)) };
     let rs = ri + rj;
@@ -685,20 +698,17 @@ unsafe fn pair_kernel<T: Tangential, R: Rolling, C: Cohesion>(
     let inv = 1.0 / dist;
     let en = d * inv;
     let delta = rs - dist;
-    let (mi, mj) = unsafe { (a.m.get(i), a.m.get(j)) };
-    let ms = mi + mj;
-    // one division for both reduced radius and mass
-    let q = 1.0 / (rs * ms);
+    let [reff, meff] = unsafe { a.reduced.get(pair) };
     let geom = unsafe {
         ContactGeom {
             en,
             delta,
-            reff: ri * rj * ms * q,
-            meff: mi * mj * rs * q,
-            vr: k.v.get(i) - k.v.get(j),
-            wi: k.w.get(i),
-            wj: k.w.get(j),
-            vr_p: k.vp.get(i) - k.vp.get(j),
+            reff,
+            meff,
+            vr: kin.v.get(i) - kin.v.get(j),
+            wi: kin.w.get(i),
+            wj: kin.w.get(j),
+            vr_p: kin.vp.get(i) - kin.vp.get(j),
             cri: ri - 0.5 * delta,
             crj: rj - 0.5 * delta,
         }
