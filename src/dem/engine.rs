@@ -35,7 +35,8 @@ pub struct WallContact {
     pub hist: ContactHistory,
     /// Whether the contact touched in the last evaluation.
     pub touch: bool,
-    /// Transient: this step's hit (meshes need all hits before deduplication).
+    /// Transient: this step's hit on a mesh triangle (meshes need all hits
+    /// before deduplication); always None for a primitive wall.
     pub(crate) hit: Option<Hit>,
 }
 

@@ -553,7 +553,10 @@ fn wall_contacts<T: Tangential, R: Rolling, C: Cohesion>(
     for c in ents.iter_mut() {
         let slot = &walls[c.wall as usize];
         // A primitive's hit goes straight to the force, never through
-        // memory (stored in pieces and reloaded whole it stalled the pass).
+        // memory (stored in pieces and reloaded whole it stalled the pass),
+        // and its entry's `hit` stays None as the rebuild made it: only
+        // meshes' entries are read back (clearing it every step was a
+        // 56-byte copy that stalled the same way).
         if let Wall::Mesh(m) = &slot.wall {
             c.hit = if slot.enabled {
                 m.hit(c.sub, x, ctx.r)
@@ -563,7 +566,7 @@ fn wall_contacts<T: Tangential, R: Rolling, C: Cohesion>(
             any_mesh = true;
             continue;
         }
-        c.hit = None;
+        debug_assert!(c.hit.is_none());
         let h = if slot.enabled {
             slot.wall.hit(c.sub, x, ctx.r)
         } else {
