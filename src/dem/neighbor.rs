@@ -80,12 +80,21 @@ const SEARCH_RUN: usize = 256;
 /// than reach + r_j, in order.
 #[inline(always)]
 fn scan(px: &[Vec3], pr: &[f64], xi: Vec3, reach: f64, range: Range<usize>, out: &mut Vec<u32>) {
+    // Without a branch: every candidate is written at the end and kept only
+    // when near (about one in ten is, a branch the predictor mostly missed).
+    out.reserve(range.len());
+    let mut len = out.len();
+    let slots = out.spare_capacity_mut().as_mut_ptr();
+    let first = len;
     for (j, (x, r)) in range.clone().zip(px[range.clone()].iter().zip(&pr[range])) {
         let cut = reach + r;
-        if (xi - x).norm_squared() < cut * cut {
-            out.push(j as u32);
-        }
+        // SAFETY: at most range.len() candidates are written, and the
+        // spare capacity holds that many.
+        unsafe { (*slots.add(len - first)).write(j as u32) };
+        len += ((xi - x).norm_squared() < cut * cut) as usize;
     }
+    // SAFETY: the first len entries are written.
+    unsafe { out.set_len(len) };
 }
 
 /// The pairs of one run of particles: `start[k]` is the first pair of the
