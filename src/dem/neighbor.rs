@@ -25,9 +25,9 @@ pub struct Neighbors {
     pub hist: Vec<ContactHistory>,
     pub touch: Vec<bool>,
     /// Reduced radius and mass (R*, m*) of each pair, fixed between
-    /// rebuilds: computed here, not in every step's contact (its division
-    /// shared the divider with the contact's five square roots and
-    /// divisions).
+    /// rebuilds: computed here, not in every step's contact, where their
+    /// division competed with the contact law's square roots for the same
+    /// unit.
     pub reduced: Vec<[f64; 2]>,
     /// CSR of pairs by first member: pairs first_start[i]..first_start[i+1].
     pub first_start: Vec<u32>,
@@ -67,7 +67,7 @@ pub struct Neighbors {
 /// Reduced radius and mass of two spheres, [R*, m*], with one division for
 /// both.
 #[inline]
-pub fn reduced(ri: f64, rj: f64, mi: f64, mj: f64) -> [f64; 2] {
+fn reduced(ri: f64, rj: f64, mi: f64, mj: f64) -> [f64; 2] {
     let (rs, ms) = (ri + rj, mi + mj);
     let q = 1.0 / (rs * ms);
     [ri * rj * ms * q, mi * mj * rs * q]
