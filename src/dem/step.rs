@@ -666,11 +666,12 @@ pub(crate) fn first_half(
     (need, bad)
 }
 
-/// Contact of pair (i, j): None when apart (history cleared); with the
+/// Contact of pair number `pair`, (i, j) (its members, passed because the
+/// caller has them at hand): None when apart (history cleared); with the
 /// overlap ratio (overlap / smaller radius) when it exceeds `limit`, else 0.
 ///
 /// # Safety
-/// i and j in bounds; no unit writes their state meanwhile.
+/// pair, i and j in bounds; no unit writes their state meanwhile.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 unsafe fn pair_kernel<T: Tangential, R: Rolling, C: Cohesion>(
