@@ -25,7 +25,8 @@
 //! segment; no array is reallocated before the segment ends.
 
 use crate::dem::contact::{
-    Cohesion, ContactGeom, ContactHistory, ContactOut, Rolling, Tangential, contact_force,
+    Coefs, Cohesion, ContactGeom, ContactHistory, ContactOut, F2, Real, Rolling, Springs,
+    Tangential, V3, contact_force,
 };
 use crate::dem::crew::Units;
 use crate::dem::engine::{WallContact, WallSlot, World};
@@ -341,45 +342,55 @@ impl<T: Tangential, R: Rolling, C: Cohesion> Units for Step<T, R, C> {
             // pairs where it is second by increasing first member, then
             // those where it is first by increasing second: one order,
             // wherever the blocks are cut.
-            for j in ps..a.cross_end.get(b) as usize {
-                let cs = a.cross_start.get(j) as usize..a.cross_start.get(j + 1) as usize;
-                for c in cs {
-                    let k = a.mirror_pair.get(c) as usize;
-                    let i = a.pairs.get(k)[0] as usize;
-                    let (h, tc) = (a.mirror_hist.at(c), a.mirror_touch.at(c));
-                    let res = pair_kernel::<T, R, C>(
-                        a,
-                        rd,
-                        table,
-                        k,
-                        i,
-                        j,
-                        h,
-                        tc,
-                        self.hist_dt,
-                        self.limit,
-                    );
-                    let Some((o, ratio)) = res else { continue };
+            let mut law = Law::<T, R, C> {
+                a,
+                kin: rd,
+                table,
+                hist_dt: self.hist_dt,
+                limit: self.limit,
+                hist: a.mirror_hist,
+                wait: None,
+                model: PhantomData,
+            };
+            {
+                let mut mirror = |c: &Touching, (f, _, tj): (Vec3, Vec3, Vec3), ratio: f64| {
+                    let (i, j) = (c.i as usize, c.j as usize);
                     note(ratio, i, j);
-                    *a.f.at(j) -= o.f;
-                    *a.t.at(j) += o.tj;
+                    *a.f.at(j) -= f;
+                    *a.t.at(j) += tj;
+                };
+                for j in ps..a.cross_end.get(b) as usize {
+                    let cs = a.cross_start.get(j) as usize..a.cross_start.get(j + 1) as usize;
+                    for c in cs {
+                        let k = a.mirror_pair.get(c) as usize;
+                        let i = a.pairs.get(k)[0] as usize;
+                        let (hs, ts) = (&a.mirror_hist, &a.mirror_touch);
+                        if let Some(t) = touching(rd, a, k, i, j, hs, ts, c) {
+                            law.push(t, &mut mirror);
+                        }
+                    }
                 }
+                law.flush(&mut mirror);
             }
+            law.hist = a.hist;
+            let mut own = |c: &Touching, (f, ti, tj): (Vec3, Vec3, Vec3), ratio: f64| {
+                let (i, j) = (c.i as usize, c.j as usize);
+                note(ratio, i, j);
+                *a.f.at(i) += f;
+                *a.t.at(i) += ti;
+                if j < pe {
+                    *a.f.at(j) -= f;
+                    *a.t.at(j) += tj;
+                }
+            };
             let ks = a.first_start.get(ps) as usize..a.first_start.get(pe) as usize;
             for (k, &[i, j]) in ks.clone().zip(a.pairs.slice(ks)) {
                 let (i, j) = (i as usize, j as usize);
-                let (h, tc) = (a.hist.at(k), a.touch.at(k));
-                let res =
-                    pair_kernel::<T, R, C>(a, rd, table, k, i, j, h, tc, self.hist_dt, self.limit);
-                let Some((o, ratio)) = res else { continue };
-                note(ratio, i, j);
-                *a.f.at(i) += o.f;
-                *a.t.at(i) += o.ti;
-                if j < pe {
-                    *a.f.at(j) -= o.f;
-                    *a.t.at(j) += o.tj;
+                if let Some(t) = touching(rd, a, k, i, j, &a.hist, &a.touch, k) {
+                    law.push(t, &mut own);
                 }
             }
+            law.flush(&mut own);
         }
         worst
     }
@@ -610,21 +621,24 @@ fn wall_force<T: Tangential, R: Rolling, C: Cohesion>(
             c.touch = true;
             let pp = table.get(ctx.mat, walls[c.wall as usize].material as usize);
             let geom = ContactGeom {
-                en: h.en,
+                en: h.en.into(),
                 delta: h.delta,
                 reff: ctx.r,
                 meff: ctx.m,
-                vr: ctx.v,
-                wi: ctx.w,
-                wj: Vec3::zeros(),
-                vr_p: ctx.vp,
+                vr: ctx.v.into(),
+                wi: ctx.w.into(),
+                wj: V3::zeros(),
+                vr_p: ctx.vp.into(),
                 cri: ctx.r - 0.5 * h.delta,
                 crj: 0.0,
             };
             let fc = C::wall(pp.cohesion, ctx.r, h.h);
-            let o = contact_force::<T, R>(&geom, pp, &mut c.hist, fc, ctx.hist_dt);
-            *f += o.f;
-            *t += o.ti;
+            let mut springs = Springs::gather(|_| c.hist);
+            let coefs = Coefs::gather(|_| pp);
+            let o = contact_force::<T, R, f64>(&geom, &coefs, &mut springs, fc, ctx.hist_dt);
+            c.hist = springs.lane(0);
+            *f += Vec3::from(o.f);
+            *t += Vec3::from(o.ti);
             if h.delta > ctx.limit * ctx.r {
                 h.delta / ctx.r
             } else {
@@ -666,67 +680,158 @@ pub(crate) fn first_half(
     (need, bad)
 }
 
-/// Contact of pair number `pair`, (i, j) (its members, passed because the
-/// caller has them at hand): None when apart (history cleared); with the
-/// overlap ratio (overlap / smaller radius) when it exceeds `limit`, else 0.
+/// A pair found touching, waiting for the law: its number, members and
+/// history slot.
+#[derive(Clone, Copy, Default)]
+struct Touching {
+    pair: u32,
+    i: u32,
+    j: u32,
+    hist: u32,
+}
+
+/// The distance test of pair number `pair`, (i, j) (its members, passed
+/// because the caller has them at hand), history slot `h` of `hist`: the
+/// pair when it touches (its flag then set), else None (its history
+/// cleared if it just came apart).
 ///
 /// # Safety
-/// pair, i and j in bounds; no unit writes their state meanwhile.
+/// pair, i, j and h in bounds; no unit writes their state meanwhile.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-unsafe fn pair_kernel<T: Tangential, R: Rolling, C: Cohesion>(
-    a: &StepArrays,
+unsafe fn touching(
     kin: &Kin,
-    table: &PairTable,
+    a: &StepArrays,
     pair: usize,
     i: usize,
     j: usize,
-    hist: &mut ContactHistory,
-    touch: &mut bool,
-    hist_dt: f64,
-    limit: f64,
-) -> Option<(ContactOut, f64)> {
+    hist: &Arr<ContactHistory>,
+    touch: &Arr<bool>,
+    h: usize,
+) -> Option<Touching> {
     let d = unsafe { kin.x.get(i) - kin.x.get(j) };
     let rsq = d.norm_squared();
-    let (ri, rj) = unsafe { (a.r.get(i), a.r.get(j)) };
-    let rs = ri + rj;
+    let rs = unsafe { a.r.get(i) + a.r.get(j) };
+    let tc = unsafe { touch.at(h) };
     if rsq >= rs * rs {
-        if *touch {
-            *touch = false;
-            *hist = ContactHistory::default();
+        if *tc {
+            *tc = false;
+            unsafe { *hist.at(h) = ContactHistory::default() };
         }
         return None;
     }
-    *touch = true;
-    let dist = rsq.sqrt();
-    let inv = 1.0 / dist;
-    let en = d * inv;
-    let delta = rs - dist;
-    let [reff, meff] = unsafe { a.reduced.get(pair) };
-    let geom = unsafe {
-        ContactGeom {
-            en,
-            delta,
-            reff,
-            meff,
-            vr: kin.v.get(i) - kin.v.get(j),
-            wi: kin.w.get(i),
-            wj: kin.w.get(j),
-            vr_p: kin.vp.get(i) - kin.vp.get(j),
-            cri: ri - 0.5 * delta,
-            crj: rj - 0.5 * delta,
+    *tc = true;
+    Some(Touching {
+        pair: pair as u32,
+        i: i as u32,
+        j: j as u32,
+        hist: h as u32,
+    })
+}
+
+/// Applies a contact's force and torques (f on i, t_i, t_j) and its
+/// overlap ratio (overlap / smaller radius when beyond the guard, else 0).
+trait Apply: FnMut(&Touching, (Vec3, Vec3, Vec3), f64) {}
+impl<X: FnMut(&Touching, (Vec3, Vec3, Vec3), f64)> Apply for X {}
+
+/// Runs the law on touching pairs two at a time, in the lanes of an
+/// [`F2`], and applies each result in the order the pairs were found, so
+/// every particle sums its forces in pair order as one at a time would.
+struct Law<'s, T, R, C> {
+    a: &'s StepArrays,
+    kin: &'s Kin,
+    table: &'s PairTable,
+    hist_dt: f64,
+    limit: f64,
+    /// The histories the pairs' slots are in (the mirrors', then the
+    /// block's own).
+    hist: Arr<ContactHistory>,
+    /// A touching pair waiting for a partner.
+    wait: Option<Touching>,
+    model: PhantomData<Model<T, R, C>>,
+}
+
+impl<T: Tangential, R: Rolling, C: Cohesion> Law<'_, T, R, C> {
+    /// # Safety
+    /// As for [`touching`], for every pair pushed until the next flush.
+    #[inline(always)]
+    unsafe fn push(&mut self, c: Touching, apply: &mut impl Apply) {
+        match self.wait.take() {
+            None => self.wait = Some(c),
+            Some(w) => {
+                let (o, ratio) = unsafe { self.eval::<F2>([w, c]) };
+                apply(&w, o.lane(0), ratio[0]);
+                apply(&c, o.lane(1), ratio[1]);
+            }
         }
-    };
-    let pp = unsafe { table.get(a.mat.get(i) as usize, a.mat.get(j) as usize) };
-    let fc = C::pair(pp.cohesion, dist, ri, rj);
-    let o = contact_force::<T, R>(&geom, pp, hist, fc, hist_dt);
-    let rmin = ri.min(rj);
-    let ratio = if delta > limit * rmin {
-        delta / rmin
-    } else {
-        0.0
-    };
-    Some((o, ratio))
+    }
+
+    /// The pair left waiting, alone (before the histories change).
+    ///
+    /// # Safety
+    /// As for `push`.
+    #[inline(always)]
+    unsafe fn flush(&mut self, apply: &mut impl Apply) {
+        if let Some(w) = self.wait.take() {
+            let (o, ratio) = unsafe { self.eval::<f64>([w, w]) };
+            apply(&w, o.lane(0), ratio[0]);
+        }
+    }
+
+    /// The law of the first `S::LANES` of `c`, their histories updated.
+    ///
+    /// # Safety
+    /// As for `push`.
+    #[inline(always)]
+    unsafe fn eval<S: Real>(&self, c: [Touching; 2]) -> (ContactOut<S>, [f64; 2]) {
+        let (a, kin) = (self.a, self.kin);
+        let i = c.map(|t| t.i as usize);
+        let j = c.map(|t| t.j as usize);
+        let k = c.map(|t| t.pair as usize);
+        unsafe {
+            let ri = S::gather(|l| a.r.get(i[l]));
+            let rj = S::gather(|l| a.r.get(j[l]));
+            // The test's difference and square again: the same operations,
+            // so the same bits, and cheaper than carrying them.
+            let d = V3::<S>::gather(|l| kin.x.get(i[l]) - kin.x.get(j[l]));
+            let dist = d.norm_squared().sqrt();
+            let en = d * (S::splat(1.0) / dist);
+            let delta = (ri + rj) - dist;
+            let geom = ContactGeom {
+                en,
+                delta,
+                reff: S::gather(|l| a.reduced.get(k[l])[0]),
+                meff: S::gather(|l| a.reduced.get(k[l])[1]),
+                vr: V3::gather(|l| kin.v.get(i[l]) - kin.v.get(j[l])),
+                wi: V3::gather(|l| kin.w.get(i[l])),
+                wj: V3::gather(|l| kin.w.get(j[l])),
+                vr_p: V3::gather(|l| kin.vp.get(i[l]) - kin.vp.get(j[l])),
+                cri: ri - S::splat(0.5) * delta,
+                crj: rj - S::splat(0.5) * delta,
+            };
+            let props = |l: usize| {
+                self.table
+                    .get(a.mat.get(i[l]) as usize, a.mat.get(j[l]) as usize)
+            };
+            let pp = [props(0), props(1)];
+            let fc = C::pair(S::gather(|l| pp[l].cohesion), dist, ri, rj);
+            let h = c.map(|t| t.hist as usize);
+            let mut springs = Springs::gather(|l| self.hist.get(h[l]));
+            let coefs = Coefs::gather(|l| pp[l]);
+            let o =
+                contact_force::<T, R, S>(&geom, &coefs, &mut springs, fc, S::splat(self.hist_dt));
+            let mut ratio = [0.0; 2];
+            for l in 0..S::LANES {
+                *self.hist.at(h[l]) = springs.lane(l);
+                let rmin = a.r.get(i[l]).min(a.r.get(j[l]));
+                let dl = delta.lane(l);
+                if dl > self.limit * rmin {
+                    ratio[l] = dl / rmin;
+                }
+            }
+            (o, ratio)
+        }
+    }
 }
 
 /// Keep each mesh contact once: faces always; an edge unless a face contact

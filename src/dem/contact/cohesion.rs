@@ -6,10 +6,12 @@
 //! a = pi (R^2 - h^2)                                    (sphere–wall)
 //! ```
 
+use super::lanes::Real;
+
 pub trait Cohesion: Copy + Send + Sync + 'static {
     const ACTIVE: bool;
     /// Magnitude of the cohesive force of two spheres at centre distance `l`.
-    fn pair(c: f64, l: f64, ri: f64, rj: f64) -> f64;
+    fn pair<S: Real>(c: S, l: S, ri: S, rj: S) -> S;
     /// Magnitude against a wall at centre-to-wall distance `h`.
     fn wall(c: f64, r: f64, h: f64) -> f64;
 }
@@ -20,8 +22,8 @@ pub struct NoCohesion;
 impl Cohesion for NoCohesion {
     const ACTIVE: bool = false;
     #[inline(always)]
-    fn pair(_: f64, _: f64, _: f64, _: f64) -> f64 {
-        0.0
+    fn pair<S: Real>(_: S, _: S, _: S, _: S) -> S {
+        S::splat(0.0)
     }
     #[inline(always)]
     fn wall(_: f64, _: f64, _: f64) -> f64 {
@@ -34,8 +36,9 @@ pub struct Sjkr;
 
 /// Area of the circle in which two spheres at distance `l` intersect.
 #[inline(always)]
-pub fn pair_area(l: f64, ri: f64, rj: f64) -> f64 {
-    std::f64::consts::FRAC_PI_4 * ((ri + rj - l) * (l + ri - rj) * (l - ri + rj) * (l + ri + rj))
+pub fn pair_area<S: Real>(l: S, ri: S, rj: S) -> S {
+    S::splat(std::f64::consts::FRAC_PI_4)
+        * ((ri + rj - l) * (l + ri - rj) * (l - ri + rj) * (l + ri + rj))
         / (l * l)
 }
 
@@ -48,7 +51,7 @@ pub fn wall_area(r: f64, h: f64) -> f64 {
 impl Cohesion for Sjkr {
     const ACTIVE: bool = true;
     #[inline(always)]
-    fn pair(c: f64, l: f64, ri: f64, rj: f64) -> f64 {
+    fn pair<S: Real>(c: S, l: S, ri: S, rj: S) -> S {
         c * pair_area(l, ri, rj)
     }
     #[inline(always)]

@@ -4,6 +4,7 @@
 //! parameters, so an absent part is a zero-sized type whose code vanishes.
 
 pub mod cohesion;
+pub mod lanes;
 pub mod normal;
 pub mod rolling;
 pub mod tangential;
@@ -11,6 +12,7 @@ pub mod tangential;
 use crate::dem::material::PairProps;
 use crate::dem::particles::Vec3;
 pub use cohesion::{Cohesion, NoCohesion, Sjkr};
+pub use lanes::{F2, Real, V3};
 pub use rolling::{Epsd2, NoRolling, Rolling};
 pub use tangential::{Mindlin, NoFriction, Tangential};
 
@@ -32,44 +34,105 @@ impl ContactHistory {
     }
 }
 
+/// The law's coefficients of a pair of materials (from [`PairProps`]), in
+/// lanes.
+#[derive(Clone, Copy, Debug)]
+pub struct Coefs<S> {
+    pub kn_coef: S,
+    pub sn_coef: S,
+    pub st_coef: S,
+    pub damp: S,
+    pub t_over_n: S,
+    pub mu_s: S,
+    pub mu_r: S,
+}
+
+impl<S: Real> Coefs<S> {
+    /// Lane `l` holds the coefficients of `f(l)`.
+    #[inline(always)]
+    pub fn gather<'a>(f: impl Fn(usize) -> &'a PairProps) -> Self {
+        Coefs {
+            kn_coef: S::gather(|l| f(l).kn_coef),
+            sn_coef: S::gather(|l| f(l).sn_coef),
+            st_coef: S::gather(|l| f(l).st_coef),
+            damp: S::gather(|l| f(l).damp),
+            t_over_n: S::gather(|l| f(l).t_over_n),
+            mu_s: S::gather(|l| f(l).mu_s),
+            mu_r: S::gather(|l| f(l).mu_r),
+        }
+    }
+}
+
+/// The history of one contact (or of one per lane) while the law runs.
+#[derive(Clone, Copy, Debug)]
+pub struct Springs<S> {
+    pub xi: V3<S>,
+    pub mr: V3<S>,
+}
+
+impl<S: Real> Springs<S> {
+    #[inline(always)]
+    pub fn gather(f: impl Fn(usize) -> ContactHistory) -> Self {
+        Springs {
+            xi: V3::gather(|l| f(l).xi),
+            mr: V3::gather(|l| f(l).mr),
+        }
+    }
+    #[inline(always)]
+    pub fn lane(&self, l: usize) -> ContactHistory {
+        ContactHistory {
+            xi: self.xi.lane(l),
+            mr: self.mr.lane(l),
+        }
+    }
+}
+
 /// Geometry and kinematics of one contact, i against j (j may be a wall:
 /// then `wj` = 0 and `crj` = 0 and `vr` = v_i).
 #[derive(Clone, Copy, Debug)]
-pub struct ContactGeom {
+pub struct ContactGeom<S> {
     /// Unit normal from j to i.
-    pub en: Vec3,
+    pub en: V3<S>,
     /// Overlap (> 0).
-    pub delta: f64,
-    pub reff: f64,
-    pub meff: f64,
+    pub delta: S,
+    pub reff: S,
+    pub meff: S,
     /// v_i - v_j at mid-step (drives the spring histories).
-    pub vr: Vec3,
-    pub wi: Vec3,
-    pub wj: Vec3,
+    pub vr: V3<S>,
+    pub wi: V3<S>,
+    pub wj: V3<S>,
     /// The same predicted at the end of the step (drives the normal dashpot).
-    pub vr_p: Vec3,
+    pub vr_p: V3<S>,
     /// Levers R - delta/2.
-    pub cri: f64,
-    pub crj: f64,
+    pub cri: S,
+    pub crj: S,
 }
 
 /// Force on i and torques on i and j.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct ContactOut {
-    pub f: Vec3,
-    pub ti: Vec3,
-    pub tj: Vec3,
+#[derive(Clone, Copy, Debug)]
+pub struct ContactOut<S> {
+    pub f: V3<S>,
+    pub ti: V3<S>,
+    pub tj: V3<S>,
+}
+
+impl<S: Real> ContactOut<S> {
+    /// Lane `l`'s force on i and torques on i and j.
+    #[inline(always)]
+    pub fn lane(&self, l: usize) -> (Vec3, Vec3, Vec3) {
+        (self.f.lane(l), self.ti.lane(l), self.tj.lane(l))
+    }
 }
 
 /// The composed law. `fcoh` is the cohesive force magnitude (0 when absent).
 #[inline(always)]
-pub fn contact_force<T: Tangential, R: Rolling>(
-    g: &ContactGeom,
-    pp: &PairProps,
-    hist: &mut ContactHistory,
-    fcoh: f64,
-    dt: f64,
-) -> ContactOut {
+pub fn contact_force<T: Tangential, R: Rolling, S: Real>(
+    g: &ContactGeom<S>,
+    pp: &Coefs<S>,
+    hist: &mut Springs<S>,
+    fcoh: S,
+    dt: S,
+) -> ContactOut<S> {
     let en = g.en;
     let sqrt_rd = (g.reff * g.delta).sqrt();
     let vn_p = g.vr_p.dot(&en);
@@ -77,8 +140,8 @@ pub fn contact_force<T: Tangential, R: Rolling>(
     let fn_abs = n.fn_.abs();
     let mut out = ContactOut {
         f: en * (n.fn_ - fcoh),
-        ti: Vec3::zeros(),
-        tj: Vec3::zeros(),
+        ti: V3::zeros(),
+        tj: V3::zeros(),
     };
     let kt = pp.st_coef * sqrt_rd;
     if T::ACTIVE {

@@ -6,20 +6,21 @@
 //! F^n = k_n delta - g_n v_n      (scalar along n, j -> i)
 //! ```
 
-use crate::dem::material::PairProps;
+use super::Coefs;
+use super::lanes::Real;
 
 /// Result of the normal law: the scalar normal force and the damping
 /// coefficient (the tangential damping reuses sqrt(S_n m*)).
 #[derive(Clone, Copy, Debug)]
-pub struct NormalOut {
-    pub fn_: f64,
+pub struct NormalOut<S> {
+    pub fn_: S,
     /// sqrt(S_n m*) * damp = g_n.
-    pub gn: f64,
+    pub gn: S,
 }
 
 /// `sqrt_rd` = sqrt(R* delta); `vn` = (v_i - v_j) . n (negative approaching).
 #[inline(always)]
-pub fn hertz(pp: &PairProps, sqrt_rd: f64, delta: f64, vn: f64, meff: f64) -> NormalOut {
+pub fn hertz<S: Real>(pp: &Coefs<S>, sqrt_rd: S, delta: S, vn: S, meff: S) -> NormalOut<S> {
     let kn = pp.kn_coef * sqrt_rd;
     let sn = pp.sn_coef * sqrt_rd;
     let gn = pp.damp * (sn * meff).sqrt();

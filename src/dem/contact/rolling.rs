@@ -9,22 +9,22 @@
 // The laws take their inputs as scalars so the absent parts inline to nothing.
 #![allow(clippy::too_many_arguments)]
 
-use crate::dem::particles::Vec3;
+use super::lanes::{Real, V3};
 
 pub trait Rolling: Copy + Send + Sync + 'static {
     const ACTIVE: bool;
     /// Update the rolling moment history `mr` and return it (the torque on i
     /// is minus the result).
-    fn moment(
-        mr: &mut Vec3,
-        wrel: &Vec3,
-        en: &Vec3,
-        kt: f64,
-        reff: f64,
-        mu_r: f64,
-        fn_abs: f64,
-        dt: f64,
-    ) -> Vec3;
+    fn moment<S: Real>(
+        mr: &mut V3<S>,
+        wrel: &V3<S>,
+        en: &V3<S>,
+        kt: S,
+        reff: S,
+        mu_r: S,
+        fn_abs: S,
+        dt: S,
+    ) -> V3<S>;
 }
 
 #[derive(Clone, Copy, Debug, Default)]
@@ -33,8 +33,8 @@ pub struct NoRolling;
 impl Rolling for NoRolling {
     const ACTIVE: bool = false;
     #[inline(always)]
-    fn moment(_: &mut Vec3, _: &Vec3, _: &Vec3, _: f64, _: f64, _: f64, _: f64, _: f64) -> Vec3 {
-        Vec3::zeros()
+    fn moment<S: Real>(_: &mut V3<S>, _: &V3<S>, _: &V3<S>, _: S, _: S, _: S, _: S, _: S) -> V3<S> {
+        V3::zeros()
     }
 }
 
@@ -44,25 +44,26 @@ pub struct Epsd2;
 impl Rolling for Epsd2 {
     const ACTIVE: bool = true;
     #[inline(always)]
-    fn moment(
-        mr: &mut Vec3,
-        wrel: &Vec3,
-        en: &Vec3,
-        kt: f64,
-        reff: f64,
-        mu_r: f64,
-        fn_abs: f64,
-        dt: f64,
-    ) -> Vec3 {
-        let wr = wrel - en * wrel.dot(en);
+    fn moment<S: Real>(
+        mr: &mut V3<S>,
+        wrel: &V3<S>,
+        en: &V3<S>,
+        kt: S,
+        reff: S,
+        mu_r: S,
+        fn_abs: S,
+        dt: S,
+    ) -> V3<S> {
+        let wr = *wrel - *en * wrel.dot(en);
         let kr = kt * reff * reff;
         let mut m = *mr + wr * (kr * dt);
         let mn = m.dot(en);
-        m -= en * mn;
+        m -= *en * mn;
         let mmax = mu_r * reff * fn_abs;
         let msq = m.norm_squared();
-        if msq > mmax * mmax {
-            m *= mmax / msq.sqrt();
+        let over = msq.gt(mmax * mmax);
+        if S::any(over) {
+            m = V3::select(over, m * (mmax / msq.sqrt()), m);
         }
         *mr = m;
         m

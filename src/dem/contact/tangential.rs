@@ -10,7 +10,7 @@
 // The laws take their inputs as scalars so the absent parts inline to nothing.
 #![allow(clippy::too_many_arguments)]
 
-use crate::dem::particles::Vec3;
+use super::lanes::{Real, V3};
 
 pub trait Tangential: Copy + Send + Sync + 'static {
     /// Whether the model exists (false: no tangential force, history unused).
@@ -18,16 +18,16 @@ pub trait Tangential: Copy + Send + Sync + 'static {
     /// Update `xi` with the mid-step velocity `vt` and return F^t on i,
     /// damped with the same velocity (see `first_half` in step.rs on why not the
     /// predicted one).
-    fn force(
-        xi: &mut Vec3,
-        vt: &Vec3,
-        en: &Vec3,
-        kt: f64,
-        gt: f64,
-        mu: f64,
-        fn_abs: f64,
-        dt: f64,
-    ) -> Vec3;
+    fn force<S: Real>(
+        xi: &mut V3<S>,
+        vt: &V3<S>,
+        en: &V3<S>,
+        kt: S,
+        gt: S,
+        mu: S,
+        fn_abs: S,
+        dt: S,
+    ) -> V3<S>;
 }
 
 /// No tangential force (all sliding frictions zero).
@@ -37,8 +37,8 @@ pub struct NoFriction;
 impl Tangential for NoFriction {
     const ACTIVE: bool = false;
     #[inline(always)]
-    fn force(_: &mut Vec3, _: &Vec3, _: &Vec3, _: f64, _: f64, _: f64, _: f64, _: f64) -> Vec3 {
-        Vec3::zeros()
+    fn force<S: Real>(_: &mut V3<S>, _: &V3<S>, _: &V3<S>, _: S, _: S, _: S, _: S, _: S) -> V3<S> {
+        V3::zeros()
     }
 }
 
@@ -49,33 +49,32 @@ pub struct Mindlin;
 impl Tangential for Mindlin {
     const ACTIVE: bool = true;
     #[inline(always)]
-    fn force(
-        xi: &mut Vec3,
-        vt: &Vec3,
-        en: &Vec3,
-        kt: f64,
-        gt: f64,
-        mu: f64,
-        fn_abs: f64,
-        dt: f64,
-    ) -> Vec3 {
-        let mut s = *xi + vt * dt;
+    fn force<S: Real>(
+        xi: &mut V3<S>,
+        vt: &V3<S>,
+        en: &V3<S>,
+        kt: S,
+        gt: S,
+        mu: S,
+        fn_abs: S,
+        dt: S,
+    ) -> V3<S> {
+        let mut s = *xi + *vt * dt;
         let rsht = s.dot(en);
-        s -= en * rsht;
-        let mut ft = -s * kt;
+        s -= *en * rsht;
+        let ft = -s * kt;
         let ft_sq = ft.norm_squared();
         let fmax = mu * fn_abs;
-        if ft_sq > fmax * fmax {
-            if ft_sq > 0.0 {
-                ft *= fmax / ft_sq.sqrt();
-                s = -ft / kt;
-            } else {
-                ft = Vec3::zeros();
-            }
-        } else {
-            ft -= vt * gt;
+        let damped = ft - *vt * gt;
+        // Sliding: F^t scaled onto the cone, the spring stretched to match,
+        // no damping. (ft_sq > fmax^2 >= 0 there, so the root is not 0.)
+        let slide = ft_sq.gt(fmax * fmax);
+        if !S::any(slide) {
+            *xi = s;
+            return damped;
         }
-        *xi = s;
-        ft
+        let limited = ft * (fmax / ft_sq.sqrt());
+        *xi = V3::select(slide, -limited / kt, s);
+        V3::select(slide, limited, damped)
     }
 }
