@@ -6,8 +6,10 @@
 //! blocks' pairs reach, it evaluates those pairs again (the mirrors,
 //! neighbor.rs) and adds them; then it adds its own pairs in pair order,
 //! into both members when they share the block, else into the first member
-//! only. PASS b adds, per particle, its wall contacts and gravity, the
-//! second half kick and (fused) the next step's first half kick and drift.
+//! only. (The law runs on two touching pairs at a time, in lanes; each
+//! result is still added in pair order: see `Law`.) PASS b adds, per
+//! particle, its wall contacts and gravity, the second half kick and
+//! (fused) the next step's first half kick and drift.
 //! Every particle thus sums its forces in one order (pairs where it is the
 //! second member by increasing first member, then those where it is the
 //! first by increasing second, then walls), whatever thread ran which unit

@@ -78,10 +78,14 @@ impl Real for f64 {
     }
 }
 
-pub use f2::F2;
+#[cfg(target_arch = "x86_64")]
+pub use sse2::F2;
+
+#[cfg(not(target_arch = "x86_64"))]
+pub use portable::F2;
 
 #[cfg(target_arch = "x86_64")]
-mod f2 {
+mod sse2 {
     use super::Real;
     use std::arch::x86_64::*;
     use std::ops::{Add, Div, Mul, Neg, Sub};
@@ -164,8 +168,9 @@ mod f2 {
     }
 }
 
-#[cfg(not(target_arch = "x86_64"))]
-mod f2 {
+// Compiled in the tests everywhere, so the fallback is checked too.
+#[cfg(any(not(target_arch = "x86_64"), test))]
+mod portable {
     use super::Real;
     use std::ops::{Add, Div, Mul, Neg, Sub};
 
@@ -393,15 +398,14 @@ mod tests {
 
     /// Every operation of the two lanes gives the bits of the scalar one,
     /// lane by lane, on awkward values (subnormal, huge, negative zero).
-    #[test]
-    fn lanes_are_the_scalar_operations() {
+    fn lanes_are_the_scalar_operations<F: Real>() {
         let xs = [1.0e-310, -0.0, 3.7, -2.5e300, 0.1, 7.0, 1.0 / 3.0, 2.0];
         for &a0 in &xs {
             for &b0 in &xs {
                 let (a1, b1) = (b0 * 0.5 + 1.0, a0 - 2.0);
-                let a = F2::gather(|l| [a0, a1][l]);
-                let b = F2::gather(|l| [b0, b1][l]);
-                let pairs: [(F2, [f64; 2]); 6] = [
+                let a = F::gather(|l| [a0, a1][l]);
+                let b = F::gather(|l| [b0, b1][l]);
+                let pairs: [(F, [f64; 2]); 6] = [
                     (a + b, [a0 + b0, a1 + b1]),
                     (a - b, [a0 - b0, a1 - b1]),
                     (a * b, [a0 * b0, a1 * b1]),
@@ -415,8 +419,8 @@ mod tests {
                     }
                 }
                 let m = a.gt(b);
-                let s = F2::select(m, a, b);
-                assert_eq!(F2::any(m), a0 > b0 || a1 > b1);
+                let s = F::select(m, a, b);
+                assert_eq!(F::any(m), a0 > b0 || a1 > b1);
                 assert_eq!(
                     s.lane(0).to_bits(),
                     (if a0 > b0 { a0 } else { b0 }).to_bits()
@@ -427,6 +431,16 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn simd_lanes_are_the_scalar_operations() {
+        lanes_are_the_scalar_operations::<F2>();
+    }
+
+    #[test]
+    fn portable_lanes_are_the_scalar_operations() {
+        lanes_are_the_scalar_operations::<portable::F2>();
     }
 
     /// The vector products are nalgebra's, bit for bit.

@@ -2,6 +2,8 @@
 //! damping), tangential (Mindlin history + Coulomb, or absent), rolling
 //! (EPSD2, or absent) and cohesion (SJKR, or absent). The parts are type
 //! parameters, so an absent part is a zero-sized type whose code vanishes.
+//! The law is also generic over its numbers (lanes.rs): one contact in
+//! `f64`, or two at once in the lanes of an [`F2`], with the same bits.
 
 pub mod cohesion;
 pub mod lanes;
