@@ -684,7 +684,7 @@ pub(crate) fn first_half(
 
 /// A pair found touching, waiting for the law: its number, members and
 /// history slot.
-#[derive(Clone, Copy, Default)]
+#[derive(Clone, Copy)]
 struct Touching {
     pair: u32,
     i: u32,

@@ -67,7 +67,8 @@ impl Tangential for Mindlin {
         let fmax = mu * fn_abs;
         let damped = ft - *vt * gt;
         // Sliding: F^t scaled onto the cone, the spring stretched to match,
-        // no damping. (ft_sq > fmax^2 >= 0 there, so the root is not 0.)
+        // no damping. (ft_sq > fmax^2 >= 0 there, so the root is not 0; a
+        // lane that does not slide may divide by 0, and `select` drops it.)
         let slide = ft_sq.gt(fmax * fmax);
         if !S::any(slide) {
             *xi = s;
