@@ -137,6 +137,7 @@ mod sse2 {
         }
         #[inline(always)]
         fn lane(self, l: usize) -> f64 {
+            debug_assert!(l < 2, "lane {l} of two");
             unsafe {
                 if l == 0 {
                     _mm_cvtsd_f64(self.0)
