@@ -32,6 +32,9 @@ pub struct WallSlot {
 pub struct WallContact {
     pub wall: u32,
     pub sub: u32,
+    /// The particle whose entry this is (the pass visits entries, not
+    /// particles: most particles have none).
+    pub particle: u32,
     pub hist: ContactHistory,
     /// Whether the contact touched in the last evaluation.
     pub touch: bool,
@@ -133,9 +136,12 @@ impl World {
         let mut wc = Vec::with_capacity(self.wc.len());
         for (i, &k) in keep.iter().enumerate() {
             if k {
-                wc.extend_from_slice(
-                    &self.wc[self.wc_start[i] as usize..self.wc_start[i + 1] as usize],
-                );
+                let new = (start.len() - 1) as u32;
+                let ents = &self.wc[self.wc_start[i] as usize..self.wc_start[i + 1] as usize];
+                wc.extend(ents.iter().map(|c| WallContact {
+                    particle: new,
+                    ..*c
+                }));
                 start.push(wc.len() as u32);
             }
         }
@@ -172,6 +178,7 @@ impl World {
                     spare.push(WallContact {
                         wall: wi as u32,
                         sub,
+                        particle: a as u32,
                         hist: prev.map(|c| c.hist).unwrap_or_default(),
                         touch: prev.is_some(),
                         hit: None,

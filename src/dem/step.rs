@@ -367,7 +367,8 @@ impl<T: Tangential, R: Rolling, C: Cohesion> Units for Step<T, R, C> {
                         let k = a.mirror_pair.get(c) as usize;
                         let i = a.pairs.get(k)[0] as usize;
                         let (hs, ts) = (&a.mirror_hist, &a.mirror_touch);
-                        if let Some(t) = touching(rd, a, k, i, j, hs, ts, c) {
+                        let (d, rs) = (rd.x.get(i) - rd.x.get(j), a.r.get(i) + a.r.get(j));
+                        if let Some(t) = touching(d, rs, k, i, j, hs, ts, c) {
                             law.push(t, &mut mirror);
                         }
                     }
@@ -388,7 +389,8 @@ impl<T: Tangential, R: Rolling, C: Cohesion> Units for Step<T, R, C> {
             let ks = a.first_start.get(ps) as usize..a.first_start.get(pe) as usize;
             for (k, &[i, j]) in ks.clone().zip(a.pairs.slice(ks)) {
                 let (i, j) = (i as usize, j as usize);
-                if let Some(t) = touching(rd, a, k, i, j, &a.hist, &a.touch, k) {
+                let (d, rs) = (rd.x.get(i) - rd.x.get(j), a.r.get(i) + a.r.get(j));
+                if let Some(t) = touching(d, rs, k, i, j, &a.hist, &a.touch, k) {
                     law.push(t, &mut own);
                 }
             }
@@ -423,42 +425,76 @@ impl<T: Tangential, R: Rolling, C: Cohesion> Step<T, R, C> {
     /// order the sums had when the walls were added in the kick loop).
     /// Apart from that loop, which then keeps its values in registers:
     /// with the wall code inside it spilled most of them to the stack.
+    /// Only the particles with wall candidates are visited (their entries
+    /// are contiguous and name their particle), and the touching ones go
+    /// through the law two at a time, like the pairs.
     ///
     /// # Safety
     /// As for `pass`.
     unsafe fn walls(&self, rg: Range<usize>, rd: &Kin) -> Worst {
         let a = &self.a;
-        let mut worst = Worst::NONE;
         unsafe {
             let walls = a.walls.slice(0..a.walls.1);
-            let table = &*a.table;
-            let mut s = a.wc_start.get(rg.start) as usize;
-            for i in rg {
-                let e = a.wc_start.get(i + 1) as usize;
-                if s == e {
-                    continue;
+            let mut law = WallLaw::<T, R, C> {
+                a,
+                kin: rd,
+                walls,
+                table: &*a.table,
+                hist_dt: self.hist_dt,
+                limit: self.limit,
+                wait: None,
+                worst: Worst::NONE,
+                model: PhantomData,
+            };
+            let (mut k, e) = (
+                a.wc_start.get(rg.start) as usize,
+                a.wc_start.get(rg.end) as usize,
+            );
+            while k < e {
+                let i = a.wc.get_ref(k).particle as usize;
+                let end = a.wc_start.get(i + 1) as usize;
+                let (x, r) = (rd.x.get_ref(i), a.r.get(i));
+                // Primitives: contact and force at once. Mesh triangles:
+                // all hits first, then the duplicates at shared edges and
+                // vertices dropped, then their forces.
+                let mut any_mesh = false;
+                for c in k..end {
+                    let ent = a.wc.at(c);
+                    let slot = &walls[ent.wall as usize];
+                    if let Wall::Mesh(m) = &slot.wall {
+                        ent.hit = if slot.enabled {
+                            m.hit(ent.sub, x, r)
+                        } else {
+                            None
+                        };
+                        any_mesh = true;
+                        continue;
+                    }
+                    // A primitive's `hit` stays None as the rebuild made
+                    // it: only meshes' entries are read back.
+                    debug_assert!(ent.hit.is_none());
+                    let h = if slot.enabled {
+                        slot.wall.hit(ent.sub, x, r)
+                    } else {
+                        None
+                    };
+                    law.contact(c, i, h);
                 }
-                let ents = a.wc.slice_mut(s..e);
-                s = e;
-                let ctx = WallCtx {
-                    r: a.r.get(i),
-                    m: a.m.get(i),
-                    v: rd.v.get(i),
-                    w: rd.w.get(i),
-                    vp: rd.vp.get(i),
-                    mat: a.mat.get(i) as usize,
-                    hist_dt: self.hist_dt,
-                    limit: self.limit,
-                };
-                let (f, t) = (a.f.at(i), a.t.at(i));
-                let x = rd.x.get_ref(i);
-                let ratio = wall_contacts::<T, R, C>(&ctx, ents, x, walls, table, f, t);
-                if ratio > 0.0 {
-                    worst = worst.max(Worst::at(ratio, i));
+                if any_mesh {
+                    dedupe_mesh(a.wc.slice_mut(k..end), walls);
+                    for c in k..end {
+                        let ent = a.wc.get_ref(c);
+                        if matches!(walls[ent.wall as usize].wall, Wall::Mesh(_)) {
+                            let h = ent.hit;
+                            law.contact(c, i, h);
+                        }
+                    }
                 }
+                k = end;
             }
+            law.flush();
+            law.worst
         }
-        worst
     }
 }
 
@@ -535,117 +571,135 @@ impl<T, R, C> Step<T, R, C> {
     }
 }
 
-/// The particle's side of a wall contact.
-struct WallCtx {
-    r: f64,
-    m: f64,
-    v: Vec3,
-    w: Vec3,
-    vp: Vec3,
-    mat: usize,
+/// A wall contact found touching, waiting for the law: its entry, its
+/// particle and the hit.
+#[derive(Clone, Copy)]
+struct WallTouch {
+    entry: u32,
+    i: u32,
+    hit: Hit,
+}
+
+/// Runs the law on touching wall contacts two at a time, in the lanes of an
+/// [`F2`], and adds each result to its particle in the order the contacts
+/// were found (each particle's in entry order, as one at a time would).
+struct WallLaw<'s, T, R, C> {
+    a: &'s StepArrays,
+    kin: &'s Kin,
+    walls: &'s [WallSlot],
+    table: &'s PairTable,
     hist_dt: f64,
     limit: f64,
+    wait: Option<WallTouch>,
+    /// The worst overlap beyond the guard so far.
+    worst: Worst,
+    model: PhantomData<Model<T, R, C>>,
 }
 
-/// Forces of one particle's wall candidates `ents` into (f, t). Primitive
-/// walls: contact and force at once; mesh triangles: all hits first, then
-/// the duplicates at shared edges and vertices dropped. Returns the worst
-/// overlap ratio beyond the guard (0 when none).
-#[inline(always)]
-fn wall_contacts<T: Tangential, R: Rolling, C: Cohesion>(
-    ctx: &WallCtx,
-    ents: &mut [WallContact],
-    x: &Vec3,
-    walls: &[WallSlot],
-    table: &PairTable,
-    f: &mut Vec3,
-    t: &mut Vec3,
-) -> f64 {
-    let mut worst: f64 = 0.0;
-    let mut any_mesh = false;
-    for c in ents.iter_mut() {
-        let slot = &walls[c.wall as usize];
-        // A primitive's hit goes straight to the force, never through
-        // memory (stored in pieces and reloaded whole it stalled the pass),
-        // and its entry's `hit` stays None as the rebuild made it: only
-        // meshes' entries are read back (clearing it every step was a
-        // 56-byte copy that stalled the same way).
-        if let Wall::Mesh(m) = &slot.wall {
-            c.hit = if slot.enabled {
-                m.hit(c.sub, x, ctx.r)
-            } else {
-                None
-            };
-            any_mesh = true;
-            continue;
-        }
-        debug_assert!(c.hit.is_none());
-        let h = if slot.enabled {
-            slot.wall.hit(c.sub, x, ctx.r)
-        } else {
-            None
+impl<T: Tangential, R: Rolling, C: Cohesion> WallLaw<'_, T, R, C> {
+    /// Wall entry `entry` of particle `i` with this step's hit: its history
+    /// cleared when it just came apart, else its force on the way.
+    ///
+    /// # Safety
+    /// As for `Step::pass`; `entry` is particle i's, and no reference to it
+    /// is live.
+    #[inline(always)]
+    unsafe fn contact(&mut self, entry: usize, i: usize, h: Option<Hit>) {
+        let ent = unsafe { self.a.wc.at(entry) };
+        let Some(hit) = h else {
+            if ent.touch {
+                ent.touch = false;
+                ent.hist = ContactHistory::default();
+            }
+            return;
         };
-        worst = worst.max(wall_force::<T, R, C>(ctx, c, h, walls, table, f, t));
-    }
-    if any_mesh {
-        dedupe_mesh(ents, walls);
-        for c in ents.iter_mut() {
-            if matches!(walls[c.wall as usize].wall, Wall::Mesh(_)) {
-                let h = c.hit;
-                worst = worst.max(wall_force::<T, R, C>(ctx, c, h, walls, table, f, t));
-            }
+        ent.touch = true;
+        let c = WallTouch {
+            entry: entry as u32,
+            i: i as u32,
+            hit,
+        };
+        match self.wait.take() {
+            None => self.wait = Some(c),
+            Some(w) => unsafe {
+                let o = self.eval::<F2>([w, c]);
+                self.apply(&w, &o, 0);
+                self.apply(&c, &o, 1);
+            },
         }
     }
-    worst
-}
 
-/// Force of one wall contact (or clearing of its history when apart);
-/// returns the overlap ratio when it exceeds the guard, else 0.
-#[inline(always)]
-fn wall_force<T: Tangential, R: Rolling, C: Cohesion>(
-    ctx: &WallCtx,
-    c: &mut WallContact,
-    h: Option<Hit>,
-    walls: &[WallSlot],
-    table: &PairTable,
-    f: &mut Vec3,
-    t: &mut Vec3,
-) -> f64 {
-    match h {
-        None => {
-            if c.touch {
-                c.touch = false;
-                c.hist = ContactHistory::default();
+    /// The contact left waiting, alone.
+    ///
+    /// # Safety
+    /// As for `contact`.
+    #[inline(always)]
+    unsafe fn flush(&mut self) {
+        if let Some(w) = self.wait.take() {
+            unsafe {
+                let o = self.eval::<f64>([w, w]);
+                self.apply(&w, &o, 0);
             }
-            0.0
         }
-        Some(h) => {
-            c.touch = true;
-            let pp = table.get(ctx.mat, walls[c.wall as usize].material as usize);
-            let geom = ContactGeom {
-                en: h.en.into(),
-                delta: h.delta,
-                reff: ctx.r,
-                meff: ctx.m,
-                vr: ctx.v.into(),
-                wi: ctx.w.into(),
-                wj: V3::zeros(),
-                vr_p: ctx.vp.into(),
-                cri: ctx.r - 0.5 * h.delta,
-                crj: 0.0,
-            };
-            let fc = C::wall(pp.cohesion, ctx.r, h.h);
-            let mut springs = Springs::gather(|_| c.hist);
-            let coefs = Coefs::gather(|_| pp);
-            let o = contact_force::<T, R, f64>(&geom, &coefs, &mut springs, fc, ctx.hist_dt);
-            c.hist = springs.lane(0);
-            *f += Vec3::from(o.f);
-            *t += Vec3::from(o.ti);
-            if h.delta > ctx.limit * ctx.r {
-                h.delta / ctx.r
-            } else {
-                0.0
+    }
+
+    /// Lane `l` of `o` added to its particle's sums, and its overlap to
+    /// the guard's worst.
+    ///
+    /// # Safety
+    /// As for `contact`.
+    #[inline(always)]
+    unsafe fn apply<S: Real>(&mut self, c: &WallTouch, o: &ContactOut<S>, l: usize) {
+        let (a, i) = (self.a, c.i as usize);
+        unsafe {
+            *a.f.at(i) += o.f.lane(l);
+            *a.t.at(i) += o.ti.lane(l);
+            let r = a.r.get(i);
+            if c.hit.delta > self.limit * r {
+                self.worst = self.worst.max(Worst::at(c.hit.delta / r, i));
             }
+        }
+    }
+
+    /// The law of the first `S::LANES` of `c`, their histories updated.
+    ///
+    /// # Safety
+    /// As for `contact`.
+    #[inline(always)]
+    unsafe fn eval<S: Real>(&self, c: [WallTouch; 2]) -> ContactOut<S> {
+        let (a, kin) = (self.a, self.kin);
+        let i = c.map(|t| t.i as usize);
+        let e = c.map(|t| t.entry as usize);
+        unsafe {
+            let r = S::gather(|l| a.r.get(i[l]));
+            let delta = S::gather(|l| c[l].hit.delta);
+            let geom = ContactGeom {
+                en: V3::gather(|l| c[l].hit.en),
+                delta,
+                reff: r,
+                meff: S::gather(|l| a.m.get(i[l])),
+                vr: V3::gather(|l| kin.v.get(i[l])),
+                wi: V3::gather(|l| kin.w.get(i[l])),
+                wj: V3::zeros(),
+                vr_p: V3::gather(|l| kin.vp.get(i[l])),
+                cri: r - S::splat(0.5) * delta,
+                crj: S::splat(0.0),
+            };
+            let props = |l: usize| {
+                let wall = a.wc.get_ref(e[l]).wall as usize;
+                self.table
+                    .get(a.mat.get(i[l]) as usize, self.walls[wall].material as usize)
+            };
+            let pp = [props(0), props(1)];
+            let fc = S::gather(|l| C::wall(pp[l].cohesion, a.r.get(i[l]), c[l].hit.h));
+            let mut springs = Springs::gather(|l| a.wc.get_ref(e[l]).hist);
+            let coefs = Coefs::gather(|l| pp[l]);
+            let o =
+                contact_force::<T, R, S>(&geom, &coefs, &mut springs, fc, S::splat(self.hist_dt));
+            for (l, &entry) in e.iter().enumerate().take(S::LANES) {
+                a.wc.at(entry).hist = springs.lane(l);
+            }
+            o
         }
     }
 }
@@ -692,18 +746,18 @@ struct Touching {
     hist: u32,
 }
 
-/// The distance test of pair number `pair`, (i, j) (its members, passed
-/// because the caller has them at hand), history slot `h` of `hist`: the
-/// pair when it touches (its flag then set), else None (its history
-/// cleared if it just came apart).
+/// The distance test of pair number `pair`, (i, j), from d = x_i - x_j and
+/// r_i + r_j (the caller has the members at hand), history slot `h` of
+/// `hist`: the pair when it touches (its flag then set), else None (its
+/// history cleared if it just came apart).
 ///
 /// # Safety
-/// pair, i, j and h in bounds; no unit writes their state meanwhile.
+/// h in bounds; no unit writes its state meanwhile.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 unsafe fn touching(
-    kin: &Kin,
-    a: &StepArrays,
+    d: Vec3,
+    rs: f64,
     pair: usize,
     i: usize,
     j: usize,
@@ -711,9 +765,7 @@ unsafe fn touching(
     touch: &Arr<bool>,
     h: usize,
 ) -> Option<Touching> {
-    let d = unsafe { kin.x.get(i) - kin.x.get(j) };
     let rsq = d.norm_squared();
-    let rs = unsafe { a.r.get(i) + a.r.get(j) };
     let tc = unsafe { touch.at(h) };
     if rsq >= rs * rs {
         if *tc {
