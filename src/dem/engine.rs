@@ -18,6 +18,7 @@ use crate::dem::particles::{Kinematics, Particles, Vec3};
 use crate::dem::step::{Energy, Step, StepArrays, Worst, first_half};
 use crate::dem::walls::{Hit, Wall};
 use std::marker::PhantomData;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// A wall in the simulation.
 #[derive(Clone, Debug)]
@@ -73,6 +74,12 @@ pub struct World {
     /// the cut, never the result: the sums do not depend on it.
     pub block_share: Vec<f64>,
     pub next_id: u64,
+    /// The near lists' skin as a fraction of the skin (step.rs). About an
+    /// eighth: the heap bench took 44.2 G instructions at 0.12 against
+    /// 45.0 G at a quarter (47.7 G with no near lists), and no time
+    /// difference was resolvable between 0.06 and 0.2 on two threads. Any
+    /// value gives the same bits.
+    pub near_fraction: f64,
 }
 
 impl World {
@@ -108,6 +115,7 @@ impl World {
             energy_ref: None,
             block_share: Vec::new(),
             next_id: 0,
+            near_fraction: 0.125,
         }
     }
 
@@ -278,6 +286,8 @@ impl World {
             limit: self.guards.max_overlap_ratio,
             gravity: self.gravity,
             half_skin2: 0.25 * self.skin * self.skin,
+            inner: self.skin * self.near_fraction,
+            refilter: AtomicBool::new(true),
             kick,
             energy_every: self.guards.energy_check_every,
             steps_before: self.step,
@@ -330,6 +340,10 @@ impl World {
             let np = self.p.len() as u64;
             let mut outcome = Ok(());
             let done_before = done;
+            // A bound on how far any particle moved since the near lists
+            // were last filtered (step.rs).
+            let mut moved = 0.0;
+            let half_inner = 0.45 * units.inner;
             let busy = crew::run_segment(
                 &units,
                 units.a.blocks(),
@@ -343,6 +357,21 @@ impl World {
                         .chain(passes.iter().map(|q| &q.worst))
                         .fold(Worst::NONE, |a, &b| a.max(b));
                     let need = passes.iter().any(|q| q.need_rebuild);
+                    // The step filtered at its positions: measure from
+                    // there. Its drift moved no particle further than the
+                    // largest drift speed times dt. Once the sum may reach
+                    // half the near skin, a pair left out could have closed
+                    // its gap (at least the near skin): the next step
+                    // filters again. The 0.45 leaves a tenth of the skin
+                    // for rounding.
+                    if units.refilter.swap(false, Ordering::Relaxed) {
+                        moved = 0.0;
+                    }
+                    let v2 = passes.iter().fold(0.0, |m: f64, q| m.max(q.drift_v2));
+                    moved += v2.sqrt() * self.dt;
+                    if moved >= half_inner {
+                        units.refilter.store(true, Ordering::Relaxed);
+                    }
                     let bad = passes.iter().any(|q| q.bad);
                     self.time += self.dt;
                     self.step += 1;

@@ -50,6 +50,14 @@ pub struct Neighbors {
     pub mirror_touch: Vec<bool>,
     /// Positions at the last rebuild.
     pub x_ref: Vec<Vec3>,
+    /// The near lists (step.rs): block b's own pairs closer than the inner
+    /// skin, as pair numbers from `pairs[first_start[first particle]]` on,
+    /// and its mirrors likewise from `cross_start[first particle]` on;
+    /// `near_len[b]` counts both. Each block writes only within its own
+    /// pairs' and mirrors' ranges.
+    pub near: Vec<u32>,
+    pub near_mirror: Vec<u32>,
+    pub near_len: Vec<[u32; 2]>,
     // scratch, kept to avoid allocating at every rebuild
     cell_of: Vec<u32>,
     cell_start: Vec<u32>,

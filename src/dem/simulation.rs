@@ -493,3 +493,51 @@ impl Simulation {
         crate::dem::vtk::write_triangles(path, &tris)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::dem::bench::heap_scene;
+
+    /// Positions, velocities and spins, bit for bit.
+    fn state_bits(sim: &super::Simulation) -> Vec<u64> {
+        let p = &sim.world.p;
+        p.x.iter()
+            .chain(&p.v)
+            .chain(&p.w)
+            .flat_map(|v| [v.x, v.y, v.z])
+            .map(f64::to_bits)
+            .collect()
+    }
+
+    #[test]
+    fn near_lists_save_tests_and_change_no_bit() {
+        // Grains falling from the insertion region onto the floor: pairs
+        // close in and come apart in every segment. With a near skin beyond
+        // any pair's gap nothing is ever filtered out; with the default the
+        // filtered run must still be the same bit for bit, which fails if a
+        // pair that came to touch had been left out of a near list.
+        let run = |fraction: f64| {
+            let mut sim = heap_scene(true, 3).unwrap();
+            sim.world.near_fraction = fraction;
+            sim.step(15_000).unwrap();
+            let near: u32 = sim.world.nl.near_len.iter().map(|c| c[0] + c[1]).sum();
+            let all = sim.world.nl.pairs.len() + sim.world.nl.mirror_pair.len();
+            (state_bits(&sim), near as usize, all, sim.contact_count())
+        };
+        let (unfiltered, near_all, all, contacts) = run(100.0);
+        assert_eq!(
+            near_all, all,
+            "a near skin beyond every gap keeps every pair"
+        );
+        assert!(contacts > 100, "the scene has contacts: {contacts}");
+        let (filtered, near, all, _) = run(0.125);
+        assert!(
+            near < all / 2,
+            "the near lists filter: {near} of {all} pairs"
+        );
+        assert!(
+            filtered == unfiltered,
+            "the near lists changed the trajectory"
+        );
+    }
+}

@@ -15,6 +15,13 @@
 //! first by increasing second, then walls), whatever thread ran which unit
 //! and wherever the blocks were cut.
 //!
+//! Most pairs of the neighbour list are far from touching. A step tests only
+//! the near lists: each block's pairs closer than a smaller skin at the
+//! last filter, kept in pair order. The leader bounds how far any particle
+//! can have moved since (the largest drift speed times dt, summed over the
+//! steps) and has the next step filter the whole list again once that
+//! bound reaches half the near skin, before a pair left out could touch.
+//!
 //! The kinematics (x, v, w, vp) come in two sets: step s reads set s % 2 and
 //! writes set (s + 1) % 2, so a pass may run while another block's pairs
 //! still read its particles, and the units of a step need nothing from each
@@ -37,6 +44,7 @@ use crate::dem::particles::Vec3;
 use crate::dem::walls::{Feature, Hit, Wall};
 use std::marker::PhantomData;
 use std::ops::Range;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// A raw view of an array shared by the units of a segment.
 pub(crate) struct Arr<T>(*mut T, usize);
@@ -173,6 +181,9 @@ pub(crate) struct PassOut {
     pub bad: bool,
     /// Only on the steps the energy guard reads.
     pub energy: Energy,
+    /// Largest squared drift velocity (fused drift): bounds how far any
+    /// particle moved, for the near lists.
+    pub drift_v2: f64,
 }
 
 /// One set of the kinematics.
@@ -219,6 +230,9 @@ pub(crate) struct StepArrays {
     mirror_pair: Arr<u32>,
     mirror_hist: Arr<ContactHistory>,
     mirror_touch: Arr<bool>,
+    near: Arr<u32>,
+    near_mirror: Arr<u32>,
+    near_len: Arr<[u32; 2]>,
     wc_start: Arr<u32>,
     wc: Arr<WallContact>,
     walls: Arr<WallSlot>,
@@ -233,6 +247,11 @@ impl StepArrays {
     pub fn of(w: &mut World) -> Self {
         let (p, nl, q) = (&mut w.p, &mut w.nl, &mut w.kin_spare);
         debug_assert_eq!(q.x.len(), p.x.len());
+        // Sized here, before the views are taken, so no unit reallocates.
+        nl.near.resize(nl.pairs.len(), 0);
+        nl.near_mirror.resize(nl.mirror_pair.len(), 0);
+        nl.near_len
+            .resize(nl.block_start.len().saturating_sub(1), [0; 2]);
         StepArrays {
             kin: [
                 Kin::rw(&mut p.x, &mut p.v, &mut p.w, &mut p.vp),
@@ -257,6 +276,9 @@ impl StepArrays {
             mirror_pair: Arr::ro(&nl.mirror_pair),
             mirror_hist: Arr::rw(&mut nl.mirror_hist),
             mirror_touch: Arr::rw(&mut nl.mirror_touch),
+            near: Arr::rw(&mut nl.near),
+            near_mirror: Arr::rw(&mut nl.near_mirror),
+            near_len: Arr::rw(&mut nl.near_len),
             wc_start: Arr::ro(&w.wc_start),
             wc: Arr::rw(&mut w.wc),
             walls: Arr::ro(&w.walls),
@@ -289,6 +311,12 @@ pub(crate) struct Step<T, R, C> {
     pub limit: f64,
     pub gravity: Vec3,
     pub half_skin2: f64,
+    /// The near lists' skin: a step filters its pairs to those closer
+    /// than this when `refilter` is set, and otherwise tests only those.
+    pub inner: f64,
+    /// Set by the leader between steps (crew.rs) when some particle may
+    /// have moved half the inner skin since the last filter.
+    pub refilter: AtomicBool,
     /// Second half kick (false in the set-up evaluation).
     pub kick: bool,
     /// The energy guard reads every this many steps (0: never).
@@ -314,89 +342,11 @@ impl<T: Tangential, R: Rolling, C: Cohesion> Units for Step<T, R, C> {
     type PassOut = PassOut;
 
     fn pair(&self, b: usize, s: usize) -> Worst {
-        let a = &self.a;
-        let (ps, pe) = {
-            let r = a.block(b);
-            (r.start, r.end)
-        };
-        let (rd, _) = a.kin(s);
-        let mut worst = Worst::NONE;
-        let mut note = |ratio: f64, i: usize, j: usize| {
-            if ratio > 0.0 {
-                // SAFETY: radii are only read.
-                let small = unsafe { if a.r.get(i) <= a.r.get(j) { i } else { j } };
-                worst = worst.max(Worst::at(ratio, small));
-            }
-        };
-        // SAFETY: the particles ps..pe's sums, their pairs (first member in
-        // ps..pe) and their mirrors belong to this unit only; the read set
-        // of the kinematics is written by no unit of this step.
-        unsafe {
-            for i in ps..pe {
-                *a.f.at(i) = Vec3::zeros();
-                *a.t.at(i) = Vec3::zeros();
-            }
-            let table = &*a.table;
-            // First the pairs earlier blocks share with this one, evaluated
-            // with the same arguments as there (so the same bits), summed
-            // into their second member by increasing first member; then the
-            // block's own pairs in pair order. Each particle thus adds the
-            // pairs where it is second by increasing first member, then
-            // those where it is first by increasing second: one order,
-            // wherever the blocks are cut.
-            let mut law = Law::<T, R, C> {
-                a,
-                kin: rd,
-                table,
-                hist_dt: self.hist_dt,
-                limit: self.limit,
-                hist: a.mirror_hist,
-                wait: None,
-                model: PhantomData,
-            };
-            {
-                let mut mirror = |c: &Touching, (f, _, tj): (Vec3, Vec3, Vec3), ratio: f64| {
-                    let (i, j) = (c.i as usize, c.j as usize);
-                    note(ratio, i, j);
-                    *a.f.at(j) -= f;
-                    *a.t.at(j) += tj;
-                };
-                for j in ps..a.cross_end.get(b) as usize {
-                    let cs = a.cross_start.get(j) as usize..a.cross_start.get(j + 1) as usize;
-                    for c in cs {
-                        let k = a.mirror_pair.get(c) as usize;
-                        let i = a.pairs.get(k)[0] as usize;
-                        let (hs, ts) = (&a.mirror_hist, &a.mirror_touch);
-                        let (d, rs) = (rd.x.get(i) - rd.x.get(j), a.r.get(i) + a.r.get(j));
-                        if let Some(t) = touching(d, rs, k, i, j, hs, ts, c) {
-                            law.push(t, &mut mirror);
-                        }
-                    }
-                }
-                law.flush(&mut mirror);
-            }
-            law.hist = a.hist;
-            let mut own = |c: &Touching, (f, ti, tj): (Vec3, Vec3, Vec3), ratio: f64| {
-                let (i, j) = (c.i as usize, c.j as usize);
-                note(ratio, i, j);
-                *a.f.at(i) += f;
-                *a.t.at(i) += ti;
-                if j < pe {
-                    *a.f.at(j) -= f;
-                    *a.t.at(j) += tj;
-                }
-            };
-            let ks = a.first_start.get(ps) as usize..a.first_start.get(pe) as usize;
-            for (k, &[i, j]) in ks.clone().zip(a.pairs.slice(ks)) {
-                let (i, j) = (i as usize, j as usize);
-                let (d, rs) = (rd.x.get(i) - rd.x.get(j), a.r.get(i) + a.r.get(j));
-                if let Some(t) = touching(d, rs, k, i, j, &a.hist, &a.touch, k) {
-                    law.push(t, &mut own);
-                }
-            }
-            law.flush(&mut own);
+        if self.refilter.load(Ordering::Relaxed) {
+            self.pairs::<true>(b, s)
+        } else {
+            self.pairs::<false>(b, s)
         }
-        worst
     }
 
     fn pass(&self, b: usize, s: usize, fuse: bool) -> PassOut {
@@ -421,6 +371,141 @@ impl<T: Tangential, R: Rolling, C: Cohesion> Units for Step<T, R, C> {
 }
 
 impl<T: Tangential, R: Rolling, C: Cohesion> Step<T, R, C> {
+    /// The pair forces of block `b` in step `s`. FILTER: test every pair of
+    /// the neighbour list and write the near lists (the pairs closer than
+    /// the inner skin); else test only the near lists' pairs. Only touching
+    /// pairs give forces, and the near lists keep the pairs' order, so both
+    /// sum the same forces in the same order: the filter saves tests, it
+    /// changes no bit.
+    fn pairs<const FILTER: bool>(&self, b: usize, s: usize) -> Worst {
+        let a = &self.a;
+        let (ps, pe) = {
+            let r = a.block(b);
+            (r.start, r.end)
+        };
+        let (rd, _) = a.kin(s);
+        let mut worst = Worst::NONE;
+        let mut note = |ratio: f64, i: usize, j: usize| {
+            if ratio > 0.0 {
+                // SAFETY: radii are only read.
+                let small = unsafe { if a.r.get(i) <= a.r.get(j) { i } else { j } };
+                worst = worst.max(Worst::at(ratio, small));
+            }
+        };
+        let inner = self.inner;
+        // SAFETY: the particles ps..pe's sums, their pairs (first member in
+        // ps..pe), their mirrors and the block's near lists and counts
+        // belong to this unit only; the read set of the kinematics is
+        // written by no unit of this step.
+        unsafe {
+            for i in ps..pe {
+                *a.f.at(i) = Vec3::zeros();
+                *a.t.at(i) = Vec3::zeros();
+            }
+            let table = &*a.table;
+            // First the pairs earlier blocks share with this one, evaluated
+            // with the same arguments as there (so the same bits), summed
+            // into their second member by increasing first member; then the
+            // block's own pairs in pair order. Each particle thus adds the
+            // pairs where it is second by increasing first member, then
+            // those where it is first by increasing second: one order,
+            // wherever the blocks are cut.
+            let mut law = Law::<T, R, C> {
+                a,
+                kin: rd,
+                table,
+                hist_dt: self.hist_dt,
+                limit: self.limit,
+                hist: a.mirror_hist,
+                wait: None,
+                model: PhantomData,
+            };
+            let count = a.near_len.at(b);
+            {
+                let mut mirror = |c: &Touching, (f, _, tj): (Vec3, Vec3, Vec3), ratio: f64| {
+                    let (i, j) = (c.i as usize, c.j as usize);
+                    note(ratio, i, j);
+                    *a.f.at(j) -= f;
+                    *a.t.at(j) += tj;
+                };
+                let (hs, ts) = (&a.mirror_hist, &a.mirror_touch);
+                let base = a.cross_start.get(ps) as usize;
+                if FILTER {
+                    let mut n = 0;
+                    for j in ps..a.cross_end.get(b) as usize {
+                        let cs = a.cross_start.get(j) as usize..a.cross_start.get(j + 1) as usize;
+                        for c in cs {
+                            let k = a.mirror_pair.get(c) as usize;
+                            let i = a.pairs.get(k)[0] as usize;
+                            let rsq = (rd.x.get(i) - rd.x.get(j)).norm_squared();
+                            let rs = a.r.get(i) + a.r.get(j);
+                            // Written always, kept when near (no branch).
+                            *a.near_mirror.at(base + n) = c as u32;
+                            n += (rsq < (rs + inner) * (rs + inner)) as usize;
+                            if let Some(t) = touching(rsq, rs, k, i, j, hs, ts, c) {
+                                law.push(t, &mut mirror);
+                            }
+                        }
+                    }
+                    count[1] = n as u32;
+                } else {
+                    for &c in a.near_mirror.slice(base..base + count[1] as usize) {
+                        let c = c as usize;
+                        let k = a.mirror_pair.get(c) as usize;
+                        let [i, j] = a.pairs.get(k);
+                        let (i, j) = (i as usize, j as usize);
+                        let rsq = (rd.x.get(i) - rd.x.get(j)).norm_squared();
+                        let rs = a.r.get(i) + a.r.get(j);
+                        if let Some(t) = touching(rsq, rs, k, i, j, hs, ts, c) {
+                            law.push(t, &mut mirror);
+                        }
+                    }
+                }
+                law.flush(&mut mirror);
+            }
+            law.hist = a.hist;
+            let mut own = |c: &Touching, (f, ti, tj): (Vec3, Vec3, Vec3), ratio: f64| {
+                let (i, j) = (c.i as usize, c.j as usize);
+                note(ratio, i, j);
+                *a.f.at(i) += f;
+                *a.t.at(i) += ti;
+                if j < pe {
+                    *a.f.at(j) -= f;
+                    *a.t.at(j) += tj;
+                }
+            };
+            let base = a.first_start.get(ps) as usize;
+            if FILTER {
+                let ks = base..a.first_start.get(pe) as usize;
+                let mut n = 0;
+                for (k, &[i, j]) in ks.clone().zip(a.pairs.slice(ks)) {
+                    let (i, j) = (i as usize, j as usize);
+                    let rsq = (rd.x.get(i) - rd.x.get(j)).norm_squared();
+                    let rs = a.r.get(i) + a.r.get(j);
+                    *a.near.at(base + n) = k as u32;
+                    n += (rsq < (rs + inner) * (rs + inner)) as usize;
+                    if let Some(t) = touching(rsq, rs, k, i, j, &a.hist, &a.touch, k) {
+                        law.push(t, &mut own);
+                    }
+                }
+                count[0] = n as u32;
+            } else {
+                for &k in a.near.slice(base..base + count[0] as usize) {
+                    let k = k as usize;
+                    let [i, j] = a.pairs.get(k);
+                    let (i, j) = (i as usize, j as usize);
+                    let rsq = (rd.x.get(i) - rd.x.get(j)).norm_squared();
+                    let rs = a.r.get(i) + a.r.get(j);
+                    if let Some(t) = touching(rsq, rs, k, i, j, &a.hist, &a.touch, k) {
+                        law.push(t, &mut own);
+                    }
+                }
+            }
+            law.flush(&mut own);
+        }
+        worst
+    }
+
     /// The wall contacts of particles `rg`, added to their pair sums (the
     /// order the sums had when the walls were added in the kick loop).
     /// Apart from that loop, which then keeps its values in registers:
@@ -519,6 +604,7 @@ impl<T, R, C> Step<T, R, C> {
         let half_skin2 = self.half_skin2;
         let mut en = Energy::default();
         let (mut need, mut bad) = (false, false);
+        let mut drift_v2: f64 = 0.0;
         unsafe {
             for i in rg {
                 let (mut xi, mut vi) = (rd.x.get(i), rd.v.get(i));
@@ -554,6 +640,11 @@ impl<T, R, C> Step<T, R, C> {
                         );
                         need |= nd;
                         bad |= bd;
+                        // A plain compare (one maxsd): f64::max's NaN
+                        // rule costs four more, and a NaN drift fails the
+                        // step anyway (`bad`).
+                        let v2 = vi.norm_squared();
+                        drift_v2 = if v2 > drift_v2 { v2 } else { drift_v2 };
                     }
                 }
                 *wr.x.at(i) = xi;
@@ -567,6 +658,7 @@ impl<T, R, C> Step<T, R, C> {
             need_rebuild: need,
             bad,
             energy: en,
+            drift_v2,
         }
     }
 }
@@ -746,17 +838,16 @@ struct Touching {
     hist: u32,
 }
 
-/// The distance test of pair number `pair`, (i, j), from d = x_i - x_j and
-/// r_i + r_j (the caller has the members at hand), history slot `h` of
-/// `hist`: the pair when it touches (its flag then set), else None (its
-/// history cleared if it just came apart).
+/// The distance test of pair number `pair`, (i, j), from |x_i - x_j|^2 and
+/// r_i + r_j, history slot `h` of `hist`: the pair when it touches (its
+/// flag then set), else None (its history cleared if it just came apart).
 ///
 /// # Safety
 /// h in bounds; no unit writes its state meanwhile.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 unsafe fn touching(
-    d: Vec3,
+    rsq: f64,
     rs: f64,
     pair: usize,
     i: usize,
@@ -765,7 +856,6 @@ unsafe fn touching(
     touch: &Arr<bool>,
     h: usize,
 ) -> Option<Touching> {
-    let rsq = d.norm_squared();
     let tc = unsafe { touch.at(h) };
     if rsq >= rs * rs {
         if *tc {
