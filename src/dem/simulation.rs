@@ -466,7 +466,10 @@ impl Simulation {
                 + nl.block_start.capacity()
                 + nl.cross_end.capacity()
                 + nl.cross_start.capacity()
-                + nl.mirror_pair.capacity())
+                + nl.mirror_pair.capacity()
+                + nl.near.capacity()
+                + nl.near_mirror.capacity()
+                + 2 * nl.near_len.capacity())
                 * 4
             + nl.x_ref.capacity() * size_of::<Vec3>()
             + self.world.wc.capacity() * size_of::<crate::dem::engine::WallContact>()
