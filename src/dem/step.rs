@@ -437,8 +437,7 @@ impl<T: Tangential, R: Rolling, C: Cohesion> Step<T, R, C> {
                         for c in cs {
                             let k = a.mirror_pair.get(c) as usize;
                             let i = a.pairs.get(k)[0] as usize;
-                            let rsq = (rd.x.get(i) - rd.x.get(j)).norm_squared();
-                            let rs = a.r.get(i) + a.r.get(j);
+                            let (rsq, rs) = separation(rd, a, i, j);
                             // Written always, kept when near (no branch).
                             *a.near_mirror.at(base + n) = c as u32;
                             n += (rsq < (rs + inner) * (rs + inner)) as usize;
@@ -454,8 +453,7 @@ impl<T: Tangential, R: Rolling, C: Cohesion> Step<T, R, C> {
                         let k = a.mirror_pair.get(c) as usize;
                         let [i, j] = a.pairs.get(k);
                         let (i, j) = (i as usize, j as usize);
-                        let rsq = (rd.x.get(i) - rd.x.get(j)).norm_squared();
-                        let rs = a.r.get(i) + a.r.get(j);
+                        let (rsq, rs) = separation(rd, a, i, j);
                         if let Some(t) = touching(rsq, rs, k, i, j, hs, ts, c) {
                             law.push(t, &mut mirror);
                         }
@@ -480,8 +478,7 @@ impl<T: Tangential, R: Rolling, C: Cohesion> Step<T, R, C> {
                 let mut n = 0;
                 for (k, &[i, j]) in ks.clone().zip(a.pairs.slice(ks)) {
                     let (i, j) = (i as usize, j as usize);
-                    let rsq = (rd.x.get(i) - rd.x.get(j)).norm_squared();
-                    let rs = a.r.get(i) + a.r.get(j);
+                    let (rsq, rs) = separation(rd, a, i, j);
                     *a.near.at(base + n) = k as u32;
                     n += (rsq < (rs + inner) * (rs + inner)) as usize;
                     if let Some(t) = touching(rsq, rs, k, i, j, &a.hist, &a.touch, k) {
@@ -494,8 +491,7 @@ impl<T: Tangential, R: Rolling, C: Cohesion> Step<T, R, C> {
                     let k = k as usize;
                     let [i, j] = a.pairs.get(k);
                     let (i, j) = (i as usize, j as usize);
-                    let rsq = (rd.x.get(i) - rd.x.get(j)).norm_squared();
-                    let rs = a.r.get(i) + a.r.get(j);
+                    let (rsq, rs) = separation(rd, a, i, j);
                     if let Some(t) = touching(rsq, rs, k, i, j, &a.hist, &a.touch, k) {
                         law.push(t, &mut own);
                     }
@@ -555,8 +551,10 @@ impl<T: Tangential, R: Rolling, C: Cohesion> Step<T, R, C> {
                         any_mesh = true;
                         continue;
                     }
-                    // A primitive's `hit` stays None as the rebuild made
-                    // it: only meshes' entries are read back.
+                    // A primitive's hit goes to the law by value and its
+                    // entry's `hit` stays None as the rebuild made it:
+                    // only meshes' entries are read back (clearing it
+                    // every step was a 56-byte copy that stalled the pass).
                     debug_assert!(ent.hit.is_none());
                     let h = if slot.enabled {
                         slot.wall.hit(ent.sub, x, r)
@@ -836,6 +834,21 @@ struct Touching {
     i: u32,
     j: u32,
     hist: u32,
+}
+
+/// |x_i - x_j|^2 and r_i + r_j: what the distance test and the near
+/// filter compare.
+///
+/// # Safety
+/// i and j in bounds; no unit writes their positions meanwhile.
+#[inline(always)]
+unsafe fn separation(kin: &Kin, a: &StepArrays, i: usize, j: usize) -> (f64, f64) {
+    unsafe {
+        (
+            (kin.x.get(i) - kin.x.get(j)).norm_squared(),
+            a.r.get(i) + a.r.get(j),
+        )
+    }
 }
 
 /// The distance test of pair number `pair`, (i, j), from |x_i - x_j|^2 and
