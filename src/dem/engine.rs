@@ -362,8 +362,8 @@ impl World {
                     // largest drift speed times dt. Once the sum may reach
                     // half the near skin, a pair left out could have closed
                     // its gap (at least the near skin): the next step
-                    // filters again. The 0.45 leaves a tenth of the skin
-                    // for rounding.
+                    // filters again. The 0.45 leaves a tenth of the near skin
+                    // (two grains approaching) for rounding.
                     if units.refilter.swap(false, Ordering::Relaxed) {
                         moved = 0.0;
                     }
