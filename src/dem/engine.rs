@@ -286,7 +286,7 @@ impl World {
             limit: self.guards.max_overlap_ratio,
             gravity: self.gravity,
             half_skin2: 0.25 * self.skin * self.skin,
-            inner: self.skin * self.near_fraction,
+            near_skin: self.skin * self.near_fraction,
             refilter: AtomicBool::new(true),
             kick,
             energy_every: self.guards.energy_check_every,
@@ -343,7 +343,7 @@ impl World {
             // A bound on how far any particle moved since the near lists
             // were last filtered (step.rs).
             let mut moved = 0.0;
-            let half_inner = 0.45 * units.inner;
+            let half_near = 0.45 * units.near_skin;
             let busy = crew::run_segment(
                 &units,
                 units.a.blocks(),
@@ -369,7 +369,7 @@ impl World {
                     }
                     let v2 = passes.iter().fold(0.0, |m: f64, q| m.max(q.drift_v2));
                     moved += v2.sqrt() * self.dt;
-                    if moved >= half_inner {
+                    if moved >= half_near {
                         units.refilter.store(true, Ordering::Relaxed);
                     }
                     let bad = passes.iter().any(|q| q.bad);

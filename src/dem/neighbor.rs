@@ -50,7 +50,7 @@ pub struct Neighbors {
     pub mirror_touch: Vec<bool>,
     /// Positions at the last rebuild.
     pub x_ref: Vec<Vec3>,
-    /// The near lists (step.rs): block b's own pairs closer than the inner
+    /// The near lists (step.rs): block b's own pairs closer than the near
     /// skin, as pair numbers from `pairs[first_start[first particle]]` on,
     /// and its mirrors likewise from `cross_start[first particle]` on;
     /// `near_len[b]` counts both. Each block writes only within its own

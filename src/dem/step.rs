@@ -313,9 +313,9 @@ pub(crate) struct Step<T, R, C> {
     pub half_skin2: f64,
     /// The near lists' skin: a step filters its pairs to those closer
     /// than this when `refilter` is set, and otherwise tests only those.
-    pub inner: f64,
+    pub near_skin: f64,
     /// Set by the leader between steps (crew.rs) when some particle may
-    /// have moved half the inner skin since the last filter.
+    /// have moved half the near skin since the last filter.
     pub refilter: AtomicBool,
     /// Second half kick (false in the set-up evaluation).
     pub kick: bool,
@@ -373,7 +373,7 @@ impl<T: Tangential, R: Rolling, C: Cohesion> Units for Step<T, R, C> {
 impl<T: Tangential, R: Rolling, C: Cohesion> Step<T, R, C> {
     /// The pair forces of block `b` in step `s`. FILTER: test every pair of
     /// the neighbour list and write the near lists (the pairs closer than
-    /// the inner skin); else test only the near lists' pairs. Only touching
+    /// the near skin); else test only the near lists' pairs. Only touching
     /// pairs give forces, and the near lists keep the pairs' order, so both
     /// sum the same forces in the same order: the filter saves tests, it
     /// changes no bit.
@@ -392,7 +392,7 @@ impl<T: Tangential, R: Rolling, C: Cohesion> Step<T, R, C> {
                 worst = worst.max(Worst::at(ratio, small));
             }
         };
-        let inner = self.inner;
+        let near = self.near_skin;
         // SAFETY: the particles ps..pe's sums, their pairs (first member in
         // ps..pe), their mirrors and the block's near lists and counts
         // belong to this unit only; the read set of the kinematics is
@@ -440,7 +440,7 @@ impl<T: Tangential, R: Rolling, C: Cohesion> Step<T, R, C> {
                             let (rsq, rs) = separation(rd, a, i, j);
                             // Written always, kept when near (no branch).
                             *a.near_mirror.at(base + n) = c as u32;
-                            n += (rsq < (rs + inner) * (rs + inner)) as usize;
+                            n += (rsq < (rs + near) * (rs + near)) as usize;
                             if let Some(t) = touching(rsq, rs, k, i, j, hs, ts, c) {
                                 law.push(t, &mut mirror);
                             }
@@ -480,7 +480,7 @@ impl<T: Tangential, R: Rolling, C: Cohesion> Step<T, R, C> {
                     let (i, j) = (i as usize, j as usize);
                     let (rsq, rs) = separation(rd, a, i, j);
                     *a.near.at(base + n) = k as u32;
-                    n += (rsq < (rs + inner) * (rs + inner)) as usize;
+                    n += (rsq < (rs + near) * (rs + near)) as usize;
                     if let Some(t) = touching(rsq, rs, k, i, j, &a.hist, &a.touch, k) {
                         law.push(t, &mut own);
                     }
