@@ -500,10 +500,6 @@ fill_cap_s = 0.6
 discharge_cap_s = 2.0
 blocked_time_s = 0.15
 heap_cap_s = 0.4
-[measure.porosity_cv]
-radius_mm = 3.0
-bottom_mm = 0.0
-height_mm = 4.0
 "#,
     )
     .expect("tiny scene settings")

@@ -26,10 +26,6 @@ fill_cap_s = 0.6
 discharge_cap_s = 2.0
 blocked_time_s = 0.15
 heap_cap_s = 0.4
-[measure.porosity_cv]
-radius_mm = 3.0
-bottom_mm = 0.0
-height_mm = 4.0
 "#,
     )
     .unwrap()
@@ -120,7 +116,6 @@ fn cohesive_powder_blocks_a_narrow_outlet() {
     // an outlet of 3.5 grain diameters: the powder arches.
     let mut s = tiny();
     s.funnel.outlet_diameter_mm = 7.0;
-    s.measure.porosity_cv.bottom_mm = 3.0;
     // With the solver of dem 1b7b423 this extreme (soft 2 mm grains,
     // C 70 000 J/m³) goes unstable at 20 % of the Rayleigh time (overlap 20 R
     // during the fill; at dem 30acd2a it ran); 10 % is stable.

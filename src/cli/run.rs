@@ -20,6 +20,10 @@ pub struct RunArgs {
     /// No progress bars.
     #[arg(long)]
     pub quiet: bool,
+    /// Design and simulate only: store every run and write results.csv,
+    /// without fitting (a campaign of reference runs, a trade-off table).
+    #[arg(long)]
+    pub simulate_only: bool,
 }
 
 pub fn run(args: RunArgs) -> Result<()> {
@@ -49,6 +53,14 @@ pub fn run(args: RunArgs) -> Result<()> {
     );
     for (run, why) in &failed {
         println!("  run {run} failed: {why}");
+    }
+    if args.simulate_only {
+        println!(
+            "results: {} ({:.1} s)",
+            out.join("results.csv").display(),
+            t0.elapsed().as_secs_f64()
+        );
+        return Ok(());
     }
     match crate::report::figures::write_time_series_chart(&out, &points, &names, 8) {
         Ok(Some(p)) => println!("time series: {}", p.display()),

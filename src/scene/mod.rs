@@ -15,7 +15,8 @@
 //! ) -> Result<SceneOutcome, SceneError>
 //! ```
 //!
-//! Response names ([`RESPONSES`]): `aor_deg`, `porosity_pct`,
+//! Response names ([`RESPONSES`]): `aor_deg` (flank fit), `aor_cone_deg`
+//! (the laboratory's fixed-funnel angle atan(2h/D)), `porosity_pct`,
 //! `mdot_g_per_25ms`, `na_tke_mj_per_s`, `ct_h` (wall-clock hours); the map
 //! also holds `particle_steps` (machine-independent cost). Only what is asked
 //! for is simulated: porosity alone stops after the fill; flow and energy
@@ -32,6 +33,8 @@
 //! `settings.output.time_series_csv` when set, or is written by the caller
 //! with [`SceneOutcome::write_time_series_csv`].
 
+pub mod dump;
+pub mod end_state;
 pub mod measure;
 pub mod params;
 pub mod settings;
@@ -41,13 +44,15 @@ pub use params::SceneParams;
 pub use settings::SceneSettings;
 
 use crate::dem::{DemError, SimFailure};
-use measure::{AorMeasurement, FlowMeasurement, PorosityMeasurement};
+use end_state::PorosityRecord;
+use measure::{AorMeasurement, FlowMeasurement};
 use std::collections::BTreeMap;
 use std::path::Path;
 
 /// The responses a scene can measure.
 pub const RESPONSES: &[&str] = &[
     "aor_deg",
+    "aor_cone_deg",
     "porosity_pct",
     "mdot_g_per_25ms",
     "na_tke_mj_per_s",
@@ -118,7 +123,7 @@ pub struct SceneOutcome {
     pub contact_model: String,
     /// The measurements behind the responses, with their error estimates.
     pub aor: Option<AorMeasurement>,
-    pub porosity: Option<PorosityMeasurement>,
+    pub porosity: Option<PorosityRecord>,
     pub flow: Option<FlowMeasurement>,
 }
 
@@ -152,18 +157,18 @@ pub fn run_scene(
         }
     }
     let want = |name: &str| wanted.is_empty() || wanted.iter().any(|w| w == name);
-    let need_aor = want("aor_deg");
+    let need_aor = want("aor_deg") || want("aor_cone_deg");
     let need_discharge = need_aor || want("mdot_g_per_25ms") || want("na_tke_mj_per_s");
 
     let s = params.apply(settings).map_err(SceneError::Settings)?;
     let mut run = stages::SceneRun::build(&s, progress)?;
     run.fill(seed)?;
     let mut responses = BTreeMap::new();
-    let porosity = run.porosity()?;
+    let porosity = run.porosity();
     if let Some(p) = &porosity
         && want("porosity_pct")
     {
-        responses.insert("porosity_pct".to_string(), p.porosity_pct);
+        responses.insert("porosity_pct".to_string(), p.measurement.porosity_pct);
     }
 
     let mut series = Vec::new();
@@ -207,30 +212,14 @@ pub fn run_scene(
             if need_aor {
                 run.settle_heap()?;
                 let m = run.angle()?;
-                let dia = m.grain_diameter;
-                if m.spread_to_wall {
-                    run.warnings.push(
-                        "loose grains spread to the container wall (a slippery floor, or a container too narrow)".into(),
-                    );
-                }
-                if m.no_heap {
-                    run.warnings.push(format!(
-                        "no heap formed: its height is {:.1} grain diameters, below measure.aor_min_heap_diameters = {}; angle of repose 0",
-                        m.heap_height / dia.max(f64::MIN_POSITIVE),
-                        s.measure.aor_min_heap_diameters
-                    ));
-                    responses.insert("aor_deg".into(), 0.0);
-                } else if m.toe_at_wall {
-                    run.warnings.push(format!(
-                        "angle of repose not reported: the heap's toe reaches the container wall, so the slope is partly the container's; widen container.diameter_mm (now {})",
-                        s.container.diameter_mm
-                    ));
-                } else if let Some(a) = m.angle_deg {
-                    responses.insert("aor_deg".into(), a);
-                } else {
-                    run.warnings.push(
-                        "angle of repose not reported: too few surface points on the flanks (fewer than 3 per sector in a pair)".into(),
-                    );
+                let (angles, warnings) = end_state::angle_responses(&s, &m);
+                run.warnings.extend(warnings);
+                for (name, v) in angles {
+                    if let Ok(v) = v
+                        && want(name)
+                    {
+                        responses.insert(name.into(), v);
+                    }
                 }
                 aor = Some(m);
             }

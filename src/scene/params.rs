@@ -49,6 +49,22 @@ pub const PARAMETERS: &[(&str, &str)] = &[
     ("mu_s_floor", "particle–floor sliding friction"),
     ("mu_r_floor", "particle–floor rolling friction"),
     ("outlet_diameter_mm", "funnel outlet diameter, mm"),
+    (
+        "container_diameter_mm",
+        "catching container's inner diameter, mm",
+    ),
+    (
+        "settle_ke_j_per_kg",
+        "rest criterion of the fill and heap stages, J/kg",
+    ),
+    (
+        "fill_solid_fraction",
+        "solid fraction of the poured cloud above the funnel",
+    ),
+    (
+        "drop_mm",
+        "gap between the funnel top and the poured cloud, mm",
+    ),
 ];
 
 /// The accepted names, comma-separated.
@@ -159,6 +175,10 @@ impl SceneParams {
                 "mu_s_floor" => s.particle_floor.sliding_friction = Some(v),
                 "mu_r_floor" => s.particle_floor.rolling_friction = Some(v),
                 "outlet_diameter_mm" => s.funnel.outlet_diameter_mm = v,
+                "container_diameter_mm" => s.container.diameter_mm = v,
+                "settle_ke_j_per_kg" => s.stages.settle_ke_j_per_kg = v,
+                "fill_solid_fraction" => s.fill.solid_fraction = v,
+                "drop_mm" => s.fill.drop_mm = v,
                 other => {
                     return Err(format!(
                         "internal: parameter `{other}` accepted but not applied"

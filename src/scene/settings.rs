@@ -33,9 +33,60 @@ pub struct SceneSettings {
     /// Particle–container side wall contact coefficients.
     pub particle_wall: PairSettings,
     pub time: TimeSettings,
+    /// How the closed funnel is filled.
+    pub fill: FillSettings,
     pub stages: StageSettings,
     pub measure: MeasureSettings,
     pub output: OutputSettings,
+}
+
+/// How the powder gets into the closed funnel.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FillMethod {
+    /// Poured from above, as the laboratory and the published LIGGGHTS
+    /// set-up do: grains inserted at rest in a cylinder above the funnel top
+    /// fall in and settle. The bed's packing then follows the friction.
+    Poured,
+    /// Packed in place: seeded random packing of the pipe and the cone (and
+    /// a loose column above for what does not fit), then settled. The bed
+    /// starts near its final shape, so it jams at a packing that barely
+    /// depends on friction: porosity responds several times less than in a
+    /// poured bed. Kept to reproduce older runs.
+    Packed,
+}
+
+/// The fill stage.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FillSettings {
+    pub method: FillMethod,
+    /// Solid fraction of the cloud of grains released above the funnel
+    /// (poured fill): its height follows from the powder volume. Random
+    /// sequential insertion reaches about 0.3; LIGGGHTS' template uses 0.2.
+    pub solid_fraction: f64,
+    /// Gap between the funnel top and the bottom of the cloud, mm (poured
+    /// fill): a longer drop packs the bed harder.
+    pub drop_mm: f64,
+}
+
+impl Default for FillSettings {
+    fn default() -> Self {
+        FillSettings {
+            method: FillMethod::Poured,
+            solid_fraction: 0.2,
+            drop_mm: 0.0,
+        }
+    }
+}
+
+/// The cloud a poured fill releases: a vertical cylinder on the funnel axis
+/// above the funnel top (m).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PourCloud {
+    pub radius: f64,
+    pub z_min: f64,
+    pub z_max: f64,
 }
 
 /// The funnel: a cone frustum above an outlet pipe, steel by default.
@@ -312,19 +363,45 @@ impl Default for MeasureSettings {
     }
 }
 
-/// A vertical cylinder on the funnel axis, placed from the cone's narrow end.
+/// Which control volume the porosity is measured in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ControlVolumeKind {
+    /// The whole bed in the funnel: a stack of coaxial slabs that follows
+    /// the pipe and the cone, `wall_clearance_diameters` grain diameters
+    /// clear of every wall (the stopper included) and
+    /// `surface_clearance_diameters` below the lowest point of the bed's
+    /// surface above it. Large, so its seed-to-seed spread is small.
+    Bed,
+    /// A fixed vertical cylinder on the axis: `radius_mm`, `height_mm`,
+    /// its bottom `bottom_mm` above the cone's narrow end.
+    Cylinder,
+}
+
+/// The porosity control volume.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ControlVolumeSettings {
+    pub kind: ControlVolumeKind,
+    /// Bed: clearance from the funnel walls and the stopper, grain diameters.
+    pub wall_clearance_diameters: f64,
+    /// Bed: clearance below the bed's surface, grain diameters.
+    pub surface_clearance_diameters: f64,
+    /// Cylinder: radius, mm.
     pub radius_mm: f64,
-    /// Height of its bottom above the cone's narrow end (top of the pipe), mm.
+    /// Cylinder: height of its bottom above the cone's narrow end (top of
+    /// the pipe), mm.
     pub bottom_mm: f64,
+    /// Cylinder: height, mm.
     pub height_mm: f64,
 }
 
 impl Default for ControlVolumeSettings {
     fn default() -> Self {
         ControlVolumeSettings {
+            kind: ControlVolumeKind::Bed,
+            wall_clearance_diameters: 1.0,
+            surface_clearance_diameters: 2.0,
             radius_mm: 5.0,
             bottom_mm: 3.0,
             height_mm: 9.0,
@@ -343,6 +420,10 @@ pub struct OutputSettings {
     /// funnel, kinetic energy) to this CSV file; none when omitted (the
     /// outcome still holds it, see `SceneOutcome::write_time_series_csv`).
     pub time_series_csv: Option<String>,
+    /// Write the end states of the fill and of the heap as `fill.dump` and
+    /// `heap.dump` (LIGGGHTS' custom dump format, `scene::dump`) into this
+    /// directory, so the run can be measured again without simulating it.
+    pub dump_dir: Option<String>,
 }
 
 /// Derived geometry in metres, z up, floor at z = 0, axis at x = y = 0.
@@ -390,6 +471,7 @@ impl Default for SceneSettings {
             particle_floor: FloorPairSettings::default(),
             particle_wall: PairSettings::published_particle_wall(),
             time: TimeSettings::default(),
+            fill: FillSettings::default(),
             stages: StageSettings::default(),
             measure: MeasureSettings::default(),
             output: OutputSettings::default(),
@@ -441,6 +523,20 @@ impl SceneSettings {
         {
             bp.remove("mass_g");
         }
+        // The cylinder's keys without its kind would be ignored silently.
+        if let Some(cv) = user
+            .get("measure")
+            .and_then(|m| m.get("porosity_cv"))
+            .and_then(|c| c.as_table())
+            && cv.get("kind").and_then(|k| k.as_str()) != Some("cylinder")
+            && let Some(k) = ["radius_mm", "bottom_mm", "height_mm"]
+                .iter()
+                .find(|k| cv.contains_key(**k))
+        {
+            return Err(format!(
+                "measure.porosity_cv.{k} sets a fixed cylinder, but the control volume is the whole bed (kind = \"bed\", the default); add kind = \"cylinder\" to measure in that cylinder, or remove {k}"
+            ));
+        }
         merge(&mut base, user);
         let s: SceneSettings = toml::Value::Table(base)
             .try_into()
@@ -470,6 +566,50 @@ impl SceneSettings {
             (Some(m), _) => m * 1e-3,
             (None, Some(n)) => n as f64 * self.grain_mass(),
             (None, None) => 0.0,
+        }
+    }
+
+    /// The cloud a poured fill releases: a cylinder one and a half grain
+    /// radii inside the funnel top, `fill.drop_mm` above it, tall enough to
+    /// hold the powder at `fill.solid_fraction` (at least two grains tall).
+    pub fn pour_cloud(&self) -> PourCloud {
+        let g = self.geometry();
+        let r = self.grain_radius() * (1.0 + 3.0 * self.powder.polydispersity);
+        let radius = g.r_top - 1.5 * r;
+        let solid = self.powder_mass() / self.powder.density_kg_m3;
+        let height = solid / (self.fill.solid_fraction * std::f64::consts::PI * radius * radius);
+        let z_min = g.z_cone_top + 1e-3 * self.fill.drop_mm;
+        PourCloud {
+            radius,
+            z_min,
+            z_max: z_min + height.max(4.0 * r),
+        }
+    }
+
+    /// The time step (s) and the steps in 1 ms: a fraction of the Rayleigh
+    /// time of the smallest grain, shortened so that 1 ms is a whole number
+    /// of steps (exact sampling). Every simulator of the scene uses it.
+    pub fn time_step(&self) -> (f64, u64) {
+        let p = &self.powder;
+        let tr = crate::dem::rayleigh_time(
+            self.min_grain_radius(),
+            p.density_kg_m3,
+            p.young_pa,
+            p.poisson,
+        );
+        let steps_per_ms = (1e-3 / (self.time.step_fraction * tr)).ceil().max(1.0) as u64;
+        (1e-3 / steps_per_ms as f64, steps_per_ms)
+    }
+
+    /// The number of grains the powder amount gives (monodisperse count).
+    pub fn grain_count(&self) -> usize {
+        match self.powder.grains {
+            Some(n) => n,
+            None => crate::dem::grains_for_mass(
+                self.grain_radius(),
+                self.powder.density_kg_m3,
+                self.powder_mass(),
+            ),
         }
     }
 
@@ -527,8 +667,31 @@ impl SceneSettings {
         pos("stages.blocked_time_s", s.blocked_time_s);
         pos("stages.heap_cap_s", s.heap_cap_s);
         let cv = &self.measure.porosity_cv;
-        pos("measure.porosity_cv.radius_mm", cv.radius_mm);
-        pos("measure.porosity_cv.height_mm", cv.height_mm);
+        if cv.kind == ControlVolumeKind::Cylinder {
+            pos("measure.porosity_cv.radius_mm", cv.radius_mm);
+            pos("measure.porosity_cv.height_mm", cv.height_mm);
+        }
+        for (key, v) in [
+            (
+                "measure.porosity_cv.wall_clearance_diameters",
+                cv.wall_clearance_diameters,
+            ),
+            (
+                "measure.porosity_cv.surface_clearance_diameters",
+                cv.surface_clearance_diameters,
+            ),
+            ("fill.drop_mm", self.fill.drop_mm),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                e.push(format!("scene.{key} = {v} must be 0 or more"));
+            }
+        }
+        if !(self.fill.solid_fraction > 0.0 && self.fill.solid_fraction <= 0.35) {
+            e.push(format!(
+                "scene.fill.solid_fraction = {} must lie in (0, 0.35]: random insertion cannot place grains more densely (0.2 is usual)",
+                self.fill.solid_fraction
+            ));
+        }
         if !(f.pipe_length_mm.is_finite() && f.pipe_length_mm >= 0.0) {
             e.push(format!(
                 "scene.funnel.pipe_length_mm = {} must be 0 or more",
@@ -665,9 +828,20 @@ impl SceneSettings {
                 g.funnel_volume() * 1e6
             ));
         }
+        if self.fill.method == FillMethod::Poured {
+            let cloud = self.pour_cloud();
+            if cloud.radius <= 2.0 * d {
+                e.push(format!(
+                    "scene.funnel.top_diameter_mm = {} leaves no room to pour grains of {:.0} µm from above it; widen the funnel top or use fill.method = \"packed\"",
+                    f.top_diameter_mm, p.diameter_um
+                ));
+            }
+        }
         let z0 = g.z_cone_bottom + 1e-3 * cv.bottom_mm;
         let z1 = z0 + 1e-3 * cv.height_mm;
-        if !(cv.bottom_mm.is_finite() && z0 >= g.z_outlet) {
+        if cv.kind == ControlVolumeKind::Bed {
+            // The bed volume places itself; nothing to check against the walls.
+        } else if !(cv.bottom_mm.is_finite() && z0 >= g.z_outlet) {
             e.push(format!(
                 "scene.measure.porosity_cv.bottom_mm = {} puts the control volume below the outlet; it is measured from the cone's narrow end and may be negative only down to -funnel.pipe_length_mm",
                 cv.bottom_mm
@@ -811,8 +985,25 @@ mod tests {
         s.powder.mass_g = Some(50.0);
         assert!(s.validate().unwrap_err().contains("top_diameter_mm"));
         let mut s = SceneSettings::default();
+        s.measure.porosity_cv.kind = ControlVolumeKind::Cylinder;
         s.measure.porosity_cv.radius_mm = 6.5;
         assert!(s.validate().unwrap_err().contains("porosity_cv.radius_mm"));
+        let mut s = SceneSettings::default();
+        s.fill.solid_fraction = 0.5;
+        assert!(s.validate().unwrap_err().contains("fill.solid_fraction"));
+    }
+
+    #[test]
+    fn cylinder_keys_need_the_cylinder_kind() {
+        let e = SceneSettings::from_toml_table_str("[measure.porosity_cv]\nradius_mm = 3.0\n")
+            .unwrap_err();
+        assert!(e.contains("kind = \"cylinder\""), "{e}");
+        let s = SceneSettings::from_toml_table_str(
+            "[measure.porosity_cv]\nkind = \"cylinder\"\nradius_mm = 3.0\n",
+        )
+        .unwrap();
+        assert_eq!(s.measure.porosity_cv.kind, ControlVolumeKind::Cylinder);
+        assert_eq!(s.fill.method, FillMethod::Poured);
     }
 
     #[test]

@@ -1,15 +1,17 @@
 //! The stages of the angle-of-repose run, each ending on a criterion or at
 //! its time cap: build the walls particles can reach; fill the closed funnel
-//! by seeded packing and settle; measure porosity; open the outlet and
+//! (poured from above, or packed in place) and settle; measure porosity;
+//! open the outlet and
 //! discharge (mass every 25 ms, kinetic energy every 1 ms, "blocked" when
 //! nothing leaves while powder remains); settle the heap; measure the angle.
 
 use crate::dem::{
     Guards, InsertTarget, Insertion, Material, PairCoeffs, RadiusDist, Region, SimConfig,
-    Simulation, Vec3, Wall, WallId, rayleigh_time,
+    Simulation, Vec3, Wall, WallId,
 };
-use crate::scene::measure::{self, AorMeasurement, ControlCylinder, PorosityMeasurement};
-use crate::scene::settings::{Geometry, PairSettings, SceneSettings};
+use crate::scene::end_state::{self, PorosityRecord};
+use crate::scene::measure::AorMeasurement;
+use crate::scene::settings::{FillMethod, Geometry, PairSettings, SceneSettings};
 use crate::scene::{SceneError, SeriesRow, StageRecord};
 use std::path::PathBuf;
 
@@ -82,12 +84,7 @@ impl<'a> SceneRun<'a> {
             (POWDER, FLOOR, coeffs(&floor)),
             (POWDER, WALL, coeffs(&s.particle_wall)),
         ];
-        // The step: a fraction of the Rayleigh time of the smallest grain,
-        // shortened so that 1 ms is a whole number of steps.
-        let tr = rayleigh_time(s.min_grain_radius(), p.density_kg_m3, p.young_pa, p.poisson);
-        let dt0 = s.time.step_fraction * tr;
-        let steps_per_ms = (1e-3 / dt0).ceil().max(1.0) as u64;
-        let dt = 1e-3 / steps_per_ms as f64;
+        let (dt, steps_per_ms) = s.time_step();
         let d = 2.0 * s.grain_radius();
         let cohesive = pairs.iter().any(|p| p.2.cohesion > 0.0);
         let cfg = SimConfig {
@@ -144,6 +141,19 @@ impl<'a> SceneRun<'a> {
                 FUNNEL,
             )
             .map_err(SceneError::Dem)?;
+        // The catching container stands from the start, as in the
+        // laboratory: a grain that bounces out of the funnel during the
+        // pour lands on its floor instead of falling for ever.
+        let floor = Wall::plane(Vec3::zeros(), Vec3::z()).map_err(|e| SceneError::Dem(e.into()))?;
+        sim.add_wall(floor, FLOOR).map_err(SceneError::Dem)?;
+        let wall = Wall::cylinder(
+            Vec3::zeros(),
+            Vec3::z(),
+            g.container_radius,
+            Some((0.0, g.container_wall_height)),
+        )
+        .map_err(|e| SceneError::Dem(e.into()))?;
+        sim.add_wall(wall, WALL).map_err(SceneError::Dem)?;
         let vtk_dir = s.output.vtk_dir.as_ref().map(PathBuf::from);
         if let Some(dir) = &vtk_dir {
             std::fs::create_dir_all(dir)
@@ -185,6 +195,22 @@ impl<'a> SceneRun<'a> {
     }
 
     fn snapshot(&mut self, stage: &str) -> Result<(), SceneError> {
+        if let Some(dir) = &self.s.output.dump_dir
+            && stage != "discharge"
+        {
+            let dir = PathBuf::from(dir);
+            std::fs::create_dir_all(&dir)
+                .map_err(|e| SceneError::Io(format!("cannot create {}: {e}", dir.display())))?;
+            let (pos, rad) = self.arrays();
+            crate::scene::dump::write_dump(
+                &dir.join(format!("{stage}.dump")),
+                self.sim.steps(),
+                self.sim.ids(),
+                &pos,
+                &rad,
+            )
+            .map_err(SceneError::Io)?;
+        }
         let Some(dir) = &self.vtk_dir else {
             return Ok(());
         };
@@ -198,20 +224,82 @@ impl<'a> SceneRun<'a> {
         Ok(())
     }
 
-    /// Fill the closed funnel: seeded packing of the pipe, the cone and, for
-    /// what does not fit loosely, a cylinder above the cone (grains fall in).
+    /// Fill the closed funnel (`fill.method`) and let the powder settle.
     pub fn fill(&mut self, seed: u64) -> Result<(), SceneError> {
         let s = self.s;
         let g = self.g;
-        let r = s.grain_radius();
         let radius = if s.powder.polydispersity > 0.0 {
             RadiusDist::Normal {
-                mean: r,
-                std: s.powder.polydispersity * r,
+                mean: s.grain_radius(),
+                std: s.powder.polydispersity * s.grain_radius(),
             }
         } else {
-            RadiusDist::Constant { radius: r }
+            RadiusDist::Constant {
+                radius: s.grain_radius(),
+            }
         };
+        let top = match s.fill.method {
+            FillMethod::Poured => self.pour(radius, seed)?,
+            FillMethod::Packed => self.pack(radius, seed)?,
+        };
+        self.tick("fill");
+
+        // Settle: at least the free-fall time from the top of the fill to
+        // the outlet plus 50 ms, then until at rest or the cap.
+        let min_t = (2.0 * (top - g.z_outlet) / 9.81).sqrt() + 0.05;
+        let reason = self.settle("fill", min_t, s.stages.fill_cap_s)?;
+        let escaped = self
+            .sim
+            .positions()
+            .iter()
+            .filter(|x| x.z < g.z_outlet)
+            .count();
+        if escaped > 0 {
+            self.warnings.push(format!(
+                "{escaped} grains bounced out of the funnel during the fill and lie on the container floor (they join the heap)"
+            ));
+        }
+        self.stages.push(StageRecord {
+            stage: "fill".into(),
+            end_time_s: self.sim.time(),
+            reason,
+        });
+        self.snapshot("fill")
+    }
+
+    /// The poured fill: every grain inserted at rest in the cloud above the
+    /// funnel top at once (as LIGGGHTS' `insert/pack ... insert_every once`
+    /// in the published set-up); they fall in. Returns the cloud's top.
+    fn pour(&mut self, radius: RadiusDist, seed: u64) -> Result<f64, SceneError> {
+        let s = self.s;
+        let cloud = s.pour_cloud();
+        let target = match s.powder.grains {
+            Some(n) => InsertTarget::Count(n),
+            None => InsertTarget::Mass(s.powder_mass()),
+        };
+        let ins = Insertion::new(
+            Region::Cylinder {
+                base: [0.0, 0.0, cloud.z_min],
+                radius: cloud.radius,
+                height: cloud.z_max - cloud.z_min,
+            },
+            radius,
+            POWDER,
+            target,
+            seed_for(seed, 0),
+        );
+        let rep = self.sim.insert(&ins).map_err(SceneError::Dem)?;
+        self.powder_mass += rep.mass;
+        Ok(cloud.z_max)
+    }
+
+    /// The packed fill: seeded packing of the pipe, the cone and, for what
+    /// does not fit loosely, a cylinder above the cone (grains fall in).
+    /// Returns the top of the packing.
+    fn pack(&mut self, radius: RadiusDist, seed: u64) -> Result<f64, SceneError> {
+        let s = self.s;
+        let g = self.g;
+        let r = s.grain_radius();
         let mut regions = Vec::new();
         if g.z_cone_bottom - g.z_outlet > 2.0 * radius.max() {
             regions.push(Region::Cylinder {
@@ -279,18 +367,7 @@ impl<'a> SceneRun<'a> {
             self.powder_mass += rep.mass;
             top = g.z_cone_top + height;
         }
-        self.tick("fill");
-
-        // Settle: at least the free-fall time from the top of the fill to
-        // the outlet plus 50 ms, then until at rest or the cap.
-        let min_t = (2.0 * (top - g.z_outlet) / 9.81).sqrt() + 0.05;
-        let reason = self.settle("fill", min_t, s.stages.fill_cap_s)?;
-        self.stages.push(StageRecord {
-            stage: "fill".into(),
-            end_time_s: self.sim.time(),
-            reason,
-        });
-        self.snapshot("fill")
+        Ok(top)
     }
 
     /// Step until the powder is at rest (after `min_t` s of this stage) or
@@ -329,41 +406,15 @@ impl<'a> SceneRun<'a> {
 
     /// Porosity in the control volume; `None` (with a warning) if the bed
     /// does not cover it.
-    pub fn porosity(&mut self) -> Result<Option<PorosityMeasurement>, SceneError> {
-        let cvs = &self.s.measure.porosity_cv;
-        let z0 = self.g.z_cone_bottom + 1e-3 * cvs.bottom_mm;
-        let cv = ControlCylinder {
-            axis_xy: [0.0, 0.0],
-            radius: 1e-3 * cvs.radius_mm,
-            z_min: z0,
-            z_max: z0 + 1e-3 * cvs.height_mm,
-        };
+    pub fn porosity(&mut self) -> Option<PorosityRecord> {
         let (pos, rad) = self.arrays();
-        // The bed surface over the control volume: the lowest of the highest
-        // grain tops in its four quadrants, counting every grain that reaches
-        // into the cylinder (centre within its radius plus the grain's), so
-        // that a quadrant is not empty merely because coarse grains are
-        // centred just outside it.
-        let mut tops = [f64::NEG_INFINITY; 4];
-        for (p, r) in pos.iter().zip(&rad) {
-            if p[0].hypot(p[1]) <= cv.radius + r {
-                let k = ((p[1].atan2(p[0]) + std::f64::consts::PI) / std::f64::consts::TAU * 4.0)
-                    as usize;
-                tops[k.min(3)] = tops[k.min(3)].max(p[2] + r);
+        match end_state::fill_porosity(self.s, &pos, &rad) {
+            Ok(p) => Some(p),
+            Err(why) => {
+                self.warnings.push(why);
+                None
             }
         }
-        let surface = tops.iter().copied().fold(f64::INFINITY, f64::min);
-        if surface < cv.z_max {
-            self.warnings.push(format!(
-                "porosity not measured: the settled bed's surface ({:.1} mm above the cone's narrow end) is below the top of the control volume ({:.1} mm); lower measure.porosity_cv.height_mm or bottom_mm, or add powder",
-                (surface - self.g.z_cone_bottom) * 1e3,
-                (cv.z_max - self.g.z_cone_bottom) * 1e3
-            ));
-            return Ok(None);
-        }
-        measure::porosity(&cv, &pos, &rad)
-            .map(Some)
-            .map_err(SceneError::Measure)
     }
 
     /// Mass (kg) of the grains whose centre is below the outlet plane; the
@@ -376,7 +427,7 @@ impl<'a> SceneRun<'a> {
         let z = self.g.z_outlet;
         let ring = (
             self.g.r_outlet,
-            self.g.r_outlet + 8.0 * self.s.grain_radius(),
+            self.g.r_outlet + end_state::OUTLET_RING_RADII * self.s.grain_radius(),
         );
         let mut m = 0.0;
         let mut top = 0.0f64;
@@ -406,17 +457,6 @@ impl<'a> SceneRun<'a> {
     pub fn discharge(&mut self) -> Result<(Vec<SeriesRow>, Option<String>), SceneError> {
         let g = self.g;
         let s = self.s;
-        // The catching container is built only now: nothing reaches it before.
-        let floor = Wall::plane(Vec3::zeros(), Vec3::z()).map_err(|e| SceneError::Dem(e.into()))?;
-        self.sim.add_wall(floor, FLOOR).map_err(SceneError::Dem)?;
-        let wall = Wall::cylinder(
-            Vec3::zeros(),
-            Vec3::z(),
-            g.container_radius,
-            Some((0.0, g.container_wall_height)),
-        )
-        .map_err(|e| SceneError::Dem(e.into()))?;
-        self.sim.add_wall(wall, WALL).map_err(SceneError::Dem)?;
         self.sim.set_wall_enabled(self.stopper, false);
 
         let t_open = self.sim.time();
@@ -477,7 +517,7 @@ impl<'a> SceneRun<'a> {
                 outcome = None;
                 break;
             }
-            if idle && heap_top >= g.z_outlet - 4.0 * d {
+            if idle && heap_top >= g.z_outlet - end_state::HEAP_AT_OUTLET_DIAMETERS * d {
                 // The fixed-height method's end: the heap closed the outlet.
                 self.warnings.push(format!(
                     "the heap reached the outlet after {t:.3} s and stopped the flow with {:.3} g in the funnel; raise funnel.outlet_height_mm to let it all out",
@@ -541,22 +581,7 @@ impl<'a> SceneRun<'a> {
     /// The angle-of-repose measurement on the grains below the outlet.
     pub fn angle(&self) -> Result<AorMeasurement, SceneError> {
         let (pos, rad) = self.arrays();
-        let z = self.g.z_outlet;
-        let (hp, hr): (Vec<[f64; 3]>, Vec<f64>) =
-            pos.into_iter().zip(rad).filter(|(p, _)| p[2] < z).unzip();
-        let m = &self.s.measure;
-        let opts = measure::AorOptions {
-            sectors: m.aor_sectors,
-            min_heap_height: m.aor_min_heap_diameters,
-            band: (m.aor_band[0], m.aor_band[1]),
-            ..measure::AorOptions::default()
-        };
-        let frame = measure::HeapFrame {
-            axis_xy: [0.0, 0.0],
-            floor_z: 0.0,
-            container_radius: self.g.container_radius,
-        };
-        measure::angle_of_repose(&hp, &hr, &frame, &opts).map_err(SceneError::Measure)
+        end_state::heap_angle(self.s, &pos, &rad).map_err(SceneError::Measure)
     }
 }
 

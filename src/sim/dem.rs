@@ -2,8 +2,10 @@
 //! angle-of-repose scene (`scene/`), which repose's own solver runs.
 //!
 //! `[simulator] kind = "dem"` takes `threads` (threads per run; default:
-//! all cores for one run at a time) and `time_series` (write each run's
-//! discharge series as CSV, default true). The scene is the study's
+//! all cores for one run at a time), `time_series` (write each run's
+//! discharge series as CSV, default true) and `dumps` (write the end states
+//! of the fill and the heap as `fill.dump` and `heap.dump` into the run's
+//! folder, default true, so a run can be measured again). The scene is the study's
 //! `[scene]` table (a `preset = "quickstart-scene.toml"` key there names a
 //! preset file beside the study). Each factor's name must be a scene
 //! parameter (`mu_s`, `mu_r`, `e`, `youngs_modulus` or `log_y`, `d_um`,
@@ -25,6 +27,7 @@ struct DemSection {
     kind: String,
     threads: Option<usize>,
     time_series: Option<bool>,
+    dumps: Option<bool>,
 }
 
 /// repose's solver on the study's scene.
@@ -32,6 +35,7 @@ pub struct DemSimulator {
     settings: SceneSettings,
     threads: Option<usize>,
     time_series: bool,
+    dumps: bool,
     describe: String,
 }
 
@@ -41,7 +45,7 @@ impl DemSimulator {
             study.sub_table_error(
                 &["simulator"],
                 &e.message().to_string(),
-                "a dem simulator takes kind, threads and time_series",
+                "a dem simulator takes kind, threads, time_series and dumps",
             )
         })?;
         let base = match study.origin {
@@ -94,6 +98,7 @@ impl DemSimulator {
             settings,
             threads: sec.threads,
             time_series: sec.time_series.unwrap_or(true),
+            dumps: sec.dumps.unwrap_or(true),
             describe,
         })
     }
@@ -103,8 +108,12 @@ impl DemSimulator {
         for (name, v) in req.factor_names.iter().zip(req.values) {
             params.set(name, *v)?;
         }
+        let mut settings = self.settings.clone();
+        if self.dumps {
+            settings.output.dump_dir = Some(req.work_dir.to_string_lossy().into_owned());
+        }
         let go = || {
-            scene::run_scene(&self.settings, &params, req.responses, req.seed, None)
+            scene::run_scene(&settings, &params, req.responses, req.seed, None)
                 .map_err(|e| e.to_string())
         };
         match self.threads {

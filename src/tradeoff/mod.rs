@@ -1,11 +1,13 @@
-//! The speed–accuracy trade (issue 8): how much each cheapening of the
-//! angle-of-repose scene (coarser grains, softer particles, a larger step,
-//! less powder, a looser rest criterion) costs in accuracy, measured against
-//! a reference setting with several packing seeds; and the surrogate's own
-//! trade (prediction error against the number of runs, by design method).
+//! The speed–accuracy trade: how much each cheapening of the
+//! angle-of-repose scene (less powder, coarser grains, softer particles, a
+//! longer step, a looser rest criterion, a denser pour) costs in accuracy,
+//! measured against the laboratory-scale reference at several points of
+//! the factor space with several seeds; and the surrogate's own trade
+//! (prediction error against the number of runs, by design method).
 //!
-//! - [`study`]: the settings and their runs;
-//! - [`summary`]: errors, noise floor, cost, frontier and the presets;
+//! - [`plan`]: the settings, points and seeds, as a study's design table;
+//! - [`summary`]: errors per point, the reference's spread, cost, frontier
+//!   and the two chosen scenes;
 //! - [`output`]: table files, the frontier chart and preset files;
 //! - [`surrogate`]: the design-size trade on the published data;
 //! - [`dem_surrogate`]: the same trade on real designs run through the DEM
@@ -16,7 +18,7 @@
 
 pub mod dem_surrogate;
 pub mod output;
-pub mod study;
+pub mod plan;
 pub mod summary;
 pub mod surrogate;
 pub mod surrogate_chart;

@@ -1,284 +1,337 @@
-//! From the runs to the trade-off table: per setting, the seed mean and
-//! spread of every response, its error against the reference mean, the
-//! cost, the frontier (settings no other setting beats on both cost and
-//! error) and the "fast" and "faithful" choices.
+//! From the stored runs of the trade to its table: per setting and point,
+//! the seed mean and spread of every response and its error against the
+//! reference's mean at the same point; per setting, its cost and whether it
+//! keeps the reference's answer. Two choices follow:
+//! - **faithful**: the cheapest setting whose angle of repose and porosity
+//!   stay within the reference's seed spread (its pooled standard deviation
+//!   over the points) at every point;
+//! - **fast**: the cheapest whose angle stays within 1° and porosity within
+//!   0.5 points at every point.
 
 // Checks are written `!(x <= limit)` on purpose: a NaN must fail them.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-use super::study::{Knob, RunRecord, Setting};
-use statrs::statistics::Statistics;
+use super::plan::{Knob, POINTS, Setting};
 use std::collections::BTreeMap;
 
 /// The responses compared (the scene's, cost aside).
 pub const COMPARED: &[&str] = &[
     "aor_deg",
+    "aor_cone_deg",
     "porosity_pct",
     "mdot_g_per_25ms",
     "na_tke_mj_per_s",
 ];
 
-/// One response of one setting.
-#[derive(Clone, Debug, serde::Serialize)]
-pub struct ResponseStats {
-    /// Mean over the seeds that gave the response.
-    pub mean: f64,
-    /// Sample standard deviation over the seeds (the noise floor).
-    pub sd: f64,
-    pub n: usize,
-    /// mean − reference mean.
-    pub error: f64,
-    /// |error| / |reference mean|, %.
-    pub rel_error_pct: f64,
+/// The responses the choices are judged on, with the "fast" tolerance.
+pub const JUDGED: [(&str, f64); 2] = [("aor_deg", 1.0), ("porosity_pct", 0.5)];
+
+/// One stored run of the trade, as the summary needs it.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct TradeRun {
+    pub setting: String,
+    pub point: String,
+    pub seed: usize,
+    /// Responses measured (none when the run failed).
+    pub responses: BTreeMap<String, f64>,
+    pub failure: Option<String>,
+    pub wall_s: f64,
+    pub particle_steps: f64,
 }
 
-/// One row of the trade-off table.
+/// One response of one setting at one point.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Stat {
+    pub mean: f64,
+    /// Sample standard deviation over the seeds (NaN for one seed).
+    pub sd: f64,
+    pub n: usize,
+    /// mean − the reference's mean at the point.
+    pub error: f64,
+}
+
+/// A setting at one point.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct PointRow {
+    pub point: String,
+    pub runs: usize,
+    pub failed: usize,
+    pub responses: BTreeMap<String, Stat>,
+}
+
+/// One row of the trade table.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Row {
     pub setting: Setting,
+    pub points: Vec<PointRow>,
+    /// Every planned run is stored.
+    pub complete: bool,
     pub runs: usize,
     pub failed: usize,
-    pub responses: BTreeMap<String, ResponseStats>,
-    /// Largest relative error over the compared responses measured, %.
-    pub max_rel_error_pct: f64,
-    /// Responses the reference measured and this setting did not.
-    pub missing: Vec<String>,
-    /// Whether every response's error lies within twice the noise floor
-    /// (the larger of this setting's and the reference's seed spread, over
-    /// the square root of the seed count, as a standard error of the
-    /// difference of two means).
-    pub within_noise: bool,
     pub mean_wall_s: f64,
     pub mean_particle_steps: f64,
     pub grains: usize,
     pub dt_s: f64,
-    /// On the frontier (no setting is both cheaper and more accurate).
+    /// Largest |error| over the points, per judged response.
+    pub max_abs_error: BTreeMap<String, f64>,
+    /// Largest judged error in units of the fast tolerance (1° and 0.5
+    /// points): at most 1 is "fast".
+    pub score: f64,
+    pub faithful: bool,
+    pub fast: bool,
+    /// Not dominated in (cost, score) by another complete setting.
     pub frontier: bool,
 }
 
-/// Sample mean and standard deviation (NaN below two values).
-fn mean_sd(v: &[f64]) -> (f64, f64) {
-    (v.mean(), v.std_dev())
+/// The trade table and its choices.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Summary {
+    pub rows: Vec<Row>,
+    /// The reference's seed standard deviation per response, pooled over
+    /// the points (the faithful tolerance).
+    pub reference_sd: BTreeMap<String, f64>,
+    pub faithful: String,
+    pub fast: String,
 }
 
-/// Build the table. The first setting is the reference.
-pub fn summarise(settings: &[Setting], runs: &[RunRecord]) -> Result<Vec<Row>, String> {
-    let values = |name: &str, resp: &str| -> Vec<f64> {
-        runs.iter()
-            .filter(|r| r.setting == name)
-            .filter_map(|r| r.responses.as_ref()?.get(resp).copied())
-            .filter(|v| v.is_finite())
-            .collect()
-    };
+fn mean_sd(v: &[f64]) -> (f64, f64) {
+    let n = v.len() as f64;
+    let m = v.iter().sum::<f64>() / n;
+    let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0);
+    (m, if v.len() > 1 { var.sqrt() } else { f64::NAN })
+}
+
+/// A setting's grain count and time step (s), from its scene.
+pub type SceneSize<'a> = &'a dyn Fn(&Setting) -> Result<(usize, f64), String>;
+
+/// Build the table from the runs; `scene` gives each setting's grain count
+/// and time step.
+pub fn summarise(
+    settings: &[Setting],
+    runs: &[TradeRun],
+    scene: SceneSize<'_>,
+) -> Result<Summary, String> {
     let reference = settings
         .iter()
         .find(|s| s.knob == Knob::Reference)
         .ok_or("the plan has no reference setting")?;
-    let mut ref_stats = BTreeMap::new();
-    for &r in COMPARED {
-        let v = values(&reference.name, r);
-        if !v.is_empty() {
-            ref_stats.insert(r, mean_sd(&v));
-        }
-    }
-    if ref_stats.is_empty() {
-        return Err("the reference setting gave no response in any seed".into());
-    }
-    let mut rows = Vec::new();
-    for s in settings {
-        let mine: Vec<&RunRecord> = runs.iter().filter(|r| r.setting == s.name).collect();
-        let ok: Vec<&&RunRecord> = mine.iter().filter(|r| r.responses.is_some()).collect();
-        let mut responses = BTreeMap::new();
-        let mut max_rel: f64 = 0.0;
-        let mut within = true;
-        let mut missing = Vec::new();
-        for (&r, &(rm, rsd)) in &ref_stats {
-            let v = values(&s.name, r);
+    let values = |set: &str, point: &str, resp: &str| -> Vec<f64> {
+        runs.iter()
+            .filter(|r| r.setting == set && r.point == point)
+            .filter_map(|r| r.responses.get(resp).copied())
+            .filter(|v| v.is_finite())
+            .collect()
+    };
+    // Reference means per point and pooled standard deviations.
+    let mut ref_mean: BTreeMap<(&str, &str), f64> = BTreeMap::new();
+    let mut reference_sd = BTreeMap::new();
+    for &resp in COMPARED {
+        let (mut ss, mut df) = (0.0, 0.0);
+        for p in &POINTS {
+            let v = values(&reference.name, p.name, resp);
             if v.is_empty() {
-                // Not measured in any seed (e.g. the control volume is not
-                // full with less powder): not comparable, so not "within
-                // noise", and left out of the largest error.
-                within = false;
-                missing.push(r.to_string());
                 continue;
             }
             let (m, sd) = mean_sd(&v);
-            let err = m - rm;
-            let rel = if rm != 0.0 {
-                100.0 * err.abs() / rm.abs()
-            } else {
-                f64::NAN
-            };
-            let noise = sd.max(rsd);
-            let n = v.len().min(ok.len().max(1)) as f64;
-            if !(err.abs() <= 2.0 * noise * (2.0 / n).sqrt()) {
-                within = false;
+            ref_mean.insert((p.name, resp), m);
+            if v.len() > 1 {
+                ss += sd * sd * (v.len() - 1) as f64;
+                df += (v.len() - 1) as f64;
             }
-            if rel.is_finite() {
-                max_rel = max_rel.max(rel);
-            }
-            responses.insert(
-                r.to_string(),
-                ResponseStats {
-                    mean: m,
-                    sd,
-                    n: v.len(),
-                    error: err,
-                    rel_error_pct: rel,
-                },
-            );
         }
-        let nrun = mine.len().max(1) as f64;
+        if df > 0.0 {
+            reference_sd.insert(resp.to_string(), (ss / df).sqrt());
+        }
+    }
+    let mut rows = Vec::new();
+    for set in settings {
+        let mine: Vec<&TradeRun> = runs.iter().filter(|r| r.setting == set.name).collect();
+        let mut points = Vec::new();
+        let mut max_abs_error: BTreeMap<String, f64> = BTreeMap::new();
+        let mut judged_everywhere = true;
+        for p in &POINTS {
+            let here: Vec<&&TradeRun> = mine.iter().filter(|r| r.point == p.name).collect();
+            let failed = here.iter().filter(|r| r.failure.is_some()).count();
+            let mut responses = BTreeMap::new();
+            for &resp in COMPARED {
+                let v = values(&set.name, p.name, resp);
+                let Some(&rm) = ref_mean.get(&(p.name, resp)) else {
+                    continue;
+                };
+                if v.is_empty() {
+                    continue;
+                }
+                let (m, sd) = mean_sd(&v);
+                responses.insert(
+                    resp.to_string(),
+                    Stat {
+                        mean: m,
+                        sd,
+                        n: v.len(),
+                        error: m - rm,
+                    },
+                );
+            }
+            for (resp, _) in JUDGED {
+                match responses.get(resp) {
+                    Some(s) => {
+                        let e = max_abs_error.entry(resp.to_string()).or_insert(0.0);
+                        *e = e.max(s.error.abs());
+                    }
+                    None => judged_everywhere = false,
+                }
+            }
+            points.push(PointRow {
+                point: p.name.to_string(),
+                runs: here.len(),
+                failed,
+                responses,
+            });
+        }
+        let failed = mine.iter().filter(|r| r.failure.is_some()).count();
+        let complete = mine.len() >= set.seeds * POINTS.len();
+        let n = mine.len().max(1) as f64;
+        let (grains, dt_s) = scene(set)?;
+        let score = if judged_everywhere {
+            JUDGED
+                .iter()
+                .map(|(r, tol)| max_abs_error.get(*r).copied().unwrap_or(f64::NAN) / tol)
+                .fold(0.0, f64::max)
+        } else {
+            f64::NAN
+        };
+        let usable = complete && failed == 0 && judged_everywhere;
+        let faithful = usable
+            && JUDGED.iter().all(|(r, _)| {
+                let tol = reference_sd.get(*r).copied().unwrap_or(f64::NAN);
+                max_abs_error.get(*r).is_some_and(|e| *e <= tol)
+            });
         rows.push(Row {
-            setting: s.clone(),
+            setting: set.clone(),
+            points,
+            complete,
             runs: mine.len(),
-            failed: mine.len() - ok.len(),
-            responses,
-            max_rel_error_pct: max_rel,
-            missing,
-            within_noise: within,
-            mean_wall_s: mine.iter().map(|r| r.wall_seconds).sum::<f64>() / nrun,
-            mean_particle_steps: mine.iter().map(|r| r.particle_steps as f64).sum::<f64>() / nrun,
-            grains: mine.iter().map(|r| r.grains).max().unwrap_or(0),
-            dt_s: mine.iter().map(|r| r.dt_s).fold(0.0, f64::max),
+            failed,
+            mean_wall_s: mine.iter().map(|r| r.wall_s).sum::<f64>() / n,
+            mean_particle_steps: mine.iter().map(|r| r.particle_steps).sum::<f64>() / n,
+            grains,
+            dt_s,
+            max_abs_error,
+            score,
+            faithful,
+            fast: usable && score <= 1.0,
             frontier: false,
         });
     }
-    // The frontier over the non-reference settings: not dominated in
-    // (particle-steps, max relative error).
-    let n = rows.len();
-    for i in 0..n {
-        let (ci, ei) = (rows[i].mean_particle_steps, rows[i].max_rel_error_pct);
-        if !ei.is_finite() || rows[i].failed > 0 || !rows[i].missing.is_empty() {
+    let eligible = |r: &Row| r.complete && r.failed == 0 && r.score.is_finite();
+    for i in 0..rows.len() {
+        if !eligible(&rows[i]) || rows[i].setting.knob == Knob::Reference {
             continue;
         }
-        let dominated = (0..n).any(|j| {
+        let (c, e) = (rows[i].mean_particle_steps, rows[i].score);
+        let dominated = rows.iter().enumerate().any(|(j, o)| {
             j != i
-                && rows[j].failed == 0
-                && rows[j].missing.is_empty()
-                && rows[j].setting.knob != Knob::Reference
-                && rows[j].mean_particle_steps <= ci
-                && rows[j].max_rel_error_pct <= ei
-                && (rows[j].mean_particle_steps < ci || rows[j].max_rel_error_pct < ei)
+                && eligible(o)
+                && o.setting.knob != Knob::Reference
+                && o.mean_particle_steps <= c
+                && o.score <= e
+                && (o.mean_particle_steps < c || o.score < e)
         });
-        rows[i].frontier = !dominated && rows[i].setting.knob != Knob::Reference;
+        rows[i].frontier = !dominated;
     }
-    Ok(rows)
-}
-
-/// The named presets picked from the measured table.
-#[derive(Clone, Debug, serde::Serialize)]
-pub struct Choice {
-    pub fast: String,
-    pub fast_why: String,
-    pub faithful: String,
-    pub faithful_why: String,
-}
-
-/// "faithful": the cheapest setting whose every response lies within the
-/// noise floor of the reference (the reference itself if none is cheaper);
-/// "fast": the cheapest setting on the frontier whose largest relative error
-/// is at most `fast_tolerance_pct`.
-pub fn choose(rows: &[Row], fast_tolerance_pct: f64) -> Choice {
-    let ok = |r: &&Row| r.failed == 0 && r.max_rel_error_pct.is_finite();
-    fn cheapest(it: Vec<&Row>) -> Option<&Row> {
-        it.into_iter()
+    let cheapest = |pick: &dyn Fn(&Row) -> bool| {
+        rows.iter()
+            .filter(|r| r.setting.knob != Knob::Reference && pick(r))
             .min_by(|a, b| a.mean_particle_steps.total_cmp(&b.mean_particle_steps))
-    }
-    let reference = rows
-        .iter()
-        .find(|r| r.setting.knob == Knob::Reference)
-        .expect("summarise always returns the reference");
-    let faithful = cheapest(
-        rows.iter()
-            .filter(ok)
-            .filter(|r| r.within_noise || r.setting.knob == Knob::Reference)
-            .collect(),
-    )
-    .unwrap_or(reference);
-    let fast = cheapest(
-        rows.iter()
-            .filter(ok)
-            .filter(|r| {
-                r.frontier && r.missing.is_empty() && r.max_rel_error_pct <= fast_tolerance_pct
-            })
-            .collect(),
-    )
-    .unwrap_or(faithful);
-    Choice {
-        fast: fast.setting.name.clone(),
-        fast_why: format!(
-            "cheapest frontier setting with every response within {fast_tolerance_pct} % of the reference (largest error {:.1} %, {:.3e} particle-steps)",
-            fast.max_rel_error_pct, fast.mean_particle_steps
-        ),
-        faithful: faithful.setting.name.clone(),
-        faithful_why: format!(
-            "cheapest setting whose every response lies within the reference's noise floor (largest error {:.1} %, {:.3e} particle-steps)",
-            faithful.max_rel_error_pct, faithful.mean_particle_steps
-        ),
-    }
+            .map(|r| r.setting.name.clone())
+    };
+    let faithful = cheapest(&|r| r.faithful).unwrap_or_else(|| reference.name.clone());
+    let fast = cheapest(&|r| r.fast).unwrap_or_else(|| faithful.clone());
+    Ok(Summary {
+        rows,
+        reference_sd,
+        faithful,
+        fast,
+    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::tradeoff::plan::SceneKnobs;
 
-    fn setting(name: &str, knob: Knob) -> Setting {
+    fn setting(name: &str, knob: Knob, seeds: usize) -> Setting {
         Setting {
             name: name.into(),
             knob,
-            d_um: 1000.0,
-            mass_g: 1.0,
-            young_pa: 1e7,
-            step_fraction: 0.1,
-            settle_ke_j_per_kg: 2e-5,
+            knobs: SceneKnobs {
+                mass_g: 1.0,
+                d_um: 1000.0,
+                youngs_modulus: 1e7,
+                step_fraction: 0.2,
+                settle_ke_j_per_kg: 2e-5,
+                fill_solid_fraction: 0.2,
+            },
+            seeds,
         }
     }
 
-    fn run(name: &str, seed: u64, aor: f64, cost: u64) -> RunRecord {
-        RunRecord {
-            setting: name.into(),
+    fn run(set: &str, point: &str, seed: usize, aor: f64, por: f64, cost: f64) -> TradeRun {
+        TradeRun {
+            setting: set.into(),
+            point: point.into(),
             seed,
-            responses: Some([("aor_deg".to_string(), aor)].into()),
+            responses: [
+                ("aor_deg".to_string(), aor),
+                ("porosity_pct".to_string(), por),
+            ]
+            .into(),
             failure: None,
-            wall_seconds: 1.0,
+            wall_s: cost / 1e6,
             particle_steps: cost,
-            grains: 10,
-            dt_s: 1e-5,
-            warnings: vec![],
         }
     }
 
-    /// Hand-computed: reference angles 30, 32, 34 (mean 32, sd 2); "a" 33,
-    /// 35, 37 (mean 35, sd 2, error 3 = 9.375 %, inside the noise band
-    /// 2 · 2 · sqrt(2/3) = 3.27); "b" 40, 40, 40 (error 8 = 25 %, outside).
-    /// Costs 1000 / 500 / 100: neither "a" nor "b" beats the other on both.
+    /// Hand-computed. Reference angles 30, 32, 34 at every point (sd 2) and
+    /// porosity 45, 45.5, 46 (sd 0.5): pooled sd 2° and 0.5 points. "a" is
+    /// off by +1.5° and -0.4 points at every point: within the spread
+    /// (faithful), not within 1° (not fast; score 1.5). "b" is off by +0.8°
+    /// and +0.2 at C and H but +0.9° and -0.45 at L: fast (score 0.9).
     #[test]
-    fn errors_noise_frontier_and_choice_by_hand() {
+    fn errors_choices_and_frontier_by_hand() {
         let s = vec![
-            setting("ref", Knob::Reference),
-            setting("a", Knob::StepFraction),
-            setting("b", Knob::StepFraction),
+            setting("ref", Knob::Reference, 3),
+            setting("a", Knob::StepFraction, 1),
+            setting("b", Knob::Combined, 1),
+            setting("c", Knob::PowderMass, 2),
         ];
         let mut runs = vec![];
-        for (i, a) in [30.0, 32.0, 34.0].iter().enumerate() {
-            runs.push(run("ref", i as u64, *a, 1000));
+        for p in ["C", "H", "L"] {
+            for (k, (a, q)) in [(30.0, 45.0), (32.0, 45.5), (34.0, 46.0)]
+                .iter()
+                .enumerate()
+            {
+                runs.push(run("ref", p, k + 1, *a, *q, 1000.0));
+            }
+            runs.push(run("a", p, 1, 33.5, 45.1, 500.0));
+            let (da, dq) = if p == "L" { (0.9, -0.45) } else { (0.8, 0.2) };
+            runs.push(run("b", p, 1, 32.0 + da, 45.5 + dq, 100.0));
         }
-        for (i, a) in [33.0, 35.0, 37.0].iter().enumerate() {
-            runs.push(run("a", i as u64, *a, 500));
-        }
-        for i in 0..3 {
-            runs.push(run("b", i, 40.0, 100));
-        }
-        let rows = summarise(&s, &runs).unwrap();
-        let a = &rows[1].responses["aor_deg"];
-        assert!((a.mean - 35.0).abs() < 1e-12 && (a.sd - 2.0).abs() < 1e-12);
-        assert!((a.rel_error_pct - 9.375).abs() < 1e-12);
-        assert!(rows[1].within_noise && !rows[2].within_noise);
-        assert!(rows[1].frontier && rows[2].frontier && !rows[0].frontier);
-        let c = choose(&rows, 10.0);
-        assert_eq!((c.fast.as_str(), c.faithful.as_str()), ("a", "a"));
-        let c = choose(&rows, 30.0);
-        assert_eq!(c.fast, "b");
+        // "c" has run only one of its six rows.
+        runs.push(run("c", "C", 1, 32.0, 45.5, 10.0));
+        let sz = |_: &Setting| Ok((10, 1e-5));
+        let t = summarise(&s, &runs, &sz).unwrap();
+        assert!((t.reference_sd["aor_deg"] - 2.0).abs() < 1e-12);
+        assert!((t.reference_sd["porosity_pct"] - 0.5).abs() < 1e-12);
+        let a = &t.rows[1];
+        assert!((a.max_abs_error["aor_deg"] - 1.5).abs() < 1e-12);
+        assert!(a.faithful && !a.fast && (a.score - 1.5).abs() < 1e-12);
+        let b = &t.rows[2];
+        assert!(b.fast && b.faithful && (b.score - 0.9).abs() < 1e-12);
+        assert!((b.points[2].responses["porosity_pct"].error + 0.45).abs() < 1e-12);
+        assert!(!t.rows[3].complete && !t.rows[3].fast && !t.rows[3].frontier);
+        // b is cheaper and more accurate: a is dominated.
+        assert!(b.frontier && !a.frontier);
+        assert_eq!((t.faithful.as_str(), t.fast.as_str()), ("b", "b"));
     }
 }

@@ -57,6 +57,36 @@ pub fn porosity(
     positions: &[[f64; 3]],
     radii: &[f64],
 ) -> Result<PorosityMeasurement, String> {
+    porosity_of_stack(std::slice::from_ref(cv), positions, radii)
+}
+
+/// Porosity in a control volume made of cylinders that do not overlap (a
+/// stack of slabs, one above the other): the solid volume is summed over
+/// every sphere and slab, each exactly as in [`porosity`]. A sphere that
+/// reaches into several slabs counts once in `spheres_inside`.
+pub fn porosity_of_stack(
+    slabs: &[ControlCylinder],
+    positions: &[[f64; 3]],
+    radii: &[f64],
+) -> Result<PorosityMeasurement, String> {
+    if slabs.is_empty() {
+        return Err("porosity: the control volume has no slab".to_string());
+    }
+    for cv in slabs {
+        if !(cv.radius > 0.0 && cv.z_max > cv.z_min) {
+            return Err(format!(
+                "porosity: control volume needs radius > 0 and z_max > z_min, got {cv:?}"
+            ));
+        }
+    }
+    for w in slabs.windows(2) {
+        if w[1].z_min < w[0].z_max {
+            return Err(format!(
+                "porosity: slabs must be stacked bottom to top without overlap, got {:?} then {:?}",
+                w[0], w[1]
+            ));
+        }
+    }
     if positions.len() != radii.len() {
         return Err(format!(
             "porosity: {} positions but {} radii",
@@ -64,26 +94,36 @@ pub fn porosity(
             radii.len()
         ));
     }
-    if !(cv.radius > 0.0 && cv.z_max > cv.z_min) {
-        return Err(format!(
-            "porosity: control volume needs radius > 0 and z_max > z_min, got {cv:?}"
-        ));
-    }
     let gl = gauss_legendre(24);
     let mut solid = 0.0;
     let mut inside = 0;
     let mut cut = 0;
+    let (z_lo, z_hi) = (slabs[0].z_min, slabs[slabs.len() - 1].z_max);
     for (p, &r) in positions.iter().zip(radii) {
-        let v = sphere_in_cylinder(p, r, cv, &gl);
-        if v.0 > 0.0 {
-            inside += 1;
-            solid += v.0;
+        if p[2] + r <= z_lo || p[2] - r >= z_hi {
+            continue;
         }
-        if v.1 {
+        let (mut v_sum, mut was_cut, mut touched) = (0.0, false, 0);
+        for cv in slabs {
+            if p[2] + r <= cv.z_min || p[2] - r >= cv.z_max {
+                continue;
+            }
+            let v = sphere_in_cylinder(p, r, cv, &gl);
+            v_sum += v.0;
+            touched += usize::from(v.0 > 0.0);
+            was_cut |= v.1;
+        }
+        if v_sum > 0.0 {
+            inside += 1;
+            solid += v_sum;
+        }
+        // A sphere split only between two slabs of one radius is not cut by
+        // the volume's boundary, but it was integrated: count it as cut.
+        if was_cut || touched > 1 {
             cut += 1;
         }
     }
-    let vol = cv.volume();
+    let vol: f64 = slabs.iter().map(ControlCylinder::volume).sum();
     Ok(PorosityMeasurement {
         porosity_pct: 100.0 * (1.0 - solid / vol),
         solid_volume: solid,

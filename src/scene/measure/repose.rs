@@ -25,6 +25,18 @@
 //! reported angle is the mean of the pair means (with all sectors fitted, the
 //! mean of all sectors).
 //!
+//! # The fixed-funnel angle
+//! The laboratory's fixed-funnel method (USP <1174>, Ph. Eur. 2.9.36)
+//! reports tan α = h / r of the cone: the heap's height over the radius of
+//! its base. Here `h` is the heap height above the floor's first grain
+//! layer (the heap height less one grain diameter: a glass plate dusted by
+//! the powder is the floor the laboratory sees) and `r` the mean over
+//! sectors of the toe radius, where the surface rises above that first
+//! layer. `cone_angle_deg = atan(h / r)`. A heap's rounded apex and curved
+//! toe make it lower than the flank fit by a few degrees on small DEM heaps
+//! (the unit tests measure both on synthetic heaps; the book compares them
+//! on settled heaps).
+//!
 //! # Error
 //! Each sector reports the standard error of its slope converted to degrees
 //! (`d theta = cos^2(theta) d b`). The spread of the sector angles (standard
@@ -35,7 +47,8 @@
 //!
 //! # The container wall
 //! The toe of a sector is the outer end of its flank: the outermost surface
-//! point more than `1.5` grain diameters above the floor, reached without a
+//! point more than `1.25` grain diameters above the floor (above the first
+//! layer, whose tops stand one diameter high), reached without a
 //! gap of more than two cells from the axis. If a toe comes within
 //! `wall_clearance` grain diameters of the container wall the wall holds the
 //! heap up and the fitted slope is partly the container's geometry:
@@ -43,6 +56,10 @@
 //! `spread_to_wall` says that loose grains (any height) reached the wall, which
 //! is harmless for a tall heap but is the signature of "no heap" on a slippery
 //! floor.
+
+/// The toe is where the surface rises above this height, in grain
+/// diameters: above the first layer of grains on the floor.
+const TOE_HEIGHT_DIAMETERS: f64 = 1.25;
 
 /// Where the heap stands: floor height, heap axis and container radius.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -107,6 +124,12 @@ pub struct AorMeasurement {
     pub angle_deg: Option<f64>,
     /// Heap height above the floor (median of the sector maxima), m.
     pub heap_height: f64,
+    /// Mean toe radius over the sectors: the radius of the heap's base, m.
+    pub base_radius: f64,
+    /// The fixed-funnel angle atan(h / r), degrees (h the heap height above
+    /// the first grain layer, r the base radius; see the module
+    /// documentation); 0 when no heap formed.
+    pub cone_angle_deg: Option<f64>,
     /// Mean grain diameter used as the length unit, m.
     pub grain_diameter: f64,
     /// Per-sector fits, in azimuth order.
@@ -156,6 +179,8 @@ pub fn angle_of_repose(
     let empty = |d: f64| AorMeasurement {
         angle_deg: Some(0.0),
         heap_height: 0.0,
+        base_radius: 0.0,
+        cone_angle_deg: Some(0.0),
         grain_diameter: d,
         sectors: Vec::new(),
         pair_means_deg: Vec::new(),
@@ -246,7 +271,7 @@ pub fn angle_of_repose(
             }
             last
         };
-        let toe_radius = walk(1.5 * d);
+        let toe_radius = walk(TOE_HEIGHT_DIAMETERS * d);
         let spread_radius = walk(f64::MIN);
         let limit = frame.container_radius - opts.wall_clearance * d;
         let at_wall = toe_radius >= limit;
@@ -312,9 +337,17 @@ pub fn angle_of_repose(
     } else {
         (f64::NAN, f64::NAN)
     };
+    let base_radius = sectors.iter().map(|s| s.toe_radius).sum::<f64>() / n_sec as f64;
+    let cone_angle_deg = (base_radius > 0.0).then(|| {
+        ((heap_height - d).max(0.0) / base_radius)
+            .atan()
+            .to_degrees()
+    });
     Ok(AorMeasurement {
         angle_deg,
         heap_height,
+        base_radius,
+        cone_angle_deg,
         grain_diameter: d,
         sectors,
         pair_means_deg,
@@ -435,6 +468,29 @@ mod tests {
             assert!(m.sector_spread_deg < 2.0, "spread {}", m.sector_spread_deg);
             assert!(m.stderr_deg < 0.5);
             assert_eq!(m.pair_means_deg.len(), 4);
+        }
+    }
+
+    #[test]
+    fn fixed_funnel_angle_of_exact_cones() {
+        // Grains of 1 mm on cones of 30 mm base: the fixed-funnel angle
+        // atan(h / r) stays within 1.5° of the cone's slope and of the flank
+        // fit. Its bias is of the order of the grain size over the heap
+        // size (the apex grain sits below the cone's tip): -1.3° at 45°.
+        for (i, &deg) in [20.0, 33.0, 45.0].iter().enumerate() {
+            let (p, r) = cone_heap(deg, 0.03, 0.0005, 0.15, 21 + i as u64);
+            let m = angle_of_repose(&p, &r, &frame(), &AorOptions::default()).unwrap();
+            let c = m.cone_angle_deg.unwrap();
+            assert!(
+                (c - deg).abs() < 1.5,
+                "cone {deg}: fixed-funnel {c} ({m:?})"
+            );
+            assert!((c - m.angle_deg.unwrap()).abs() < 1.5);
+            assert!(
+                (m.base_radius - 0.03).abs() < 0.002,
+                "base {}",
+                m.base_radius
+            );
         }
     }
 

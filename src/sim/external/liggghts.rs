@@ -5,9 +5,11 @@
 //! measured by `scene::measure` so both simulators are measured alike.
 //!
 //! Material types: 1 particles, 2 funnel (steel), 3 container floor,
-//! 4 container side wall. Stage lengths are the scene's caps (LIGGGHTS has
-//! no rest criterion in its input language, so each stage runs its whole
-//! cap; the caps must be long enough for the powder to come to rest).
+//! 4 container side wall. The stages end on the scene's criteria, written as
+//! loops in the template (rest: kinetic energy per kilogram below the
+//! threshold, checked every `stages.check_interval_s`; discharge: the funnel
+//! empty or idle for `stages.blocked_time_s`, checked every 25 ms), each
+//! within its cap.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -16,9 +18,9 @@ use std::path::Path;
 use serde::Deserialize;
 
 use super::output::Parsed;
-use crate::scene::measure::{
-    AorOptions, ControlCylinder, HeapFrame, angle_of_repose, mass_flow, porosity,
-};
+use crate::scene::dump::read_dump;
+use crate::scene::end_state;
+use crate::scene::measure::{mass_flow, na_tke};
 use crate::scene::params::SceneParams;
 use crate::scene::settings::{PairSettings, SceneSettings};
 use crate::study::{Origin, Study};
@@ -36,9 +38,15 @@ pub const SCENE_KEYS: &[&str] = &[
     "scene.c_matrix",
     "scene.dt",
     "scene.skin",
-    "scene.fill_steps",
-    "scene.discharge_steps",
-    "scene.heap_steps",
+    "scene.check_steps",
+    "scene.settle_ke",
+    "scene.fill_min_steps",
+    "scene.fill_checks",
+    "scene.dis_check_steps",
+    "scene.discharge_checks",
+    "scene.blocked_checks",
+    "scene.heap_min_steps",
+    "scene.heap_checks",
     "scene.flow_every",
     "scene.z_outlet",
     "scene.r_container",
@@ -53,8 +61,10 @@ pub const SCENE_KEYS: &[&str] = &[
 /// Responses the dump measurement gives.
 pub const RESPONSES: &[&str] = &[
     "aor_deg",
+    "aor_cone_deg",
     "porosity_pct",
     "mdot_g_per_25ms",
+    "na_tke_mj_per_s",
     "discharge_time_s",
 ];
 
@@ -174,26 +184,34 @@ impl SceneContext {
         let s = p.apply(&self.base)?;
         let g = s.geometry();
         let r = s.grain_radius();
-        let grains = match s.powder.grains {
-            Some(n) => n,
-            None => (s.powder_mass() / s.grain_mass()).round().max(1.0) as usize,
-        };
-        // Step: a fraction of the Rayleigh time, shortened so that 1 ms is
-        // a whole number of steps (as repose's solver does: exact sampling).
+        let grains = s.grain_count();
         let pw = &s.powder;
-        let shear = pw.young_pa / (2.0 * (1.0 + pw.poisson));
-        let t_r = std::f64::consts::PI * s.min_grain_radius() * (pw.density_kg_m3 / shear).sqrt()
-            / (0.1631 * pw.poisson + 0.8766);
-        let per_ms = (1e-3 / (s.time.step_fraction * t_r)).ceil().max(1.0);
-        let dt = 1e-3 / per_ms;
+        let (dt, per_ms) = s.time_step();
+        let per_ms = per_ms as f64;
         let steps = |secs: f64| ((secs * 1e3).round().max(1.0) * per_ms) as u64;
-        let fill = steps(s.stages.fill_cap_s);
-        let discharge = steps(s.stages.discharge_cap_s);
-        let heap = steps(s.stages.heap_cap_s);
-        // Insertion: a cylinder above the cone's wide end, tall enough for
-        // the grains at a solid fraction of 0.2 (insert/pack's random
-        // sequential packing reaches about 0.3); they fall into the funnel.
-        let ins_radius = g.r_top - 1.5 * r;
+        let st = &s.stages;
+        let check_ms = (st.check_interval_s * 1e3).round().max(1.0);
+        let check = (check_ms * per_ms) as u64;
+        let checks = |secs: f64| ((secs * 1e3 / check_ms).ceil().max(0.0)) as u64;
+        // The poured fill: the cloud above the funnel top (the same as
+        // repose's, `SceneSettings::pour_cloud`), the rest criterion checked
+        // after the free-fall time from its top to the outlet plus 50 ms.
+        let cloud = s.pour_cloud();
+        if s.fill.method != crate::scene::settings::FillMethod::Poured {
+            return Err(
+                "the LIGGGHTS template pours the powder: set scene.fill.method = \"poured\""
+                    .to_string(),
+            );
+        }
+        let fill_min_s = (2.0 * (cloud.z_max - g.z_outlet) / 9.81).sqrt() + 0.05;
+        let fill_min = ((fill_min_s * 1e3 / check_ms).ceil() * check_ms * per_ms) as u64;
+        let fill_checks = checks(st.fill_cap_s - fill_min as f64 * dt);
+        let dis_check = steps(0.025);
+        let discharge_checks = ((st.discharge_cap_s / 0.025).ceil()) as u64;
+        let blocked_checks = ((st.blocked_time_s / 0.025).ceil().max(1.0)) as u64;
+        let heap_min = steps(0.05);
+        let heap_checks = checks(st.heap_cap_s - 0.05);
+        let (ins_radius, ins_zlo, ins_zhi) = (cloud.radius, cloud.z_min, cloud.z_max);
         if ins_radius <= 2.0 * r {
             return Err(format!(
                 "the funnel's top radius {:.2} mm is too small for grains of radius {:.3} mm",
@@ -201,11 +219,6 @@ impl SceneContext {
                 r * 1e3
             ));
         }
-        let v_grain = 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
-        let height =
-            grains as f64 * v_grain / (0.2 * std::f64::consts::PI * ins_radius * ins_radius);
-        let ins_zlo = g.z_cone_top + 2.0 * r;
-        let ins_zhi = ins_zlo + height.max(4.0 * r);
         let pp = &s.particle_particle;
         let floor = s.particle_floor.resolve(pp);
         let pairs: [&PairSettings; 4] = [pp, &s.particle_funnel, &floor, &s.particle_wall];
@@ -257,10 +270,19 @@ impl SceneContext {
         v.insert("scene.c_matrix".into(), matrix(&|p| p.cohesion_j_per_m3));
         v.insert("scene.dt".into(), num(dt));
         v.insert("scene.skin".into(), num(s.time.skin_diameters * 2.0 * r));
-        v.insert("scene.fill_steps".into(), fill.to_string());
-        v.insert("scene.discharge_steps".into(), discharge.to_string());
-        v.insert("scene.heap_steps".into(), heap.to_string());
-        v.insert("scene.flow_every".into(), (25 * per_ms as u64).to_string());
+        v.insert("scene.check_steps".into(), check.to_string());
+        v.insert("scene.settle_ke".into(), num(st.settle_ke_j_per_kg));
+        v.insert("scene.fill_min_steps".into(), fill_min.to_string());
+        v.insert("scene.fill_checks".into(), fill_checks.max(1).to_string());
+        v.insert("scene.dis_check_steps".into(), dis_check.to_string());
+        v.insert(
+            "scene.discharge_checks".into(),
+            discharge_checks.to_string(),
+        );
+        v.insert("scene.blocked_checks".into(), blocked_checks.to_string());
+        v.insert("scene.heap_min_steps".into(), heap_min.to_string());
+        v.insert("scene.heap_checks".into(), heap_checks.max(1).to_string());
+        v.insert("scene.flow_every".into(), (per_ms as u64).to_string());
         v.insert("scene.z_outlet".into(), num(g.z_outlet));
         v.insert("scene.r_container".into(), num(g.container_radius));
         v.insert("scene.ins_radius".into(), num(ins_radius));
@@ -270,10 +292,13 @@ impl SceneContext {
         v.insert("scene.box_zhi".into(), num(ins_zhi + 4.0 * r));
         v.insert("scene.funnel_stl".into(), FUNNEL_STL.into());
         write_funnel_stl(&s, &dir.join(FUNNEL_STL))?;
+        let caps = steps(st.fill_cap_s) + steps(st.discharge_cap_s) + steps(st.heap_cap_s);
         Ok(SceneRun {
-            particle_steps: grains as f64 * (fill + discharge + heap) as f64,
+            // An upper bound (every stage to its cap); the log's loop counts
+            // replace it after the run.
+            particle_steps: grains as f64 * caps as f64,
             notes: vec![format!(
-                "LIGGGHTS scene: {grains} grains of {:.0} µm, dt = {:.4e} s, stages {fill} + {discharge} + {heap} steps",
+                "LIGGGHTS scene: {grains} grains of {:.0} µm poured, dt = {:.4e} s",
                 2e6 * r,
                 dt
             )],
@@ -338,61 +363,36 @@ pub fn write_funnel_stl(s: &SceneSettings, path: &Path) -> Result<(), String> {
     std::fs::write(path, out).map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
 
-/// Centres and radii of the last snapshot of a LIGGGHTS `custom` dump with
-/// columns x y z radius.
-pub fn read_dump(path: &Path) -> Result<(Vec<[f64; 3]>, Vec<f64>), String> {
-    let text = std::fs::read_to_string(path).map_err(|e| {
-        if e.kind() == std::io::ErrorKind::NotFound {
-            format!("LIGGGHTS wrote no dump {}", path.display())
-        } else {
-            format!("cannot read {}: {e}", path.display())
-        }
-    })?;
-    let mut last: Option<(Vec<[f64; 3]>, Vec<f64>)> = None;
-    let mut lines = text.lines().enumerate();
-    while let Some((_, line)) = lines.next() {
-        let Some(cols) = line.strip_prefix("ITEM: ATOMS") else {
+/// Particle-steps of a LIGGGHTS log: the sum over its `Loop time of T on P
+/// procs for N steps with M atoms` lines of N times M.
+pub fn log_particle_steps(log: &str) -> Option<f64> {
+    let mut total = 0.0;
+    let mut found = false;
+    for line in log.lines() {
+        let Some(rest) = line.trim().strip_prefix("Loop time of ") else {
             continue;
         };
-        let cols: Vec<&str> = cols.split_whitespace().collect();
-        let col = |n: &str| {
-            cols.iter().position(|c| *c == n).ok_or_else(|| {
-                format!(
-                    "{}: the dump has no column `{n}` (columns: {})",
-                    path.display(),
-                    cols.join(" ")
-                )
-            })
-        };
-        let (ix, iy, iz, ir) = (col("x")?, col("y")?, col("z")?, col("radius")?);
-        let (mut pos, mut rad) = (Vec::new(), Vec::new());
-        for (n, row) in lines.by_ref() {
-            if row.starts_with("ITEM:") {
-                break;
-            }
-            let f: Vec<&str> = row.split_whitespace().collect();
-            let get = |i: usize| -> Result<f64, String> {
-                f.get(i).and_then(|t| t.parse().ok()).ok_or_else(|| {
-                    format!(
-                        "{} line {}: not a particle row: `{row}`",
-                        path.display(),
-                        n + 1
-                    )
-                })
-            };
-            pos.push([get(ix)?, get(iy)?, get(iz)?]);
-            rad.push(get(ir)?);
+        let w: Vec<&str> = rest.split_whitespace().collect();
+        let at = |key: &str| w.iter().position(|t| *t == key).and_then(|i| w.get(i + 1));
+        if let (Some(n), Some(m)) = (at("for"), at("with"))
+            && let (Ok(n), Ok(m)) = (n.parse::<f64>(), m.parse::<f64>())
+        {
+            total += n * m;
+            found = true;
         }
-        last = Some((pos, rad));
     }
-    last.ok_or_else(|| format!("{}: no `ITEM: ATOMS` snapshot", path.display()))
+    found.then_some(total)
 }
 
-/// `time count` rows of LIGGGHTS' `fix print` (comment lines skipped).
-pub fn read_flow(path: &Path) -> Result<Vec<(f64, f64)>, String> {
+/// One row of the discharge record: time since opening (s), grains below
+/// the outlet, and the translational kinetic energy (J) when printed.
+pub type FlowRow = (f64, f64, Option<f64>);
+
+/// `time count [ke]` rows of LIGGGHTS' `fix print` (comment lines skipped).
+pub fn read_flow(path: &Path) -> Result<Vec<FlowRow>, String> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| format!("LIGGGHTS wrote no flow file {}: {e}", path.display()))?;
-    let mut out = Vec::new();
+    let mut out: Vec<FlowRow> = Vec::new();
     for (n, line) in text.lines().enumerate() {
         let line = line.trim();
         if line.is_empty() || line.starts_with('#') {
@@ -404,116 +404,117 @@ pub fn read_flow(path: &Path) -> Result<Vec<(f64, f64)>, String> {
             .collect();
         if f.len() < 2 {
             return Err(format!(
-                "{} line {}: expected `time count`, got `{line}`",
+                "{} line {}: expected `time count [ke]`, got `{line}`",
                 path.display(),
                 n + 1
             ));
         }
         // `fix print` repeats the last sample at the end of a run: keep
         // strictly increasing times only.
-        if out.last().is_none_or(|l: &(f64, f64)| f[0] > l.0) {
-            out.push((f[0], f[1]));
+        if out.last().is_none_or(|l| f[0] > l.0) {
+            out.push((f[0], f[1], f.get(2).copied()));
         }
     }
-    // At the opening no grain is below the plug (its first print is one
-    // interval later).
+    // At the opening no grain has passed the stopper's plane yet (the
+    // first print is one interval later).
     if out.first().is_some_and(|f| f.0 > 0.0) {
-        out.insert(0, (0.0, 0.0));
+        out.insert(0, (0.0, 0.0, None));
     }
     Ok(out)
 }
 
 impl DumpOutput {
-    /// The responses from the run's dumps, by repose's own measurements.
-    pub fn measure(&self, dir: &Path, run: &SceneRun, wanted: &[String]) -> Result<Parsed, String> {
+    /// The responses from the run's dumps, by the scene's own end-state
+    /// measurement (`scene::end_state`), as for repose's solver. `log` is
+    /// LIGGGHTS' log, read for the particle-steps it ran.
+    pub fn measure(
+        &self,
+        dir: &Path,
+        run: &SceneRun,
+        wanted: &[String],
+        log: Option<&Path>,
+    ) -> Result<Parsed, String> {
         let s = &run.settings;
-        let g = s.geometry();
-        let m = &s.measure;
         let mut p = Parsed::default();
         // Porosity: the settled, closed funnel.
         let (pos, rad) = read_dump(&dir.join(&self.porosity_dump))?;
-        let cv = ControlCylinder {
-            axis_xy: [0.0, 0.0],
-            radius: m.porosity_cv.radius_mm * 1e-3,
-            z_min: g.z_cone_bottom + m.porosity_cv.bottom_mm * 1e-3,
-            z_max: g.z_cone_bottom + (m.porosity_cv.bottom_mm + m.porosity_cv.height_mm) * 1e-3,
-        };
         let inserted = pos.len();
-        match porosity(&cv, &pos, &rad) {
-            Ok(ph) => {
-                p.values.insert("porosity_pct".into(), ph.porosity_pct);
+        match end_state::fill_porosity(s, &pos, &rad) {
+            Ok(r) => {
+                p.values
+                    .insert("porosity_pct".into(), r.measurement.porosity_pct);
             }
             Err(e) => {
                 p.missing.insert("porosity_pct".into(), e);
             }
         }
-        // Mass flow: grains below the outlet, sampled every 25 ms.
-        let grain_g = s.grain_mass() * 1e3;
-        let flow: Vec<(f64, f64)> = read_flow(&dir.join(&self.flow_file))?
-            .into_iter()
-            .map(|(t, n)| (t, n * grain_g))
-            .collect();
+        // A funnel still holding powder after the discharge blocked.
         let (hpos, hrad) = read_dump(&dir.join(&self.heap_dump))?;
-        let left = hpos.iter().filter(|x| x[2] > g.z_outlet).count();
-        if inserted > 0 && left as f64 > s.stages.holdup_fraction * inserted as f64 {
-            return Err(format!(
-                "blocked funnel: {left} of {inserted} grains still in the funnel after the discharge cap of {} s",
-                s.stages.discharge_cap_s
-            ));
+        end_state::discharge_end(s, &hpos, &hrad, inserted)?;
+        // Mass flow from the 25 ms samples of the 1 ms record (and its last
+        // row), as repose's solver samples it; NA-TKE from every row.
+        let grain_g = s.grain_mass() * 1e3;
+        let rows = read_flow(&dir.join(&self.flow_file))?;
+        let on_grid = |t: f64| ((t * 1e3).round() as i64) % 25 == 0;
+        let mut samples: Vec<(f64, f64)> = rows
+            .iter()
+            .filter(|r| on_grid(r.0))
+            .map(|r| (r.0, r.1 * grain_g))
+            .collect();
+        if let Some(l) = rows.last()
+            && !on_grid(l.0)
+        {
+            samples.push((l.0, l.1 * grain_g));
         }
-        match mass_flow(&flow) {
+        match mass_flow(&samples) {
             Some(f) => {
                 p.values.insert("mdot_g_per_25ms".into(), f.mdot_g_per_25ms);
                 p.values
                     .insert("discharge_time_s".into(), f.discharge_time_s);
+                let ke: Vec<(f64, f64)> =
+                    rows.iter().filter_map(|r| r.2.map(|k| (r.0, k))).collect();
+                match na_tke(&ke, f.discharge_time_s) {
+                    Some(v) => {
+                        p.values.insert("na_tke_mj_per_s".into(), v);
+                    }
+                    None => {
+                        p.missing.insert(
+                            "na_tke_mj_per_s".into(),
+                            "the flow record has no kinetic energy column".into(),
+                        );
+                    }
+                }
             }
             None => {
-                for k in ["mdot_g_per_25ms", "discharge_time_s"] {
+                for k in ["mdot_g_per_25ms", "discharge_time_s", "na_tke_mj_per_s"] {
                     p.missing
                         .insert(k.into(), "no grain left the funnel".into());
                 }
             }
         }
-        // Angle of repose: the heap, i.e. the grains below the outlet.
-        let (heap_pos, heap_rad): (Vec<[f64; 3]>, Vec<f64>) = hpos
-            .iter()
-            .zip(&hrad)
-            .filter(|(x, _)| x[2] < g.z_outlet)
-            .map(|(x, r)| (*x, *r))
-            .unzip();
-        let frame = HeapFrame {
-            axis_xy: [0.0, 0.0],
-            floor_z: 0.0,
-            container_radius: g.container_radius,
-        };
-        let opts = AorOptions {
-            sectors: m.aor_sectors,
-            min_heap_height: m.aor_min_heap_diameters,
-            band: (m.aor_band[0], m.aor_band[1]),
-            ..AorOptions::default()
-        };
-        match angle_of_repose(&heap_pos, &heap_rad, &frame, &opts) {
-            Ok(a) if a.toe_at_wall => {
-                p.missing.insert(
-                    "aor_deg".into(),
-                    "the heap's toe reaches the container wall: the angle is the container's"
-                        .into(),
-                );
+        // The angles of the heap.
+        match end_state::heap_angle(s, &hpos, &hrad) {
+            Ok(m) => {
+                for (name, v) in end_state::angle_responses(s, &m).0 {
+                    match v {
+                        Ok(v) => {
+                            p.values.insert(name.into(), v);
+                        }
+                        Err(e) => {
+                            p.missing.insert(name.into(), e);
+                        }
+                    }
+                }
             }
-            Ok(a) => match a.angle_deg {
-                Some(v) => {
-                    p.values.insert("aor_deg".into(), v);
-                }
-                None => {
-                    p.missing.insert(
-                        "aor_deg".into(),
-                        "too few heap sectors could be fitted".into(),
-                    );
-                }
-            },
             Err(e) => {
-                p.missing.insert("aor_deg".into(), e);
+                p.missing.insert("aor_deg".into(), e.clone());
+                p.missing.insert("aor_cone_deg".into(), e);
             }
+        }
+        if let Some(log) = log
+            && let Ok(text) = std::fs::read_to_string(log)
+        {
+            p.particle_steps = log_particle_steps(&text);
         }
         for w in wanted {
             if !p.values.contains_key(w) && !p.missing.contains_key(w) {
@@ -552,17 +553,10 @@ mod tests {
     }
 
     #[test]
-    fn dump_reader_takes_the_last_snapshot() {
-        let d = tempfile::tempdir().unwrap();
-        let f = d.path().join("a.dump");
-        std::fs::write(
-            &f,
-            "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n1\nITEM: BOX BOUNDS mm mm mm\n0 1\n0 1\n0 1\nITEM: ATOMS id x y z radius\n1 0 0 0 0.1\n\
-             ITEM: TIMESTEP\n5\nITEM: NUMBER OF ATOMS\n2\nITEM: BOX BOUNDS mm mm mm\n0 1\n0 1\n0 1\nITEM: ATOMS id x y z radius\n1 1 2 3 0.5\n2 4 5 6 0.25\n",
-        )
-        .unwrap();
-        let (p, r) = read_dump(&f).unwrap();
-        assert_eq!(p, vec![[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]]);
-        assert_eq!(r, vec![0.5, 0.25]);
+    fn log_particle_steps_sums_the_loops() {
+        let log = "Loop time of 1.5 on 1 procs for 100 steps with 20 atoms\n\
+                   junk\nLoop time of 2 on 1 procs for 50 steps with 40 atoms\n";
+        assert_eq!(log_particle_steps(log), Some(4000.0));
+        assert_eq!(log_particle_steps("nothing"), None);
     }
 }

@@ -419,7 +419,7 @@ impl External {
                 req.responses,
             ),
             OutputSection::LiggghtsDump(d) => match &scene_run {
-                Some(sr) => d.measure(&dir, sr, req.responses),
+                Some(sr) => d.measure(&dir, sr, req.responses, Some(&log_path)),
                 None => Err("internal: LIGGGHTS output without a scene".to_string()),
             },
         }
@@ -434,7 +434,9 @@ impl External {
             responses: parsed.values,
             missing: parsed.missing,
             wall_s: wall,
-            particle_steps: scene_run.as_ref().map(|s| s.particle_steps),
+            particle_steps: parsed
+                .particle_steps
+                .or(scene_run.as_ref().map(|s| s.particle_steps)),
             notes,
         })
     }

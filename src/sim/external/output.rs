@@ -10,6 +10,8 @@ use std::path::Path;
 pub struct Parsed {
     pub values: BTreeMap<String, f64>,
     pub missing: BTreeMap<String, String>,
+    /// Particle-steps the program reports it ran, where its output says.
+    pub particle_steps: Option<f64>,
 }
 
 impl Parsed {

@@ -1,0 +1,228 @@
+//! The one code that measures a scene's end states, whoever simulated them:
+//! the filled funnel (porosity), the discharge record (flow) and the settled
+//! heap (both angles of repose). repose's own run (`stages`) and the
+//! LIGGGHTS dumps (`sim::external::liggghts`) both call it, so two programs
+//! are always compared on the same measurement.
+
+use crate::scene::measure::{
+    self, AorMeasurement, AorOptions, BedOptions, ControlCylinder, FunnelBore, HeapFrame,
+    PorosityMeasurement,
+};
+use crate::scene::settings::{ControlVolumeKind, SceneSettings};
+
+/// What the porosity was measured in, for the record.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PorosityRecord {
+    pub measurement: PorosityMeasurement,
+    /// The control volume's extent: (lowest z, highest z, largest radius), m.
+    pub extent: (f64, f64, f64),
+    /// The lowest point of the bed's surface over the volume, m (`None` for
+    /// a fixed cylinder, whose top is checked against the surface instead).
+    pub surface_z: Option<f64>,
+}
+
+/// The funnel's bore of a scene.
+pub fn bore(s: &SceneSettings) -> FunnelBore {
+    let g = s.geometry();
+    FunnelBore {
+        z_outlet: g.z_outlet,
+        z_cone_bottom: g.z_cone_bottom,
+        z_cone_top: g.z_cone_top,
+        r_outlet: g.r_outlet,
+        r_top: g.r_top,
+    }
+}
+
+/// Porosity of the filled, settled funnel (grain centres and radii, m).
+/// `Err` says why it could not be measured (the bed does not cover the
+/// control volume).
+pub fn fill_porosity(
+    s: &SceneSettings,
+    positions: &[[f64; 3]],
+    radii: &[f64],
+) -> Result<PorosityRecord, String> {
+    let cvs = &s.measure.porosity_cv;
+    let g = s.geometry();
+    let d = 2.0 * s.grain_radius();
+    match cvs.kind {
+        ControlVolumeKind::Bed => {
+            let opts = BedOptions {
+                wall_clearance: cvs.wall_clearance_diameters * d,
+                surface_clearance: cvs.surface_clearance_diameters * d,
+                slab: 0.5 * d,
+                grain_diameter: d,
+            };
+            let bed = measure::bed_volume(&bore(s), positions, radii, &opts)
+                .map_err(|e| format!("porosity not measured: {e}"))?;
+            let m = measure::porosity_of_stack(&bed.slabs, positions, radii)?;
+            let top = bed.slabs.last().expect("a bed volume has slabs");
+            let widest = bed.slabs.iter().map(|c| c.radius).fold(0.0, f64::max);
+            Ok(PorosityRecord {
+                measurement: m,
+                extent: (bed.slabs[0].z_min, top.z_max, widest),
+                surface_z: Some(bed.surface_z),
+            })
+        }
+        ControlVolumeKind::Cylinder => {
+            let z0 = g.z_cone_bottom + 1e-3 * cvs.bottom_mm;
+            let cv = ControlCylinder {
+                axis_xy: [0.0, 0.0],
+                radius: 1e-3 * cvs.radius_mm,
+                z_min: z0,
+                z_max: z0 + 1e-3 * cvs.height_mm,
+            };
+            // The bed surface over the control volume: the lowest of the
+            // highest grain tops in its four quadrants, counting every grain
+            // that reaches into the cylinder (centre within its radius plus
+            // the grain's), so that a quadrant is not empty merely because
+            // coarse grains are centred just outside it.
+            let mut tops = [f64::NEG_INFINITY; 4];
+            for (p, r) in positions.iter().zip(radii) {
+                if p[0].hypot(p[1]) <= cv.radius + r {
+                    let k = ((p[1].atan2(p[0]) + std::f64::consts::PI) / std::f64::consts::TAU
+                        * 4.0) as usize;
+                    tops[k.min(3)] = tops[k.min(3)].max(p[2] + r);
+                }
+            }
+            let surface = tops.iter().copied().fold(f64::INFINITY, f64::min);
+            if surface < cv.z_max {
+                return Err(format!(
+                    "porosity not measured: the settled bed's surface ({:.1} mm above the cone's narrow end) is below the top of the control volume ({:.1} mm); lower measure.porosity_cv.height_mm or bottom_mm, or add powder",
+                    (surface - g.z_cone_bottom) * 1e3,
+                    (cv.z_max - g.z_cone_bottom) * 1e3
+                ));
+            }
+            let m = measure::porosity(&cv, positions, radii)?;
+            Ok(PorosityRecord {
+                measurement: m,
+                extent: (cv.z_min, cv.z_max, cv.radius),
+                surface_z: None,
+            })
+        }
+    }
+}
+
+/// The angle-of-repose measurement of the settled heap: the grains below
+/// the outlet (centres and radii, m) on the container floor.
+pub fn heap_angle(
+    s: &SceneSettings,
+    positions: &[[f64; 3]],
+    radii: &[f64],
+) -> Result<AorMeasurement, String> {
+    let g = s.geometry();
+    let (hp, hr): (Vec<[f64; 3]>, Vec<f64>) = positions
+        .iter()
+        .zip(radii)
+        .filter(|(p, _)| p[2] < g.z_outlet)
+        .map(|(p, r)| (*p, *r))
+        .unzip();
+    let m = &s.measure;
+    let opts = AorOptions {
+        sectors: m.aor_sectors,
+        min_heap_height: m.aor_min_heap_diameters,
+        band: (m.aor_band[0], m.aor_band[1]),
+        ..AorOptions::default()
+    };
+    let frame = HeapFrame {
+        axis_xy: [0.0, 0.0],
+        floor_z: 0.0,
+        container_radius: g.container_radius,
+    };
+    measure::angle_of_repose(&hp, &hr, &frame, &opts)
+}
+
+/// A response's value, or the reason it has none.
+pub type Measured = (&'static str, Result<f64, String>);
+
+/// The two angles as responses: `aor_deg` (flank fit) and `aor_cone_deg`
+/// (fixed-funnel atan(2h/D)), each a value or the reason it is not one, plus
+/// warnings for the run's record. No heap is an angle of 0; a heap that
+/// reaches the container wall has no angle of its own.
+pub fn angle_responses(
+    s: &SceneSettings,
+    m: &AorMeasurement,
+) -> (Vec<Measured>, Vec<String>) {
+    let mut warnings = Vec::new();
+    if m.spread_to_wall {
+        warnings.push(
+            "loose grains spread to the container wall (a slippery floor, or a container too narrow)".into(),
+        );
+    }
+    let both =
+        |r: Result<f64, String>, c: Result<f64, String>| vec![("aor_deg", r), ("aor_cone_deg", c)];
+    if m.no_heap {
+        warnings.push(format!(
+            "no heap formed: its height is {:.1} grain diameters, below measure.aor_min_heap_diameters = {}; angle of repose 0",
+            m.heap_height / m.grain_diameter.max(f64::MIN_POSITIVE),
+            s.measure.aor_min_heap_diameters
+        ));
+        return (both(Ok(0.0), Ok(0.0)), warnings);
+    }
+    if m.toe_at_wall {
+        let why = format!(
+            "angle of repose not reported: the heap's toe reaches the container wall, so the slope is partly the container's; widen container.diameter_mm (now {})",
+            s.container.diameter_mm
+        );
+        warnings.push(why.clone());
+        return (both(Err(why.clone()), Err(why)), warnings);
+    }
+    let flank = m.angle_deg.ok_or_else(|| {
+        "angle of repose not reported: too few surface points on the flanks (fewer than 3 per sector in a pair)".to_string()
+    });
+    if let Err(w) = &flank {
+        warnings.push(w.clone());
+    }
+    let cone = m
+        .cone_angle_deg
+        .ok_or_else(|| "fixed-funnel angle not reported: the heap has no base".to_string());
+    (both(flank, cone), warnings)
+}
+
+/// The outlet ring in which a heap that has grown up to the funnel stands,
+/// in grain radii outside the outlet's rim; grains hanging from an arch in
+/// the outlet stay inside the rim.
+pub const OUTLET_RING_RADII: f64 = 8.0;
+/// A heap whose top in that ring comes this close to the outlet, in grain
+/// diameters, closes it (the fixed-height method's end).
+pub const HEAP_AT_OUTLET_DIAMETERS: f64 = 4.0;
+
+/// How a discharge that has stopped ended, judged from the final state
+/// (grain centres and radii, m) and the number of grains filled: `Ok` with
+/// a note when the funnel emptied, only a hold-up stayed on its walls, or
+/// the heap grew up to the outlet; `Err` with the reason when the powder
+/// arched over the outlet (blocked).
+pub fn discharge_end(
+    s: &SceneSettings,
+    positions: &[[f64; 3]],
+    radii: &[f64],
+    filled: usize,
+) -> Result<Option<String>, String> {
+    let g = s.geometry();
+    let r = s.grain_radius();
+    let left = positions.iter().filter(|p| p[2] >= g.z_outlet).count();
+    if left == 0 {
+        return Ok(None);
+    }
+    if left as f64 <= s.stages.holdup_fraction * filled as f64 {
+        return Ok(Some(format!(
+            "{left} of {filled} grains stayed on the funnel walls"
+        )));
+    }
+    let ring = (g.r_outlet, g.r_outlet + OUTLET_RING_RADII * r);
+    let heap_top = positions
+        .iter()
+        .zip(radii)
+        .filter(|(p, _)| p[2] < g.z_outlet)
+        .filter(|(p, _)| (ring.0..=ring.1).contains(&p[0].hypot(p[1])))
+        .map(|(p, r)| p[2] + r)
+        .fold(0.0, f64::max);
+    if heap_top >= g.z_outlet - HEAP_AT_OUTLET_DIAMETERS * 2.0 * r {
+        return Ok(Some(format!(
+            "the heap reached the outlet and stopped the flow with {left} grains in the funnel"
+        )));
+    }
+    Err(format!(
+        "blocked: {left} of {filled} grains ({:.0} %) still in the funnel when the discharge stopped (the powder arched over the outlet)",
+        100.0 * left as f64 / filled.max(1) as f64
+    ))
+}

@@ -1,0 +1,330 @@
+//! The plan of the scene's speed–accuracy trade: the reference setting (the
+//! laboratory-scale scene), the cheaper settings (each cheapening knob
+//! alone, and the promising ones combined), the points of the factor space
+//! every setting runs at, and the seeds. The plan becomes a study's design
+//! table (one row per setting, seed and point, labelled
+//! `setting/point/seed`), so its runs go through the results store like any
+//! campaign's: resumable, one point at a time (`repose run-point`), or as a
+//! Slurm array (`repose submit`).
+
+use crate::scene::SceneSettings;
+use std::fmt::Write as _;
+
+/// The knob a setting moves away from the reference.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Knob {
+    Reference,
+    PowderMass,
+    CoarseGraining,
+    YoungsModulus,
+    StepFraction,
+    RestCriterion,
+    PourCloud,
+    /// Several knobs at once.
+    Combined,
+}
+
+impl Knob {
+    pub fn label(&self) -> &'static str {
+        match self {
+            Knob::Reference => "reference",
+            Knob::PowderMass => "powder mass",
+            Knob::CoarseGraining => "grain size",
+            Knob::YoungsModulus => "stiffness",
+            Knob::StepFraction => "time step",
+            Knob::RestCriterion => "rest criterion",
+            Knob::PourCloud => "pour cloud",
+            Knob::Combined => "combined",
+        }
+    }
+}
+
+/// A point of the factor space every setting runs at.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct TradePoint {
+    pub name: &'static str,
+    pub mu_s: f64,
+    pub mu_r: f64,
+    pub e: f64,
+}
+
+/// The published centre point and the two friction corners of the
+/// free-flowing ranges (El-Kassem et al. 2020, table 3).
+pub const POINTS: [TradePoint; 3] = [
+    TradePoint {
+        name: "C",
+        mu_s: 0.48,
+        mu_r: 0.4,
+        e: 0.3255,
+    },
+    TradePoint {
+        name: "H",
+        mu_s: 0.85,
+        mu_r: 0.75,
+        e: 0.6,
+    },
+    TradePoint {
+        name: "L",
+        mu_s: 0.1,
+        mu_r: 0.05,
+        e: 0.051,
+    },
+];
+
+/// The scene values a setting fixes (the point's frictions and restitution
+/// are laid over them).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SceneKnobs {
+    pub mass_g: f64,
+    pub d_um: f64,
+    pub youngs_modulus: f64,
+    pub step_fraction: f64,
+    pub settle_ke_j_per_kg: f64,
+    pub fill_solid_fraction: f64,
+}
+
+impl SceneKnobs {
+    /// The knobs of a base scene.
+    pub fn of(base: &SceneSettings) -> SceneKnobs {
+        SceneKnobs {
+            mass_g: base.powder_mass() * 1e3,
+            d_um: base.powder.diameter_um,
+            youngs_modulus: base.powder.young_pa,
+            step_fraction: base.time.step_fraction,
+            settle_ke_j_per_kg: base.stages.settle_ke_j_per_kg,
+            fill_solid_fraction: base.fill.solid_fraction,
+        }
+    }
+
+    /// The scene parameter names and values, in the design table's order.
+    pub fn parameters(&self) -> [(&'static str, f64); 6] {
+        [
+            ("mass_g", self.mass_g),
+            ("d_um", self.d_um),
+            ("youngs_modulus", self.youngs_modulus),
+            ("step_fraction", self.step_fraction),
+            ("settle_ke_j_per_kg", self.settle_ke_j_per_kg),
+            ("fill_solid_fraction", self.fill_solid_fraction),
+        ]
+    }
+
+    /// The scene of these knobs over a base (the base's frictions stay).
+    pub fn scene(&self, base: &SceneSettings) -> Result<SceneSettings, String> {
+        let mut p = crate::scene::SceneParams::new();
+        for (k, v) in self.parameters() {
+            p.set(k, v)?;
+        }
+        p.apply(base)
+    }
+}
+
+/// One setting of the trade.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Setting {
+    pub name: String,
+    pub knob: Knob,
+    pub knobs: SceneKnobs,
+    /// Seeds run at every point.
+    pub seeds: usize,
+}
+
+/// The settings, in the order their rows are run (and appended): the
+/// reference; the combinations of the knobs that cost least in accuracy on
+/// earlier scenes (a softer grain at a longer step, a looser rest
+/// criterion), alone and with less powder or coarser grains, which are
+/// the candidates for a fast scene; then every knob alone.
+pub fn settings(base: &SceneSettings) -> Vec<Setting> {
+    let r = SceneKnobs::of(base);
+    let mut out = vec![Setting {
+        name: "reference".into(),
+        knob: Knob::Reference,
+        knobs: r,
+        seeds: 3,
+    }];
+    let mut add = |name: &str, knob: Knob, f: &dyn Fn(&mut SceneKnobs)| {
+        let mut k = r;
+        f(&mut k);
+        out.push(Setting {
+            name: name.into(),
+            knob,
+            knobs: k,
+            seeds: 2,
+        });
+    };
+    let soft = |k: &mut SceneKnobs, y: f64| {
+        k.youngs_modulus = r.youngs_modulus * y;
+        k.step_fraction = 0.35;
+        k.settle_ke_j_per_kg = 10.0 * r.settle_ke_j_per_kg;
+    };
+    use Knob::*;
+    add("soft5", Combined, &|k| soft(k, 0.2));
+    add("soft5 mass/2", Combined, &|k| {
+        soft(k, 0.2);
+        k.mass_g = r.mass_g / 2.0;
+    });
+    add("soft5 d x1.25", Combined, &|k| {
+        soft(k, 0.2);
+        k.d_um = r.d_um * 1.25;
+    });
+    add("soft5 mass/2 d x1.25", Combined, &|k| {
+        soft(k, 0.2);
+        k.mass_g = r.mass_g / 2.0;
+        k.d_um = r.d_um * 1.25;
+    });
+    add("soft5 mass/4", Combined, &|k| {
+        soft(k, 0.2);
+        k.mass_g = r.mass_g / 4.0;
+    });
+    add("soft2", Combined, &|k| soft(k, 0.5));
+    add("mass/2", PowderMass, &|k| k.mass_g = r.mass_g / 2.0);
+    add("mass/4", PowderMass, &|k| k.mass_g = r.mass_g / 4.0);
+    add("d x1.25", CoarseGraining, &|k| k.d_um = r.d_um * 1.25);
+    add("d x1.5", CoarseGraining, &|k| k.d_um = r.d_um * 1.5);
+    add("Y/5", YoungsModulus, &|k| {
+        k.youngs_modulus = r.youngs_modulus / 5.0
+    });
+    add("step 0.35", StepFraction, &|k| k.step_fraction = 0.35);
+    add("rest x10", RestCriterion, &|k| {
+        k.settle_ke_j_per_kg = 10.0 * r.settle_ke_j_per_kg
+    });
+    add("cloud 0.3", PourCloud, &|k| k.fill_solid_fraction = 0.3);
+    out
+}
+
+/// The factor columns of the design table, in order.
+pub const COLUMNS: [&str; 9] = [
+    "mu_s",
+    "mu_r",
+    "e",
+    "mass_g",
+    "d_um",
+    "youngs_modulus",
+    "step_fraction",
+    "settle_ke_j_per_kg",
+    "fill_solid_fraction",
+];
+
+/// A run's label: `setting/point/seed`.
+pub fn label(setting: &str, point: &str, seed: usize) -> String {
+    format!("{setting}/{point}/{seed}")
+}
+
+/// Split a run label back into (setting, point, seed).
+pub fn parse_label(label: &str) -> Option<(&str, &str, usize)> {
+    let mut it = label.rsplitn(3, '/');
+    let seed = it.next()?.parse().ok()?;
+    let point = it.next()?;
+    let setting = it.next()?;
+    Some((setting, point, seed))
+}
+
+/// The design table as CSV: for every setting, seed by seed, every point.
+pub fn design_csv(settings: &[Setting]) -> String {
+    let mut s = String::from("run,");
+    s.push_str(&COLUMNS.join(","));
+    s.push('\n');
+    for set in settings {
+        for seed in 1..=set.seeds {
+            for p in &POINTS {
+                let _ = write!(
+                    s,
+                    "{},{},{},{}",
+                    label(&set.name, p.name, seed),
+                    p.mu_s,
+                    p.mu_r,
+                    p.e
+                );
+                for (_, v) in set.knobs.parameters() {
+                    let _ = write!(s, ",{v:e}");
+                }
+                s.push('\n');
+            }
+        }
+    }
+    s
+}
+
+/// Check that `new` only appends rows to `old` (same header, the same rows
+/// first): a store that ran the old table stays valid for the new one.
+pub fn appends_only(old: &str, new: &str) -> Result<(), String> {
+    let rows = |t: &str| -> Vec<Vec<String>> {
+        t.lines()
+            .filter(|l| !l.trim().is_empty())
+            .map(|l| l.split(',').map(|c| c.trim().to_string()).collect())
+            .collect()
+    };
+    let (a, b) = (rows(old), rows(new));
+    let same = |x: &[String], y: &[String]| {
+        x.len() == y.len()
+            && x.iter().zip(y).all(|(p, q)| {
+                p == q || matches!((p.parse::<f64>(), q.parse::<f64>()), (Ok(u), Ok(v)) if u == v)
+            })
+    };
+    for (i, row) in a.iter().enumerate() {
+        match b.get(i) {
+            Some(r) if same(row, r) => {}
+            Some(r) => {
+                return Err(format!(
+                    "row {} changes from `{}` to `{}`: the plan may only append rows (a store holds runs of the old ones)",
+                    i + 1,
+                    row.join(","),
+                    r.join(",")
+                ));
+            }
+            None => {
+                return Err(format!(
+                    "the new plan has {} rows, fewer than the table's {}: it may only append",
+                    b.len(),
+                    a.len()
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn labels_round_trip_and_the_table_starts_with_the_reference() {
+        assert_eq!(
+            parse_label(&label("soft5 mass/2", "H", 2)),
+            Some(("soft5 mass/2", "H", 2))
+        );
+        assert_eq!(parse_label("no-seed"), None);
+        let base = SceneSettings::default();
+        let s = settings(&base);
+        assert_eq!(s[0].knob, Knob::Reference);
+        assert_eq!(s[0].knobs.mass_g, 5.0);
+        let csv = design_csv(&s);
+        let lines: Vec<&str> = csv.lines().collect();
+        assert_eq!(
+            lines[0],
+            "run,mu_s,mu_r,e,mass_g,d_um,youngs_modulus,step_fraction,settle_ke_j_per_kg,fill_solid_fraction"
+        );
+        assert!(
+            lines[1].starts_with("reference/C/1,0.48,0.4,0.3255,5e0,6.9e2,2.6e7,2e-1,2e-5,2e-1")
+        );
+        assert_eq!(lines.len(), 1 + 9 + 2 * 3 * (s.len() - 1));
+        let names: std::collections::BTreeSet<&str> = s.iter().map(|s| s.name.as_str()).collect();
+        assert_eq!(names.len(), s.len(), "setting names are unique");
+        for set in &s {
+            set.knobs.scene(&base).unwrap();
+        }
+    }
+
+    #[test]
+    fn the_plan_may_only_append() {
+        let old = "run,a\nx,1\n";
+        appends_only(old, "run,a\nx,1.0\ny,2\n").unwrap();
+        assert!(
+            appends_only(old, "run,a\nx,2\n")
+                .unwrap_err()
+                .contains("row 2")
+        );
+        assert!(appends_only(old, "run,a\n").unwrap_err().contains("fewer"));
+    }
+}
