@@ -236,7 +236,7 @@ pub fn design_csv(settings: &[Setting]) -> String {
                     p.e
                 );
                 for (_, v) in set.knobs.parameters() {
-                    let _ = write!(s, ",{v:e}");
+                    let _ = write!(s, ",{v}");
                 }
                 s.push('\n');
             }
