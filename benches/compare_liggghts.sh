@@ -9,7 +9,8 @@ STEPS=${2:-50000}
 REPO=$(pwd)
 BIN=${REPOSE_BIN:-$REPO/target/release/repose}
 W=$(mktemp -d)
-cp /work/shared/bench/liggghts/in.heap_hm /work/shared/bench/liggghts/in.heap_sjkr "$W"
+HERE=$(cd "$(dirname "$0")" && pwd)
+cp "$HERE/liggghts/in.heap_hm" "$HERE/liggghts/in.heap_sjkr" "$W"
 cd "$W"
 for r in $(seq 1 "$ROUNDS"); do
   for v in hm sjkr; do

@@ -4,7 +4,8 @@
 //! fit: the cohesive published table (53 runs, 2 blocked, 6 factors), full
 //! quadratic (28 terms) fit, hierarchical backward elimination and a
 //! 2000-resample residual bootstrap of the selected model — the pipeline
-//! issue 2 compares with statsmodels + numpy (about 0.3 s here).
+//! that tests/fit_statsmodels.rs checks against statsmodels + numpy (about
+//! 0.3 s there).
 
 use std::path::PathBuf;
 use std::time::Instant;

@@ -44,6 +44,8 @@ enum Command {
     RunPoint(cli::run_point::RunPointArgs),
     /// Measure the speed-accuracy trade of the scene and of the surrogate.
     Tradeoff(cli::tradeoff::TradeoffArgs),
+    /// Compare two campaigns of the same points (e.g. repose and LIGGGHTS).
+    Compare(cli::compare::CompareArgs),
 }
 
 fn main() {
@@ -63,6 +65,7 @@ fn main() {
         Command::Status(a) => cli::status::run(a),
         Command::RunPoint(a) => cli::run_point::run(a),
         Command::Tradeoff(a) => cli::tradeoff::run(a),
+        Command::Compare(a) => cli::compare::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -1,7 +1,7 @@
 //! The calibration of the published free-flowing campaign (El-Kassem et al.
 //! 2020, SpheroLac 100, Table 3), replayed: mu_s fixed at 0.61, log10 Y at
 //! 7.41 and d at 690 µm; targets AoR 33° and porosity 50.65 % (the study
-//! file) or 50 % (issue 7's check). Run with `-- --nocapture` to see the
+//! file) or 50 % (a rounder target). Run with `-- --nocapture` to see the
 //! calibrated mu_r and e with their intervals.
 
 use std::path::Path;
@@ -111,6 +111,6 @@ fn spherolac100_replay_calibration() {
         .unwrap();
     por.value = 50.0;
     let issue = calibrate(&study, &models, Some(sim.as_ref()), out, true).unwrap();
-    describe("porosity 50 % (issue 7)", &issue);
+    describe("porosity 50 %", &issue);
     check(&study, &issue);
 }

@@ -1,8 +1,8 @@
 //! Renders every chart type from synthetic inputs and checks what a reader
 //! relies on: the text is there and large enough, the plot area holds drawn
 //! content (rasterised with resvg), nothing lies outside the canvas, labels do
-//! not collide, and the same input gives the same bytes. The extremes of
-//! issue 6 (one term, a zero effect, 80 terms, a log-scale factor, a blocked
+//! not collide, and the same input gives the same bytes. The extremes (one
+//! term, a zero effect, 80 terms, a log-scale factor, a blocked
 //! run) each render. `cargo test --test charts_render -- --ignored` writes the
 //! example SVGs under `figures/chart_examples/`.
 

@@ -2,7 +2,7 @@
 //! sphere–sphere, and the instability guard at a too-large step.
 //!
 //! Expected values: the restitution e given to the damped Hertz law
-//! (PHYSICS.md: with g_n = -2 sqrt(5/6) beta sqrt(S_n m*) an isolated
+//! (the book's model chapter: with g_n = -2 sqrt(5/6) beta sqrt(S_n m*) an isolated
 //! collision rebounds with exactly e; confirmed by integrating the ODE with
 //! scipy at rtol 1e-11, see tests/fixtures/dem/restitution_ode.py), and Hertz's
 //! elastic contact time t_c = 2.9432 delta_max / v0 with

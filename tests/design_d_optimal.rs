@@ -2,8 +2,8 @@
 //!
 //! Reference numbers: `tests/fixtures/design/published_designs.json`
 //! (numpy, from the published tables, by `published_designs.py` beside it)
-//! and the targets of issue 3 (a 2000-start Fedorov search reached 62.84
-//! and 92.52; the target is 62.80 and 92.45).
+//! and two references of our own: a 2000-start Fedorov search reached 62.84
+//! and 92.52, and the default search must reach 62.80 and 92.45.
 
 use repose::design::{self, DesignError, SamplerSpec, read_points, report};
 use repose::fit::terms::{Term, full_quadratic};
@@ -363,7 +363,7 @@ fn a_bad_exclusion_is_located() {
     );
 }
 
-/// Benchmark of issue 3: 53 runs, 6 factors, 729 candidates, 28 terms,
+/// Benchmark: 53 runs, 6 factors, 729 candidates, 28 terms,
 /// default starts. Prints the wall time; not a timed assertion.
 /// `cargo test --release --test design_d_optimal -- --ignored --nocapture`
 #[test]

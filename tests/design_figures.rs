@@ -1,5 +1,6 @@
 //! The design figure: where the D-optimal search lands on the 6-factor,
-//! 53-run case, against the published design and the issue's references.
+//! 53-run case, against the published design and two references (a
+//! 2000-start Fedorov search, the approximate-design upper bound).
 //! `cargo test --release --test design_figures -- --ignored` writes
 //! `figures/design_dopt_starts.svg`.
 
@@ -69,9 +70,9 @@ fn figure_d_optimal_starts() {
             "ours: best starts polished (default settings)",
             RED,
         ),
-        (92.52, "2000-start Fedorov (issue 3)", GREEN),
+        (92.52, "2000-start Fedorov", GREEN),
         (91.73, "published design", BLACK),
-        (93.18, "approximate-design upper bound (issue 3)", MAGENTA),
+        (93.18, "approximate-design upper bound", MAGENTA),
     ];
     for (v, label, colour) in refs {
         chart

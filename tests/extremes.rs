@@ -1,5 +1,5 @@
-//! The extremes suite (issue 8): the solver and the angle-of-repose scene at
-//! every corner of the published factor ranges (PHYSICS.md, "Factors
+//! The extremes suite: the solver and the angle-of-repose scene at
+//! every corner of the published factor ranges (the book's model chapter, "Factors
 //! varied") and beyond them, on a small settling bed and on a small heap.
 //!
 //! Every case is one row of a table, so a failing corner names itself. Each

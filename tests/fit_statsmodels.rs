@@ -2,7 +2,7 @@
 //!
 //! Expected numbers: tests/fixtures/fit/expected.json, written by
 //! tests/fixtures/fit/make_fixtures.py (statsmodels OLS on model matrices
-//! built with numpy). Agreement to 1e-8 relative, as issue 2 asks.
+//! built with numpy). Agreement to 1e-8 relative.
 
 use std::collections::BTreeMap;
 

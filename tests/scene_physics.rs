@@ -5,7 +5,7 @@
 //! cargo test --release --test scene_physics -- --ignored --nocapture
 //! ```
 //!
-//! It prints a table of every run and checks the trends PHYSICS.md and the
+//! It prints a table of every run and checks the trends the book's model chapter and the
 //! published tables show: the angle of repose rises with sliding and with
 //! rolling friction; low friction (mu_s 0.1, mu_r 0.05) gives almost no heap;
 //! the mass flow falls as friction rises and follows Beverloo's
@@ -54,7 +54,7 @@ fn get(o: &SceneOutcome, k: &str) -> f64 {
     o.responses.get(k).copied().unwrap_or(f64::NAN)
 }
 
-/// PHYSICS.md's cohesive extreme over a narrow outlet. At 20 % of the
+/// the model chapter's cohesive extreme over a narrow outlet. At 20 % of the
 /// Rayleigh time the solver of dem 1b7b423 fails on it with an overlap
 /// instability during the fill (dem 30acd2a ran it); 10 % is stable.
 fn cohesive_extreme() -> Case {

@@ -112,7 +112,7 @@ fn porosity_only_stops_after_the_fill() {
 
 #[test]
 fn cohesive_powder_blocks_a_narrow_outlet() {
-    // PHYSICS.md's cohesive extreme (C 70 000 J/m³, mu_s 0.8, mu_r 0.7) over
+    // the model chapter's cohesive extreme (C 70 000 J/m³, mu_s 0.8, mu_r 0.7) over
     // an outlet of 3.5 grain diameters: the powder arches.
     let mut s = tiny();
     s.funnel.outlet_diameter_mm = 7.0;

@@ -1,4 +1,4 @@
-//! Figures for the closing note, not a check: the Sobol indices of
+//! Figures for the book's uncertainty chapter, not a check: the Sobol indices of
 //! the five responses of the free-flowing replay study, and the spread of
 //! angle of repose and porosity at the calibrated point with the sliding
 //! friction 0.61 ± 0.03. Needs the outputs of

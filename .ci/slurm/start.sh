@@ -1,6 +1,6 @@
 #!/bin/bash
 # Start a single-node Slurm with munge on localhost, by hand (no systemd, no
-# cgroups), as root, as /work/shared/design/SLURM.md describes. Idempotent:
+# cgroups), as root, as .ci/slurm/README.md describes. Idempotent:
 # a cluster this script started and that still answers is left running.
 # State, spool, pid and log files live in $REPOSE_SLURM_DIR (default
 # /tmp/repose-slurm); the configuration is /etc/slurm/slurm.conf (the

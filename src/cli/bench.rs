@@ -1,4 +1,4 @@
-//! `repose bench`: time the DEM solver on the scenes of `shared/bench`
+//! `repose bench`: time the DEM solver on the scenes of `benches/liggghts`
 //! (heap of 2000 spheres, Hertz–Mindlin + EPSD2, and + SJKR; 1 and 2
 //! threads) and a settled 20 000-sphere bed; print a table or JSON.
 

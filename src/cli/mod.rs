@@ -5,6 +5,7 @@ pub mod bench;
 pub mod calibrate;
 pub mod check;
 pub mod common;
+pub mod compare;
 pub mod design;
 pub mod fit;
 pub mod plot;

@@ -1,4 +1,4 @@
-//! Benchmark scenes: the heap of `shared/bench/liggghts/in.heap_hm` /
+//! Benchmark scenes: the heap of `benches/liggghts/in.heap_hm` /
 //! `in.heap_sjkr` rebuilt with this solver (same particles, materials, walls,
 //! step and skin), and a settled bed of 20 000 spheres.
 

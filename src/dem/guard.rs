@@ -1,6 +1,6 @@
 //! Run guards: a run that goes unstable stops with a [`SimFailure`] naming
 //! the cause, the time and the particle, never with numbers that look like
-//! results (PHYSICS.md, "Time step").
+//! results (the book's model chapter, "Time step").
 
 use thiserror::Error;
 

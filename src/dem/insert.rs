@@ -1,6 +1,6 @@
 //! Insertion: seeded random sequential packing of non-overlapping spheres in
 //! a region, to a count or a mass, optionally polydisperse; and the
-//! coarse-graining helper (PHYSICS.md, Bierwisch et al. 2009).
+//! coarse-graining helper (the book's model chapter, Bierwisch et al. 2009).
 
 // Validation is written `!(x > 0.0)` on purpose: NaN must fail it.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -394,7 +394,7 @@ mod tests {
 
     #[test]
     fn mass_target_and_coarse_graining() {
-        // 5 g of 690 µm grains at 1536.1 kg/m3: PHYSICS.md's published
+        // 5 g of 690 µm grains at 1536.1 kg/m3: the model chapter's published
         // count is 18 923; m = 4/3 pi (345e-6)^3 1536.1 = 2.64220e-7 kg,
         // 5e-3 / m = 18923.6.
         assert_eq!(grains_for_mass(345e-6, 1536.1, 5e-3), 18923);

@@ -1,5 +1,5 @@
 //! Materials, per-pair-of-materials coefficients and the precomputed pair
-//! table the contact kernel reads (PHYSICS.md, "Pair properties").
+//! table the contact kernel reads (the book's model chapter, "Pair properties").
 
 // Validation is written `!(x > 0.0)` on purpose: NaN must fail it.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -22,7 +22,7 @@ pub struct Material {
     pub density: f64,
 }
 
-/// Coefficients of one pair of materials (PHYSICS.md: restitution, frictions
+/// Coefficients of one pair of materials (the book's model chapter: restitution, frictions
 /// and cohesion belong to the pair, not to one material).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PairCoeffs {
@@ -74,14 +74,14 @@ pub struct PairProps {
     pub defined: bool,
 }
 
-/// beta = ln(e) / sqrt(ln(e)^2 + pi^2) (PHYSICS.md).
+/// beta = ln(e) / sqrt(ln(e)^2 + pi^2) (the book's model chapter).
 pub fn damping_beta(e: f64) -> f64 {
     let l = e.ln();
     l / (l * l + std::f64::consts::PI * std::f64::consts::PI).sqrt()
 }
 
 /// Rayleigh time of a sphere: T_R = pi R sqrt(rho/G) / (0.1631 nu + 0.8766),
-/// G = Y / (2 (1 + nu)) (PHYSICS.md, "Time step").
+/// G = Y / (2 (1 + nu)) (the book's model chapter, "Time step").
 pub fn rayleigh_time(radius: f64, density: f64, young: f64, poisson: f64) -> f64 {
     let g = young / (2.0 * (1.0 + poisson));
     std::f64::consts::PI * radius * (density / g).sqrt() / (0.1631 * poisson + 0.8766)
@@ -219,7 +219,7 @@ mod tests {
     #[test]
     fn rayleigh_time_matches_bench_script() {
         // in.heap_hm prints dt = 0.2 T_R = 5.88956e-6 s for R 0.7 mm,
-        // rho 1536, Y 2.6e7, nu 0.3 (README of /work/shared/bench).
+        // rho 1536, Y 2.6e7, nu 0.3 (benches/liggghts/README.md).
         let tr = rayleigh_time(0.0007, 1536.0, 2.6e7, 0.3);
         assert!((0.2 * tr - 5.88956e-6).abs() < 1e-11, "{tr}");
     }

@@ -1,6 +1,6 @@
 //! The DEM solver: soft spheres with the LIGGGHTS contact laws
 //! (`hertz`, `tangential history`, `rolling_friction epsd2`, `cohesion
-//! sjkr`; see `shared/design/PHYSICS.md`), velocity Verlet, cell-grid
+//! sjkr`; see the book's model chapter, `book/src/physics.md`), velocity Verlet, cell-grid
 //! neighbour lists with a Verlet skin, primitive and mesh walls, seeded
 //! packing, guards and VTK output. It knows nothing of studies.
 //!

@@ -1,4 +1,4 @@
-//! Timing of the samplers on the benchmark configurations, for
+//! Timing of the samplers on the published designs' configurations, for
 //! `repose bench design`: the published D-optimal sizes (5 factors × 3
 //! levels, 40 runs, 21 terms; 6 × 3, 53 runs, 729 candidates, 28 terms) with
 //! default starts, and the Latin hypercubes compared with scipy.

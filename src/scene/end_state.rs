@@ -138,10 +138,7 @@ pub type Measured = (&'static str, Result<f64, String>);
 /// (fixed-funnel atan(2h/D)), each a value or the reason it is not one, plus
 /// warnings for the run's record. No heap is an angle of 0; a heap that
 /// reaches the container wall has no angle of its own.
-pub fn angle_responses(
-    s: &SceneSettings,
-    m: &AorMeasurement,
-) -> (Vec<Measured>, Vec<String>) {
+pub fn angle_responses(s: &SceneSettings, m: &AorMeasurement) -> (Vec<Measured>, Vec<String>) {
     let mut warnings = Vec::new();
     if m.spread_to_wall {
         warnings.push(

@@ -1,7 +1,7 @@
 //! The angle-of-repose scene on top of the DEM solver: a funnel filled with
 //! powder over a catching container; the powder settles, the outlet opens,
 //! the powder discharges and forms a heap. The scene turns a set of DEM
-//! parameters into the responses of PHYSICS.md or the outcome "blocked".
+//! parameters into the responses of the book's model chapter or the outcome "blocked".
 //!
 //! # Entry point (stable; the study adapter `src/sim/dem.rs` calls it)
 //!

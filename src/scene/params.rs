@@ -1,6 +1,6 @@
 //! The DEM parameters a study may vary, set by name on top of a scene.
 //!
-//! The names are the columns of the published tables in `shared/data/*.csv`
+//! The names are the columns of the published tables in `data/*.csv`
 //! (`mu_r`, `mu_s`, `e`, `log_y`, `d_um`, `c_j_per_m3`) plus a few that a
 //! study may also want to vary. A [`SceneParams`] holds only the values that
 //! were set; [`SceneParams::apply`] lays them over a [`SceneSettings`].
@@ -198,7 +198,7 @@ mod tests {
 
     #[test]
     fn names_match_the_published_columns() {
-        // Factor columns of shared/data/spherolac100_table3.csv and
+        // Factor columns of data/spherolac100_table3.csv and
         // inhalac251_table4.csv.
         for name in ["mu_r", "mu_s", "e", "log_y", "d_um", "c_j_per_m3"] {
             assert!(PARAMETERS.iter().any(|p| p.0 == name), "{name}");

@@ -6,12 +6,12 @@
 //!
 //! Lengths are in the unit their key names (`_mm`, `_um`), so a file reads
 //! like a laboratory drawing. The defaults are a laboratory funnel holding
-//! 5 g of SpheroLac 100 at the published centre point (PHYSICS.md): steel
+//! 5 g of SpheroLac 100 at the published centre point (the book's model chapter): steel
 //! funnel of 40 mm top and 10 mm outlet diameter, cone half-angle 30°, a
 //! 10 mm outlet pipe whose end is 30 mm above the floor of a 100 mm glass
 //! dish. The dish floor has its own friction, equal to the particle–particle
 //! values unless set, because with the wall friction of 0.115 on the floor no
-//! heap forms (the LIGGGHTS observation in PHYSICS.md).
+//! heap forms (the LIGGGHTS observation in the book's model chapter).
 
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -212,7 +212,7 @@ impl PairSettings {
             cohesion_j_per_m3: 0.0,
         }
     }
-    /// The published particle–wall values (SpheroLac 100, PHYSICS.md).
+    /// The published particle–wall values (SpheroLac 100, the book's model chapter).
     pub fn published_particle_wall() -> Self {
         PairSettings {
             restitution: 0.2,
@@ -939,12 +939,12 @@ mod tests {
         let s = SceneSettings::default();
         s.validate().unwrap();
         assert_eq!(s.powder_mass(), 5e-3);
-        // PHYSICS.md: 18 923 grains of 690 µm make 5 g.
+        // the book's model chapter: 18 923 grains of 690 µm make 5 g.
         assert_eq!((s.powder_mass() / s.grain_mass()).floor() as usize, 18923);
         let g = s.geometry();
         // Cone height = (20 - 5) mm / tan 30°.
         assert!((g.z_cone_top - g.z_cone_bottom - 0.015 / 30f64.to_radians().tan()).abs() < 1e-12);
-        // The floor follows the particle–particle friction (PHYSICS.md).
+        // The floor follows the particle–particle friction (the book's model chapter).
         let fl = s.particle_floor.resolve(&s.particle_particle);
         assert_eq!(fl.sliding_friction, 0.48);
         assert_eq!(fl.rolling_friction, 0.4);

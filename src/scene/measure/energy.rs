@@ -2,7 +2,7 @@
 //!
 //! # Method
 //! The total translational kinetic energy `sum 1/2 m v²` of all grains is
-//! sampled every 1 ms after the outlet opens. NA-TKE (PHYSICS.md) is the mean
+//! sampled every 1 ms after the outlet opens. NA-TKE (the book's model chapter) is the mean
 //! of those samples over the discharge (from opening to the discharge time of
 //! [`super::flow`]), in mJ, divided by the discharge time in s: mJ/s. The mean
 //! is the trapezoidal time average, so uneven sampling at the stage ends does

@@ -519,7 +519,7 @@ mod tests {
     #[test]
     fn flat_layer_gives_zero_and_spread_to_wall() {
         // One layer of grains on a square lattice out to the container wall:
-        // the LIGGGHTS "no heap" outcome of PHYSICS.md.
+        // the LIGGGHTS "no heap" outcome of the book's model chapter.
         let r = 0.0007;
         let mut p = Vec::new();
         let n = 60;
