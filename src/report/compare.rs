@@ -97,6 +97,9 @@ pub struct Rise {
     pub relative_difference: f64,
 }
 
+/// Mean wall time (s) and mean particle-steps of one campaign at a point.
+pub type Cost = (f64, f64);
+
 /// The whole comparison.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Comparison {
@@ -105,7 +108,7 @@ pub struct Comparison {
     pub cells: Vec<Cell>,
     pub rises: Vec<Rise>,
     /// Per point: (mean wall s, mean particle-steps) of a and of b.
-    pub cost: BTreeMap<String, ((f64, f64), (f64, f64))>,
+    pub cost: BTreeMap<String, (Cost, Cost)>,
 }
 
 /// Compare `b` against `a` on their common points, for `responses`; the

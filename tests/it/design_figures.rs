@@ -1,7 +1,7 @@
 //! The design figure: where the D-optimal search lands on the 6-factor,
 //! 53-run case, against the published design and two references (a
 //! 2000-start Fedorov search, the approximate-design upper bound).
-//! `cargo test --release --test design_figures -- --ignored` writes
+//! `cargo test --release --test it design_figures:: -- --ignored` writes
 //! `figures/design_dopt_starts.svg`.
 
 use plotters::prelude::*;

@@ -2,7 +2,7 @@
 //! slow for CI (about 13 runs of 20–40 s); run on a release build:
 //!
 //! ```text
-//! cargo test --release --test scene_physics -- --ignored --nocapture
+//! cargo test --release --test it scene_physics:: -- --ignored --nocapture
 //! ```
 //!
 //! It prints a table of every run and checks the trends the book's model chapter and the
@@ -270,7 +270,7 @@ fn five_gram_cost() {
 /// give a heap there. About 5e9 particle-steps (tens of minutes on 2 cores).
 ///
 /// ```text
-/// cargo test --release --test scene_physics five_gram_full -- --ignored --nocapture
+/// cargo test --release --test it scene_physics::five_gram_full -- --ignored --nocapture
 /// ```
 #[test]
 #[ignore]

@@ -9,6 +9,7 @@
 //! delta_max = (15 m* v0^2 / (16 Y* sqrt(R*)))^(2/5) (Johnson, Contact
 //! Mechanics, 1985, §11.4).
 
+use crate::common::{OneMaterial, coeffs};
 use repose::dem::*;
 
 const R: f64 = 0.0007;
@@ -16,28 +17,16 @@ const RHO: f64 = 1536.0;
 const NU: f64 = 0.3;
 
 fn config(young: f64, e: f64, dt_fraction: f64) -> SimConfig {
-    let m = Material {
+    OneMaterial {
         young,
         poisson: NU,
         density: RHO,
-    };
-    SimConfig {
-        materials: vec![m],
-        pairs: vec![(
-            0,
-            0,
-            PairCoeffs {
-                restitution: e,
-                sliding_friction: 0.0,
-                rolling_friction: 0.0,
-                cohesion: 0.0,
-            },
-        )],
+        coeffs: coeffs(e, 0.0, 0.0, 0.0),
         gravity: Vec3::zeros(),
-        dt: dt_fraction * rayleigh_time(R, RHO, young, NU),
-        skin: 0.5 * R,
-        guards: Guards::default(),
+        radius: R,
+        dt_fraction,
     }
+    .config()
 }
 
 fn ystar_pp(young: f64) -> f64 {

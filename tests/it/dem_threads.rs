@@ -3,34 +3,23 @@
 //! not depend on where the blocks are cut: here 3, 4 and 3 blocks, their
 //! boundaries moved by the threads' measured speed).
 
+use crate::common::{OneMaterial, coeffs, with_floor};
 use repose::dem::*;
 
 /// 2600 grains packed low in a container so that contacts (pairs, floor,
 /// side wall, a disk stopper) form at once; enough grains for three blocks
 /// of the force sum, so pairs that cross between blocks are exercised.
 fn scene(cohesion: bool, seed: u64) -> Simulation {
-    let mat = Material {
-        young: 2.6e7,
-        poisson: 0.3,
-        density: 1536.0,
-    };
-    let c = PairCoeffs {
-        restitution: 0.5,
-        sliding_friction: 0.5,
-        rolling_friction: 0.4,
-        cohesion: if cohesion { 50_000.0 } else { 0.0 },
-    };
-    let mut sim = Simulation::new(SimConfig {
-        materials: vec![mat],
-        pairs: vec![(0, 0, c)],
+    let world = OneMaterial {
         gravity: Vec3::new(0.0, 0.0, -9.81),
-        dt: 0.2 * rayleigh_time(0.0007, 1536.0, 2.6e7, 0.3),
-        skin: 0.0007,
-        guards: Guards::default(),
-    })
-    .unwrap();
-    sim.add_wall(Wall::plane(Vec3::zeros(), Vec3::z()).unwrap(), 0)
-        .unwrap();
+        ..OneMaterial::powder(
+            0.0007,
+            coeffs(0.5, 0.5, 0.4, if cohesion { 50_000.0 } else { 0.0 }),
+        )
+    };
+    let mut cfg = world.config();
+    cfg.skin = 0.0007;
+    let mut sim = with_floor(Simulation::new(cfg).unwrap());
     sim.add_wall(
         Wall::cylinder(Vec3::zeros(), Vec3::z(), 0.009, None).unwrap(),
         0,

@@ -3,6 +3,7 @@
 //! contact, the integral of F = 4/3 Y* sqrt(R*) delta^3/2; Johnson, Contact
 //! Mechanics §4.2) drifts by less than 1e-4 relative over 10^4 collisions.
 
+use crate::common::{OneMaterial, coeffs};
 use repose::dem::*;
 use std::collections::HashSet;
 
@@ -37,29 +38,19 @@ fn total_energy(sim: &Simulation) -> f64 {
 
 #[test]
 fn closed_box_energy_drift_below_1e4_over_10k_collisions() {
-    let m = Material {
+    let mut sim = OneMaterial {
         young: Y,
         poisson: NU,
         density: RHO,
-    };
-    let c = PairCoeffs {
-        restitution: 1.0,
-        sliding_friction: 0.0,
-        rolling_friction: 0.0,
-        cohesion: 0.0,
-    };
-    let mut sim = Simulation::new(SimConfig {
-        materials: vec![m],
-        pairs: vec![(0, 0, c)],
+        coeffs: coeffs(1.0, 0.0, 0.0, 0.0),
         gravity: Vec3::zeros(),
+        radius: R,
         // 5 % of the Rayleigh time: velocity Verlet's energy error per
         // Hertz collision falls as dt^2 (at 20 % the drift over 10^4
         // collisions is about 6e-4).
-        dt: 0.05 * rayleigh_time(R, RHO, Y, NU),
-        skin: 0.5 * R,
-        guards: Guards::default(),
-    })
-    .unwrap();
+        dt_fraction: 0.05,
+    }
+    .simulation(false);
     assert_eq!(
         sim.model(),
         ContactModel {

@@ -3,7 +3,7 @@
 //! simulator), measured by the same code: angle of repose, porosity, mass
 //! flow and wall time side by side. A measurement, not a regression test:
 //! run it by hand with
-//! `cargo test --release --test external_side_by_side -- --ignored --nocapture`.
+//! `cargo test --release --test it external_side_by_side:: -- --ignored --nocapture`.
 //! It fails only if either simulator fails to give the three responses.
 
 use std::path::Path;

@@ -3,7 +3,7 @@
 //! content (rasterised with resvg), nothing lies outside the canvas, labels do
 //! not collide, and the same input gives the same bytes. The extremes (one
 //! term, a zero effect, 80 terms, a log-scale factor, a blocked
-//! run) each render. `cargo test --test charts_render -- --ignored` writes the
+//! run) each render. `cargo test --test it charts_render:: -- --ignored` writes the
 //! example SVGs under `figures/chart_examples/`.
 
 use std::path::Path;

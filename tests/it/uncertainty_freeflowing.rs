@@ -3,7 +3,7 @@
 //! angle of repose and porosity at the calibrated point with the sliding
 //! friction 0.61 ± 0.03. Needs the outputs of
 //! `repose run studies/spherolac100-paper.toml --out DIR` and then
-//! `REPOSE_FF_OUT=DIR cargo test --test uncertainty_freeflowing -- --ignored --nocapture`.
+//! `REPOSE_FF_OUT=DIR cargo test --test it uncertainty_freeflowing:: -- --ignored --nocapture`.
 
 use repose::fit::model::FittedModel;
 use repose::study::factor::Factor;

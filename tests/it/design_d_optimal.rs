@@ -365,7 +365,7 @@ fn a_bad_exclusion_is_located() {
 
 /// Benchmark: 53 runs, 6 factors, 729 candidates, 28 terms,
 /// default starts. Prints the wall time; not a timed assertion.
-/// `cargo test --release --test design_d_optimal -- --ignored --nocapture`
+/// `cargo test --release --test it design_d_optimal:: -- --ignored --nocapture`
 #[test]
 #[ignore]
 fn bench_six_factors_53_runs() {
@@ -396,7 +396,7 @@ fn bench_six_factors_53_runs() {
 }
 
 /// Distribution of the starts' local optima and time, for tuning:
-/// `cargo test --release --test design_d_optimal explore -- --ignored --nocapture`
+/// `cargo test --release --test it design_d_optimal::explore -- --ignored --nocapture`
 #[test]
 #[ignore]
 fn explore_starts() {

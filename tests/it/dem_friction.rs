@@ -11,6 +11,7 @@
 //! mu_r R m g cos(theta), so it stays for tan(theta) < mu_r and otherwise
 //! rolls with a = 5/7 g (sin(theta) - mu_r cos(theta)).
 
+use crate::common::{OneMaterial, coeffs};
 use repose::dem::*;
 
 const R: f64 = 0.001;
@@ -20,28 +21,16 @@ const RHO: f64 = 1500.0;
 const G: f64 = 9.81;
 
 fn sim(mu_s: f64, mu_r: f64, gravity: Vec3) -> Simulation {
-    let m = Material {
+    let mut s = OneMaterial {
         young: Y,
         poisson: NU,
         density: RHO,
-    };
-    let c = PairCoeffs {
-        restitution: 0.3,
-        sliding_friction: mu_s,
-        rolling_friction: mu_r,
-        cohesion: 0.0,
-    };
-    let mut s = Simulation::new(SimConfig {
-        materials: vec![m],
-        pairs: vec![(0, 0, c)],
+        coeffs: coeffs(0.3, mu_s, mu_r, 0.0),
         gravity,
-        dt: 0.2 * rayleigh_time(R, RHO, Y, NU),
-        skin: 0.5 * R,
-        guards: Guards::default(),
-    })
-    .unwrap();
-    s.add_wall(Wall::plane(Vec3::zeros(), Vec3::z()).unwrap(), 0)
-        .unwrap();
+        radius: R,
+        dt_fraction: 0.2,
+    }
+    .simulation(true);
     // Start at the static Hertz overlap delta = (m g / (4/3 Y* sqrt R))^(2/3).
     let mass = 4.0 / 3.0 * std::f64::consts::PI * R.powi(3) * RHO;
     let ys = Y / (2.0 * (1.0 - NU * NU));

@@ -182,7 +182,7 @@ fn presets_load_and_the_5g_preset_is_the_default_scene() {
 #[test]
 #[ignore]
 fn quick_preset_one_run() {
-    // cargo test --release --test scene_run -- --ignored --nocapture
+    // cargo test --release --test it scene_run:: -- --ignored --nocapture
     let s = SceneSettings::from_toml_file(Path::new("studies/quickstart-scene.toml")).unwrap();
     let t = std::time::Instant::now();
     let o = run_scene(&s, &SceneParams::new(), &all(), 1, None).unwrap();

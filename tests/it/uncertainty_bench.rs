@@ -1,4 +1,4 @@
-//! Benchmark, not a timed test: `cargo test --release --test uncertainty_bench -- --ignored --nocapture`
+//! Benchmark, not a timed test: `cargo test --release --test it uncertainty_bench:: -- --ignored --nocapture`
 //! prints the time for a million evaluations of a 6-factor, 28-term
 //! full-quadratic polynomial (target: under 1 s on the 2-core machine).
 

@@ -4,34 +4,16 @@
 //! particle–wall (pi (R^2 - h^2)); checked as the difference of the normal
 //! force with and without cohesion, at rest, without gravity.
 
+use crate::common::{OneMaterial, coeffs, with_floor};
 use repose::dem::*;
 
 const R: f64 = 0.0007;
 
 fn world(cohesion: f64) -> Simulation {
-    let m = Material {
-        young: 2.6e7,
-        poisson: 0.3,
-        density: 1536.0,
-    };
-    let c = PairCoeffs {
-        restitution: 0.5,
-        sliding_friction: 0.5,
-        rolling_friction: 0.4,
-        cohesion,
-    };
-    let mut s = Simulation::new(SimConfig {
-        materials: vec![m],
-        pairs: vec![(0, 0, c)],
-        gravity: Vec3::zeros(),
-        dt: 1e-6,
-        skin: 0.5 * R,
-        guards: Guards::default(),
-    })
-    .unwrap();
-    s.add_wall(Wall::plane(Vec3::zeros(), Vec3::z()).unwrap(), 0)
-        .unwrap();
-    s
+    let mut cfg = OneMaterial::powder(R, coeffs(0.5, 0.5, 0.4, cohesion)).config();
+    // A fixed step: the checks are static.
+    cfg.dt = 1e-6;
+    with_floor(Simulation::new(cfg).unwrap())
 }
 
 #[test]

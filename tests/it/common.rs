@@ -1,0 +1,78 @@
+//! Set-ups the tests share.
+
+use repose::dem::*;
+
+/// One material, one pair law for it and its walls: the world of the
+/// solver's physics tests. `dt_fraction` is the step as a fraction of the
+/// Rayleigh time of a grain of `radius`; the skin is half a radius.
+pub struct OneMaterial {
+    pub young: f64,
+    pub poisson: f64,
+    pub density: f64,
+    pub coeffs: PairCoeffs,
+    pub gravity: Vec3,
+    pub radius: f64,
+    pub dt_fraction: f64,
+}
+
+impl OneMaterial {
+    /// The published softest powder (Y 2.6e7 Pa, nu 0.3, rho 1536 kg/m³)
+    /// with the given pair law, no gravity, at 20 % of the Rayleigh time.
+    pub fn powder(radius: f64, coeffs: PairCoeffs) -> Self {
+        OneMaterial {
+            young: 2.6e7,
+            poisson: 0.3,
+            density: 1536.0,
+            coeffs,
+            gravity: Vec3::zeros(),
+            radius,
+            dt_fraction: 0.2,
+        }
+    }
+
+    pub fn material(&self) -> Material {
+        Material {
+            young: self.young,
+            poisson: self.poisson,
+            density: self.density,
+        }
+    }
+
+    pub fn dt(&self) -> f64 {
+        self.dt_fraction * rayleigh_time(self.radius, self.density, self.young, self.poisson)
+    }
+
+    pub fn config(&self) -> SimConfig {
+        SimConfig {
+            materials: vec![self.material()],
+            pairs: vec![(0, 0, self.coeffs)],
+            gravity: self.gravity,
+            dt: self.dt(),
+            skin: 0.5 * self.radius,
+            guards: Guards::default(),
+        }
+    }
+
+    /// The simulation, with a floor (the plane z = 0) if asked.
+    pub fn simulation(&self, floor: bool) -> Simulation {
+        let s = Simulation::new(self.config()).expect("a valid one-material set-up");
+        if floor { with_floor(s) } else { s }
+    }
+}
+
+/// Add the plane z = 0 as a wall of material 0.
+pub fn with_floor(mut s: Simulation) -> Simulation {
+    s.add_wall(Wall::plane(Vec3::zeros(), Vec3::z()).unwrap(), 0)
+        .unwrap();
+    s
+}
+
+/// A pair law.
+pub fn coeffs(restitution: f64, sliding: f64, rolling: f64, cohesion: f64) -> PairCoeffs {
+    PairCoeffs {
+        restitution,
+        sliding_friction: sliding,
+        rolling_friction: rolling,
+        cohesion,
+    }
+}
