@@ -142,6 +142,9 @@ pub fn settings(base: &SceneSettings) -> Vec<Setting> {
         knobs: r,
         seeds: 3,
     }];
+    // The combinations are the candidates for a chosen scene: two seeds.
+    // Each knob alone says where an error comes from: one seed at each
+    // point (its error then carries one run's noise, a seed spread).
     let mut add = |name: &str, knob: Knob, f: &dyn Fn(&mut SceneKnobs)| {
         let mut k = r;
         f(&mut k);
@@ -149,34 +152,37 @@ pub fn settings(base: &SceneSettings) -> Vec<Setting> {
             name: name.into(),
             knob,
             knobs: k,
-            seeds: 2,
+            seeds: if knob == Knob::Combined { 2 } else { 1 },
         });
     };
-    let soft = |k: &mut SceneKnobs, y: f64| {
+    let soft = |k: &mut SceneKnobs, y: f64, step: f64| {
         k.youngs_modulus = r.youngs_modulus * y;
-        k.step_fraction = 0.35;
+        k.step_fraction = step;
         k.settle_ke_j_per_kg = 10.0 * r.settle_ke_j_per_kg;
     };
     use Knob::*;
-    add("soft5", Combined, &|k| soft(k, 0.2));
-    add("soft5 mass/2", Combined, &|k| {
-        soft(k, 0.2);
+    // A softer grain at a much longer step: unstable at e = 0.051 (point
+    // L; the run fails with an overlap of a third of the radius), so the
+    // combinations below use a step of 0.25.
+    add("soft5", Combined, &|k| soft(k, 0.2, 0.35));
+    add("soft", Combined, &|k| soft(k, 0.2, 0.25));
+    add("soft mass/2", Combined, &|k| {
+        soft(k, 0.2, 0.25);
         k.mass_g = r.mass_g / 2.0;
     });
-    add("soft5 d x1.25", Combined, &|k| {
-        soft(k, 0.2);
+    add("soft d x1.25", Combined, &|k| {
+        soft(k, 0.2, 0.25);
         k.d_um = r.d_um * 1.25;
     });
-    add("soft5 mass/2 d x1.25", Combined, &|k| {
-        soft(k, 0.2);
+    add("soft mass/2 d x1.25", Combined, &|k| {
+        soft(k, 0.2, 0.25);
         k.mass_g = r.mass_g / 2.0;
         k.d_um = r.d_um * 1.25;
     });
-    add("soft5 mass/4", Combined, &|k| {
-        soft(k, 0.2);
+    add("soft mass/4", Combined, &|k| {
+        soft(k, 0.2, 0.25);
         k.mass_g = r.mass_g / 4.0;
     });
-    add("soft2", Combined, &|k| soft(k, 0.5));
     add("mass/2", PowderMass, &|k| k.mass_g = r.mass_g / 2.0);
     add("mass/4", PowderMass, &|k| k.mass_g = r.mass_g / 4.0);
     add("d x1.25", CoarseGraining, &|k| k.d_um = r.d_um * 1.25);
@@ -184,7 +190,7 @@ pub fn settings(base: &SceneSettings) -> Vec<Setting> {
     add("Y/5", YoungsModulus, &|k| {
         k.youngs_modulus = r.youngs_modulus / 5.0
     });
-    add("step 0.35", StepFraction, &|k| k.step_fraction = 0.35);
+    add("step 0.3", StepFraction, &|k| k.step_fraction = 0.3);
     add("rest x10", RestCriterion, &|k| {
         k.settle_ke_j_per_kg = 10.0 * r.settle_ke_j_per_kg
     });
@@ -305,10 +311,14 @@ mod tests {
             lines[0],
             "run,mu_s,mu_r,e,mass_g,d_um,youngs_modulus,step_fraction,settle_ke_j_per_kg,fill_solid_fraction"
         );
-        assert!(
-            lines[1].starts_with("reference/C/1,0.48,0.4,0.3255,5e0,6.9e2,2.6e7,2e-1,2e-5,2e-1")
+        assert_eq!(
+            lines[1],
+            "reference/C/1,0.48,0.4,0.3255,5,690,26000000,0.2,0.00002,0.2"
         );
-        assert_eq!(lines.len(), 1 + 9 + 2 * 3 * (s.len() - 1));
+        assert_eq!(
+            lines.len() - 1,
+            s.iter().map(|x| x.seeds * 3).sum::<usize>()
+        );
         let names: std::collections::BTreeSet<&str> = s.iter().map(|s| s.name.as_str()).collect();
         assert_eq!(names.len(), s.len(), "setting names are unique");
         for set in &s {
