@@ -26,9 +26,16 @@ fn main() {
     let sim = pipeline::build_simulator(&study).expect("replay");
     let opts = pipeline::SimulateOptions {
         retry_failed: false,
-        quiet: true,
     };
-    let records = pipeline::simulate(&study, sim.as_ref(), &points, &store, &opts).expect("replay");
+    let records = pipeline::simulate(
+        &study,
+        sim.as_ref(),
+        &points,
+        &store,
+        &opts,
+        &repose::observe::Silent,
+    )
+    .expect("replay");
     let data = pipeline::response_data(&study, "aor_deg", &points, &records);
     let fit_opts =
         pipeline::fit_options(&study, "aor_deg", &FitOverrides::default()).expect("options");
@@ -48,8 +55,15 @@ fn main() {
     let mut all = Vec::new();
     for _ in 0..5 {
         let t0 = Instant::now();
-        pipeline::fit_all(&study, &dir, &points, &records, &FitOverrides::default())
-            .expect("fit all");
+        pipeline::fit_all(
+            &study,
+            &dir,
+            &points,
+            &records,
+            &FitOverrides::default(),
+            &repose::observe::Silent,
+        )
+        .expect("fit all");
         all.push(t0.elapsed().as_secs_f64());
     }
     println!(

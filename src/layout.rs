@@ -13,7 +13,9 @@
 //!   fits.csv, fits.json                one row per response
 //!   charts/*.svg                       Pareto, adjusted response, diagnostics, series
 //!   calibration/                       calibration.json, solutions.csv, confirmation.csv,
-//!                                      confirm/run-K.json, refine/round-K.json, regions.svg
+//!                                      confirm/run-K.json (the final answer when refined)
+//!   refine/                            points.csv (added runs), round-K.json, refine.json,
+//!                                      regions.svg, round-K/ (that round's models and calibration)
 //!   uncertainty/                       propagation and Sobol indices
 //!   slurm/                             array scripts, logs, running markers
 //!   report.md
@@ -123,14 +125,29 @@ mod tests {
     #[test]
     fn paths_are_under_the_root() {
         let l = OutputLayout::new("out/q");
-        assert_eq!(l.point_record(0), PathBuf::from("out/q/runs/point-0001.json"));
-        assert_eq!(l.point_series(11), PathBuf::from("out/q/runs/point-0012/series.csv"));
-        assert_eq!(l.model("aor_deg"), PathBuf::from("out/q/models/aor_deg.json"));
+        assert_eq!(
+            l.point_record(0),
+            PathBuf::from("out/q/runs/point-0001.json")
+        );
+        assert_eq!(
+            l.point_series(11),
+            PathBuf::from("out/q/runs/point-0012/series.csv")
+        );
+        assert_eq!(
+            l.model("aor_deg"),
+            PathBuf::from("out/q/models/aor_deg.json")
+        );
         assert_eq!(
             l.table("aor_deg", "anova", "csv"),
             PathBuf::from("out/q/tables/aor_deg_anova.csv")
         );
-        assert_eq!(l.confirm_record(2), PathBuf::from("out/q/calibration/confirm/run-3.json"));
-        assert_eq!(l.refine_round(1), PathBuf::from("out/q/calibration/refine/round-1.json"));
+        assert_eq!(
+            l.confirm_record(2),
+            PathBuf::from("out/q/calibration/confirm/run-3.json")
+        );
+        assert_eq!(
+            l.refine_round(1),
+            PathBuf::from("out/q/calibration/refine/round-1.json")
+        );
     }
 }

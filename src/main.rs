@@ -46,6 +46,9 @@ enum Command {
     Tradeoff(cli::tradeoff::TradeoffArgs),
     /// Compare two campaigns of the same points (e.g. repose and LIGGGHTS).
     Compare(cli::compare::CompareArgs),
+    /// Runs to a calibrated answer: one-shot designs against adaptive
+    /// refinement, on a replay study's table.
+    LearningCurve(cli::learning::LearningArgs),
 }
 
 fn main() {
@@ -66,6 +69,7 @@ fn main() {
         Command::RunPoint(a) => cli::run_point::run(a),
         Command::Tradeoff(a) => cli::tradeoff::run(a),
         Command::Compare(a) => cli::compare::run(a),
+        Command::LearningCurve(a) => cli::learning::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -12,7 +12,11 @@ pub enum Event {
     /// units of work when known.
     StageStarted { stage: String, total: Option<u64> },
     /// One unit of the current stage is done (a run, a bootstrap resample).
-    Progress { stage: String, done: u64, note: String },
+    Progress {
+        stage: String,
+        done: u64,
+        note: String,
+    },
     /// A stage is over, with a line that sums it up.
     StageFinished { stage: String, summary: String },
     /// Something worth a line of its own.
@@ -24,11 +28,11 @@ pub enum Event {
 /// Whoever watches a study.
 pub trait Observer: Sync {
     fn event(&self, e: Event);
+}
 
-    fn message(&self, text: impl Into<String>)
-    where
-        Self: Sized,
-    {
+impl dyn Observer + '_ {
+    /// A line worth saying.
+    pub fn message(&self, text: impl Into<String>) {
         self.event(Event::Message(text.into()));
     }
 }

@@ -3,7 +3,7 @@
 //!
 //! A stochastic simulator is run with several seeds (the study's
 //! `confirm_runs`, default 3; 1 for a deterministic one), each seed
-//! `run_seed(study seed, CONFIRM_INDEX + k)`, distinct from every design
+//! the study seed's derived seed of index `CONFIRM_INDEX + k`, distinct from every design
 //! run's. Each finished run is saved under `calibration/confirm/` and reused
 //! when the stage runs again at the same point with the same seed (a DEM
 //! confirmation can take minutes). A run that fails, such as a replay table
@@ -16,10 +16,8 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::fit::FittedModel;
-use crate::pipeline::run_seed;
 use crate::sim::{RunRequest, Simulator, Status};
 use crate::store::{RUN_SCHEMA, RunRecord, Store};
-use crate::study::Study;
 
 /// Index of the first confirmation run: beyond any design, so its seed
 /// differs from every design run's.
@@ -113,27 +111,25 @@ fn stored(path: &Path) -> Option<RunRecord> {
 /// Run the simulator at `point` and compare with the models of the targets
 /// (`target_models[i]` for `study`'s target i) at prediction level `level`.
 pub fn confirm(
-    study: &Study,
+    input: &super::CalibrationInput<'_>,
     sim: &dyn Simulator,
     point: &[f64],
     target_models: &[&FittedModel],
     level: f64,
     out: &Path,
 ) -> std::io::Result<Confirmation> {
-    let Some(cal) = &study.calibration else {
-        return Ok(Confirmation::not_run("the study has no [calibration]"));
-    };
+    let cal = input.spec;
     let n_runs = cal
         .confirm_runs
         .unwrap_or(if sim.stochastic() { 3 } else { 1 })
         .max(1);
-    let names = study.factor_names();
-    let responses: Vec<String> = study.responses.iter().map(|r| r.name.clone()).collect();
+    let names = input.factor_names();
+    let responses = input.responses;
     let dir = out.join("calibration").join("confirm");
     let mut runs = Vec::new();
     for k in 0..n_runs {
         let index = CONFIRM_INDEX + k;
-        let seed = run_seed(study.seed, index);
+        let seed = crate::util::seed::derive(input.seed, index as u64);
         let path = dir.join(format!("run-{}.json", k + 1));
         if let Some(rec) = stored(&path)
             && rec.seed == seed
@@ -152,20 +148,11 @@ pub fn confirm(
             factor_names: &names,
             seed,
             work_dir: &work,
-            responses: &responses,
+            responses,
         };
-        let result = sim.run(&req);
-        let rec = RunRecord {
-            schema: RUN_SCHEMA.into(),
-            index,
-            run: label,
-            values: names.iter().cloned().zip(point.iter().copied()).collect(),
-            seed,
-            simulator: sim.describe(),
-            result,
-        };
+        let rec = crate::store::run_point(sim, &req);
         let text = serde_json::to_string_pretty(&rec).map_err(std::io::Error::other)?;
-        crate::store::atomic::write_atomic(&path, text.as_bytes())?;
+        crate::util::atomic::write_atomic(&path, text.as_bytes())?;
         runs.push(rec);
     }
     let done: Vec<&RunRecord> = runs

@@ -25,6 +25,8 @@
 pub mod confirm;
 pub mod invert;
 pub mod objective;
+pub mod refine;
+pub mod regions;
 pub mod report;
 pub mod uncertainty;
 
@@ -33,11 +35,12 @@ use std::time::Instant;
 
 use anyhow::{Result, anyhow, bail};
 
+use crate::factor::Factor;
 use crate::fit::FittedModel;
 use crate::sim::Simulator;
-use crate::study::Study;
 use confirm::Confirmation;
 use invert::multistart;
+pub use objective::Target;
 use objective::{Objective, ObjectiveKind, Problem, ScaledTarget, Surrogate};
 use report::{
     CALIBRATION_SCHEMA, FreeFactor, MAX_SOLUTIONS, NamedValue, ResponseAtPoint, TargetResult,
@@ -45,9 +48,43 @@ use report::{
 pub use report::{CalibrationReport, Reach, Solution};
 use uncertainty::{DEFAULT_BOOTSTRAP_MODELS, bootstrap_inversion};
 
+/// A response's prediction at a coded point of the free factors.
+type BoxedPredictor<'a> = Box<dyn Fn(&[f64]) -> f64 + 'a>;
+
+/// A study's `[calibration]`.
+#[derive(Clone, Debug)]
+pub struct CalibrationSpec {
+    /// (factor index, value) held fixed.
+    pub fixed: Vec<(usize, f64)>,
+    pub targets: Vec<Target>,
+    pub starts: usize,
+    pub confirm_runs: Option<usize>,
+    pub desirability: bool,
+    /// Adaptive refinement, when asked for (`[calibration] refine`).
+    pub refine: Option<refine::RefineSpec>,
+}
+
+/// What the calibration stage needs of a study.
+#[derive(Clone, Copy)]
+pub struct CalibrationInput<'a> {
+    /// The study's name (recorded in the report).
+    pub study: &'a str,
+    pub seed: u64,
+    pub factors: &'a [Factor],
+    /// Every response the runs measure, in the study's order.
+    pub responses: &'a [String],
+    pub spec: &'a CalibrationSpec,
+}
+
+impl CalibrationInput<'_> {
+    pub fn factor_names(&self) -> Vec<String> {
+        self.factors.iter().map(|f| f.name.clone()).collect()
+    }
+}
+
 /// Check that a model was fitted on the study's factors, in its order.
-fn check_factors(study: &Study, m: &FittedModel) -> Result<()> {
-    let want = study.factor_names();
+fn check_factors(input: &CalibrationInput<'_>, m: &FittedModel) -> Result<()> {
+    let want = input.factor_names();
     let have = m.factor_names();
     if want != have {
         bail!(
@@ -64,24 +101,19 @@ fn check_factors(study: &Study, m: &FittedModel) -> Result<()> {
 /// `models` (one per response; every target response needs one, the others
 /// are reported at the chosen point). With a `simulator` the chosen point is
 /// confirmed by running it; with `None` the confirmation is marked not run.
-/// Writes `out/calibration/…` and returns the report; `quiet` hides the
-/// progress bar.
+/// Writes `out/calibration/…` and returns the report; `obs` is told how
+/// the bootstrap inversions progress.
 pub fn calibrate(
-    study: &Study,
+    input: &CalibrationInput<'_>,
     models: &[FittedModel],
     simulator: Option<&dyn Simulator>,
     out: &Path,
-    quiet: bool,
+    obs: &dyn crate::observe::Observer,
 ) -> Result<CalibrationReport> {
     let t0 = Instant::now();
-    let cal = study.calibration.as_ref().ok_or_else(|| {
-        anyhow!(
-            "{} has no [calibration] section: add targets (and fixed factors) to calibrate",
-            study.display_name()
-        )
-    })?;
+    let cal = input.spec;
     for m in models {
-        check_factors(study, m)?;
+        check_factors(input, m)?;
     }
     let target_models: Vec<&FittedModel> = cal
         .targets
@@ -96,13 +128,13 @@ pub fn calibrate(
         })
         .collect::<Result<_>>()?;
     // Report every study response that has a model, in study order.
-    let all_models: Vec<&FittedModel> = study
+    let all_models: Vec<&FittedModel> = input
         .responses
         .iter()
-        .filter_map(|r| models.iter().find(|m| m.response == r.name))
+        .filter_map(|r| models.iter().find(|m| &m.response == r))
         .collect();
 
-    let factors = study.factors.clone();
+    let factors = input.factors.to_vec();
     let mut base: Vec<f64> = factors.iter().map(|f| f.from_coded(0.0)).collect();
     for &(i, v) in &cal.fixed {
         base[i] = v;
@@ -132,7 +164,7 @@ pub fn calibrate(
         surrogates: target_models.iter().map(|m| Surrogate::fitted(m)).collect(),
     };
     let f = |u: &[f64]| fitted.at_coded(u);
-    let clusters = multistart(&f, free.len(), cal.starts, study.seed)
+    let clusters = multistart(&f, free.len(), cal.starts, input.seed)
         .map_err(|e| anyhow!("the inversion failed: {e}"))?;
     if clusters.is_empty() {
         bail!("the inversion found no minimum");
@@ -226,13 +258,80 @@ pub fn calibrate(
         .first()
         .and_then(|m| m.bootstrap.as_ref())
         .map_or(0.95, |b| b.level);
+    // The feasible set as connected regions: one region is one answer with
+    // its spread, two are two answers.
+    let feasible_at = |u: &[f64]| {
+        let pred = fitted.predictions(&problem.point(u));
+        problem.targets.iter().zip(&pred).all(|(t, &p)| t.met(p))
+    };
+    let grid = regions::find_regions(free.len(), &feasible_at, &f);
+    let free_names: Vec<String> = free.iter().map(|&i| factors[i].name.clone()).collect();
+    let minima: Vec<Vec<f64>> = clusters.iter().map(|c| c.coded.clone()).collect();
+    let solution_regions = regions::describe(
+        &grid,
+        &free_names,
+        &|d, u| factors[free[d]].from_coded(u),
+        &minima,
+    );
+    let separation = grid.regions.first().and_then(|r| {
+        let cells: Vec<Vec<f64>> = grid
+            .feasible
+            .iter()
+            .filter(|c| c.1 == 0)
+            .map(|c| c.0.clone())
+            .collect();
+        let names = input.factor_names();
+        let target_terms: Vec<(String, Vec<usize>)> = target_models
+            .iter()
+            .map(|m| {
+                let mut fs: Vec<usize> = m
+                    .term_list()
+                    .iter()
+                    .flat_map(|t| t.factors().collect::<Vec<_>>())
+                    .collect();
+                fs.sort_unstable();
+                fs.dedup();
+                (m.response.clone(), fs)
+            })
+            .collect();
+        let other_models: Vec<&FittedModel> = all_models
+            .iter()
+            .copied()
+            .filter(|m| !cal.targets.iter().any(|t| t.response == m.response))
+            .collect();
+        let predictors: Vec<BoxedPredictor<'_>> = other_models
+            .iter()
+            .map(|m| {
+                let p = &problem;
+                Box::new(move |u: &[f64]| m.predict(&p.point(u))) as Box<dyn Fn(&[f64]) -> f64>
+            })
+            .collect();
+        let others: Vec<regions::OtherResponse<'_>> = other_models
+            .iter()
+            .zip(&predictors)
+            .map(|(m, f)| regions::OtherResponse {
+                name: m.response.clone(),
+                predict: f.as_ref(),
+                rmse: report::rmse_natural(m, &problem.point(&r.best_coded)),
+            })
+            .collect();
+        regions::separation(
+            r,
+            &cells,
+            &free,
+            &names,
+            &|i| factors[i].high - factors[i].low,
+            &target_terms,
+            &others,
+        )
+    });
     let (uncertainty, uncertainty_note) = match bootstrap_inversion(
         &problem,
         &target_models,
         &all_models,
         &chosen_coded,
         DEFAULT_BOOTSTRAP_MODELS,
-        quiet,
+        obs,
     ) {
         Ok(u) => (Some(u), None),
         Err(why) => (None, Some(why)),
@@ -258,12 +357,12 @@ pub fn calibrate(
         })
         .collect();
     let confirmation = match simulator {
-        Some(sim) => confirm::confirm(study, sim, &x, &target_models, level, out)?,
+        Some(sim) => confirm::confirm(input, sim, &x, &target_models, level, out)?,
         None => Confirmation::not_run("no simulator was given (--no-confirm)"),
     };
     let report = CalibrationReport {
         schema: CALIBRATION_SCHEMA.into(),
-        study: study.name.clone(),
+        study: input.study.to_string(),
         objective: kind,
         objective_description: kind.describe(),
         bounds: "each free factor within its design range, coded u = sin(v) with v unbounded for argmin's Nelder-Mead".into(),
@@ -286,11 +385,13 @@ pub fn calibrate(
             .collect(),
         targets: problem.targets.clone(),
         starts: cal.starts,
-        seed: study.seed,
+        seed: input.seed,
         status,
         message,
         minima_found: clusters.len(),
         solutions,
+        regions: solution_regions,
+        separation,
         level,
         responses,
         uncertainty,

@@ -19,8 +19,17 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::factor::Factor;
 use crate::fit::{FittedModel, Transform};
-use crate::study::{Factor, Target};
+
+/// A calibration target: the laboratory's value of a response.
+#[derive(Clone, Debug)]
+pub struct Target {
+    pub response: String,
+    pub value: f64,
+    pub weight: f64,
+    pub tolerance: Option<f64>,
+}
 
 /// Half-width of the desirability window in scales.
 pub const DESIRABILITY_WINDOW: f64 = 3.0;

@@ -82,6 +82,11 @@ pub enum StopReason {
     BudgetSpent,
     /// The round limit was reached.
     RoundsDone,
+    /// No point meets the targets, and the simulator agrees with the
+    /// models at the nearest point: the targets lie outside what the
+    /// simulator gives in the design's bounds (more runs cannot help; a
+    /// wider range, another scene or another free factor might).
+    Unreachable,
 }
 
 impl StopReason {
@@ -92,6 +97,9 @@ impl StopReason {
             }
             StopReason::BudgetSpent => "the run budget is spent",
             StopReason::RoundsDone => "the round limit is reached",
+            StopReason::Unreachable => {
+                "unreachable: no point in the bounds meets every target, and the confirming runs at the nearest point agree with the models there, so the simulator itself cannot reach the targets in these bounds"
+            }
         }
     }
 }
@@ -104,13 +112,20 @@ pub struct RoundVerdict {
     pub intervals: Vec<(String, f64, f64)>,
     /// The confirming runs' means lie within every target's tolerance.
     pub confirmed: bool,
+    /// The confirming runs lie inside the models' prediction intervals
+    /// (the models are right there, whether or not the targets are met).
+    #[serde(default)]
+    pub models_confirmed: bool,
 }
 
 impl RoundVerdict {
     pub fn converged(&self) -> bool {
         self.regions == 1
             && self.confirmed
-            && self.intervals.iter().all(|(_, w, tol)| w.is_finite() && w <= tol)
+            && self
+                .intervals
+                .iter()
+                .all(|(_, w, tol)| w.is_finite() && w <= tol)
     }
 
     /// What is still missing, in words (empty when converged).
@@ -141,6 +156,8 @@ pub fn stop(
 ) -> Option<StopReason> {
     if verdict.converged() {
         Some(StopReason::Converged)
+    } else if verdict.regions == 0 && verdict.models_confirmed {
+        Some(StopReason::Unreachable)
     } else if round >= spec.rounds {
         Some(StopReason::RoundsDone)
     } else if runs_used + next > spec.budget {
@@ -166,9 +183,11 @@ pub fn trust_region(
             let (lo, hi) = if regions.is_empty() {
                 (nearest[d], nearest[d])
             } else {
-                regions.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, r| {
-                    (a.0.min(r.extent_coded[d].0), a.1.max(r.extent_coded[d].1))
-                })
+                regions
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |a, r| {
+                        (a.0.min(r.extent_coded[d].0), a.1.max(r.extent_coded[d].1))
+                    })
             };
             let (mut lo, mut hi) = (lo - margin, hi + margin);
             if hi - lo < min_width {
@@ -272,8 +291,16 @@ mod tests {
     #[test]
     fn trust_region_by_hand() {
         // One small region: widened to the minimum width around its centre.
-        let t = trust_region(&[region(vec![(0.1, 0.2), (-0.5, 0.5)])], &[0.0, 0.0], 0.1, 0.6);
-        assert!((t[0].0 + 0.15).abs() < 1e-12 && (t[0].1 - 0.45).abs() < 1e-12, "{t:?}");
+        let t = trust_region(
+            &[region(vec![(0.1, 0.2), (-0.5, 0.5)])],
+            &[0.0, 0.0],
+            0.1,
+            0.6,
+        );
+        assert!(
+            (t[0].0 + 0.15).abs() < 1e-12 && (t[0].1 - 0.45).abs() < 1e-12,
+            "{t:?}"
+        );
         assert!((t[1].0 + 0.6).abs() < 1e-12 && (t[1].1 - 0.6).abs() < 1e-12);
         // Two regions: their union; near a bound the box is shifted inside.
         let t = trust_region(
@@ -282,10 +309,16 @@ mod tests {
             0.1,
             0.6,
         );
-        assert!((t[0].0 - 0.4).abs() < 1e-12 && (t[0].1 - 1.0).abs() < 1e-12, "{t:?}");
+        assert!(
+            (t[0].0 - 0.4).abs() < 1e-12 && (t[0].1 - 1.0).abs() < 1e-12,
+            "{t:?}"
+        );
         // No region: around the nearest point.
         let t = trust_region(&[], &[-1.0], 0.1, 0.6);
-        assert_eq!(t, vec![(-1.0, -0.4)]);
+        assert!(
+            (t[0].0 + 1.0).abs() < 1e-12 && (t[0].1 + 0.4).abs() < 1e-12,
+            "{t:?}"
+        );
     }
 
     #[test]
@@ -321,11 +354,31 @@ mod tests {
             regions,
             intervals: vec![("mu_r".into(), w, 0.05)],
             confirmed,
+            models_confirmed: false,
         };
-        assert_eq!(stop(&v(1, 0.04, true), 1, &spec, 30, 8), Some(StopReason::Converged));
+        assert_eq!(
+            stop(&v(1, 0.04, true), 1, &spec, 30, 8),
+            Some(StopReason::Converged)
+        );
         assert_eq!(stop(&v(2, 0.04, true), 1, &spec, 30, 8), None);
-        assert_eq!(stop(&v(1, 0.06, true), 1, &spec, 55, 8), Some(StopReason::BudgetSpent));
-        assert_eq!(stop(&v(1, 0.04, false), 4, &spec, 30, 8), Some(StopReason::RoundsDone));
+        assert_eq!(
+            stop(&v(1, 0.06, true), 1, &spec, 55, 8),
+            Some(StopReason::BudgetSpent)
+        );
+        assert_eq!(
+            stop(&v(1, 0.04, false), 4, &spec, 30, 8),
+            Some(StopReason::RoundsDone)
+        );
         assert_eq!(v(2, 0.06, false).missing().len(), 3);
+        // Nothing feasible, and the simulator agrees with the models at the
+        // nearest point: unreachable, whatever the budget left.
+        let mut out_of_reach = v(0, 0.01, false);
+        out_of_reach.models_confirmed = true;
+        assert_eq!(
+            stop(&out_of_reach, 1, &spec, 10, 8),
+            Some(StopReason::Unreachable)
+        );
+        out_of_reach.models_confirmed = false;
+        assert_eq!(stop(&out_of_reach, 1, &spec, 10, 8), None);
     }
 }

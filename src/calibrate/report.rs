@@ -11,7 +11,7 @@ use super::confirm::Confirmation;
 use super::objective::{ObjectiveKind, ScaledTarget};
 use super::uncertainty::BootstrapInversion;
 use crate::report::markdown::Section;
-use crate::store::atomic::write_atomic;
+use crate::util::atomic::write_atomic;
 
 pub const CALIBRATION_SCHEMA: &str = "repose.calibration/1";
 
@@ -107,6 +107,14 @@ pub struct CalibrationReport {
     pub solutions: Vec<Solution>,
     /// Distinct minima found in all.
     pub minima_found: usize,
+    /// The feasible set (every target met) as connected regions in the
+    /// free factors, largest first (empty: no target set can be met).
+    #[serde(default)]
+    pub regions: Vec<super::regions::SolutionRegion>,
+    /// What the targets leave open in the largest region, and what would
+    /// pin it down.
+    #[serde(default)]
+    pub separation: Option<super::regions::Separation>,
     pub level: f64,
     pub responses: Vec<ResponseAtPoint>,
     pub uncertainty: Option<BootstrapInversion>,
@@ -118,6 +126,13 @@ pub struct CalibrationReport {
 /// Solutions kept in the files (a one-dimensional set of exact solutions,
 /// such as one target with two free factors, gives many minima).
 pub const MAX_SOLUTIONS: usize = 50;
+
+/// A model's RMSE in its response's units near `x` (the RMSE is on the
+/// fitted, possibly transformed, scale).
+pub fn rmse_natural(m: &crate::fit::FittedModel, x: &[f64]) -> f64 {
+    let y = m.predict(x);
+    super::objective::rmse_in_units(&m.transform, y, m.rmse).unwrap_or(m.rmse)
+}
 
 fn g(v: f64) -> String {
     if v == 0.0 || (1e-3..1e5).contains(&v.abs()) {
@@ -398,23 +413,31 @@ impl CalibrationReport {
 
     /// Console text: the calibrated factors, the solutions and the
     /// confirmation table.
-    pub fn print(&self) {
+    pub fn summary(&self) -> String {
+        use std::fmt::Write as _;
+        let mut out = String::new();
         let pct = self.level * 100.0;
-        println!("calibration: {}", self.message);
-        println!("{:<12} {:>12}   {pct:.0} % interval", "factor", "value");
+        let _ = writeln!(out, "calibration: {}", self.message);
+        let _ = writeln!(
+            out,
+            "{:<12} {:>12}   {pct:.0} % interval",
+            "factor", "value"
+        );
         for ParameterLine(name, v, iv) in self.parameter_lines() {
             let iv = iv.map_or("–".to_string(), |(a, b)| format!("{} to {}", g(a), g(b)));
-            println!("{name:<12} {:>12}   {iv}", g(v));
+            let _ = writeln!(out, "{name:<12} {:>12}   {iv}", g(v));
         }
         if let Some(n) = &self.uncertainty_note {
-            println!("no bootstrap intervals: {n}");
+            let _ = writeln!(out, "no bootstrap intervals: {n}");
         }
-        println!(
+        let _ = writeln!(
+            out,
             "{:<18} {:>10} {:>22} {:>22}",
             "response", "predicted", "prediction interval", "over re-calibrations"
         );
         for r in &self.responses {
-            println!(
+            let _ = writeln!(
+                out,
                 "{:<18} {:>10} {:>22} {:>22}",
                 r.response,
                 g(r.predicted),
@@ -426,13 +449,15 @@ impl CalibrationReport {
                 ))
             );
         }
-        println!(
+        let _ = writeln!(
+            out,
             "{} distinct minima; best {}:",
             self.minima_found,
             self.solutions.len().min(5)
         );
         for sol in self.solutions.iter().take(5) {
-            println!(
+            let _ = writeln!(
+                out,
                 "  #{} objective {:.3e} {} ({} starts): {}",
                 sol.rank,
                 sol.objective,
@@ -449,9 +474,10 @@ impl CalibrationReport {
                     .join(", ")
             );
         }
-        println!("confirmation: {}", self.confirmation.headline());
+        let _ = writeln!(out, "confirmation: {}", self.confirmation.headline());
         if self.confirmation.rows.iter().any(|r| r.simulated.is_some()) {
-            println!(
+            let _ = writeln!(
+                out,
                 "{:<18} {:>9} {:>10} {:>22} {:>10} {:>10} {:>7}",
                 "target",
                 "value",
@@ -462,7 +488,8 @@ impl CalibrationReport {
                 "inside"
             );
             for r in &self.confirmation.rows {
-                println!(
+                let _ = writeln!(
+                    out,
                     "{:<18} {:>9} {:>10} {:>22} {:>10} {:>10} {:>7}",
                     r.response,
                     r.target,
@@ -474,5 +501,6 @@ impl CalibrationReport {
                 );
             }
         }
+        out
     }
 }

@@ -20,7 +20,6 @@
 //! the inversions run in parallel and are collected in draw order, the same
 //! for any thread count.
 
-use indicatif::ProgressBar;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -78,7 +77,7 @@ pub fn bootstrap_inversion(
     all_models: &[&FittedModel],
     chosen_coded: &[f64],
     max_models: usize,
-    quiet: bool,
+    obs: &dyn crate::observe::Observer,
 ) -> Result<BootstrapInversion, String> {
     let mut available = usize::MAX;
     for m in target_models {
@@ -98,12 +97,11 @@ pub fn bootstrap_inversion(
         .map_or(0.95, |b| b.level);
     let n = max_models.min(available).max(1);
     let picks: Vec<usize> = (0..n).map(|i| i * available / n).collect();
-    let pb = if quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(n as u64)
-    };
-    pb.set_message("bootstrap inversions");
+    obs.event(crate::observe::Event::StageStarted {
+        stage: "bootstrap inversions".into(),
+        total: Some(n as u64),
+    });
+    let finished = std::sync::atomic::AtomicU64::new(0);
     let reps: Vec<Replicate> = picks
         .par_iter()
         .map(|&j| {
@@ -131,11 +129,18 @@ pub fn bootstrap_inversion(
                 .iter()
                 .map(|m| Surrogate::bootstrap(m, j).map_or(f64::NAN, |s| s.predict(&x)))
                 .collect();
-            pb.inc(1);
+            obs.event(crate::observe::Event::Progress {
+                stage: "bootstrap inversions".into(),
+                done: finished.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1,
+                note: String::new(),
+            });
             (free, resp, met)
         })
         .collect();
-    pb.finish_and_clear();
+    obs.event(crate::observe::Event::StageFinished {
+        stage: "bootstrap inversions".into(),
+        summary: format!("{n} inversions of bootstrap models"),
+    });
     let chosen = problem.point(chosen_coded);
     let parameters = problem
         .free

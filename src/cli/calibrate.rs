@@ -45,8 +45,9 @@ pub fn run(args: CalibrateArgs) -> Result<()> {
             }
         }
     };
-    let report = crate::calibrate::calibrate(&study, &models, sim.as_deref(), &out, args.quiet)?;
-    report.print();
+    let obs = super::observer::Console::new(args.quiet);
+    let report = crate::pipeline::calibrate(&study, &models, sim.as_deref(), &out, &obs)?;
+    print!("{}", report.summary());
     println!(
         "calibration written under {} ({:.2} s)",
         out.join("calibration").display(),

@@ -18,23 +18,7 @@ pub struct DesignArgs {
 
 /// One line: n, p, log det, D-efficiency, VIF, condition, space filling.
 pub fn summary(r: &DesignReport) -> String {
-    let f = |v: Option<f64>, d: usize| v.map_or("–".to_string(), |x| format!("{x:.d$}"));
-    format!(
-        "n = {}, p = {}, ln det(X'X) = {}, D-efficiency = {}, max VIF = {}, condition = {}, min distance = {}, CD2 = {:.5}{}",
-        r.n,
-        r.p,
-        f(r.log_det_xtx, 2),
-        f(r.d_efficiency, 4),
-        f(r.max_vif, 2),
-        f(r.condition_number, 2),
-        f(r.min_distance, 3),
-        r.centered_l2_discrepancy,
-        if r.singular {
-            " — SINGULAR: the model cannot be fitted on this design"
-        } else {
-            ""
-        }
-    )
+    crate::design::summary_line(r)
 }
 
 pub fn run(args: DesignArgs) -> Result<()> {

@@ -42,8 +42,9 @@ pub fn run(args: FitArgs) -> Result<()> {
         terms: args.terms,
         no_select: args.no_select,
     };
-    let fits = pipeline::fit_all(&study, &out, &points, &records, &overrides)?;
-    pipeline::print_fits(&fits);
+    let obs = super::observer::Console::new(false);
+    let fits = pipeline::fit_all(&study, &out, &points, &records, &overrides, &obs)?;
+    print!("{}", pipeline::fits_table(&fits));
     println!("models and tables written under {}", out.display());
     Ok(())
 }

@@ -8,6 +8,8 @@ pub mod common;
 pub mod compare;
 pub mod design;
 pub mod fit;
+pub mod learning;
+pub mod observer;
 pub mod plot;
 pub mod predict;
 pub mod run;

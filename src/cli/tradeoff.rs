@@ -122,7 +122,7 @@ fn plan_table(study: &Path) -> anyhow::Result<()> {
     if let Ok(old) = std::fs::read_to_string(&path) {
         plan::appends_only(&old, &csv).map_err(|e| anyhow!("{}: {e}", path.display()))?;
     }
-    crate::store::atomic::write_atomic(&path, csv.as_bytes())
+    crate::util::atomic::write_atomic(&path, csv.as_bytes())
         .with_context(|| format!("writing {}", path.display()))?;
     let rows = csv.lines().count() - 1;
     println!(

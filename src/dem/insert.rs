@@ -5,8 +5,8 @@
 // Validation is written `!(x > 0.0)` on purpose: NaN must fail it.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+use crate::dem::error::DemError;
 use crate::dem::particles::Vec3;
-use crate::dem::simulation::DemError;
 use rand::{RngExt, SeedableRng};
 use rand_distr::{Distribution, Normal};
 use std::collections::HashMap;

@@ -71,6 +71,7 @@ pub mod bench;
 pub mod contact;
 mod crew;
 pub mod engine;
+pub mod error;
 pub mod guard;
 pub mod insert;
 pub mod material;
@@ -81,6 +82,7 @@ pub mod simulation;
 mod step;
 pub mod vtk;
 pub mod walls;
+pub mod world;
 
 pub use guard::{FailureCause, Guards, SimFailure};
 pub use insert::{

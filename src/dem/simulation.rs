@@ -7,12 +7,13 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use crate::dem::contact::{Epsd2, Mindlin, NoCohesion, NoFriction, NoRolling, Sjkr};
-use crate::dem::engine::{WallSlot, World};
+pub use crate::dem::error::DemError;
 use crate::dem::guard::{Guards, SimFailure};
 use crate::dem::insert::{InsertReport, Insertion};
 use crate::dem::material::{Material, MaterialError, MaterialId, PairCoeffs, PairTable};
 use crate::dem::particles::Vec3;
-use crate::dem::walls::{Wall, WallError};
+use crate::dem::walls::Wall;
+use crate::dem::world::{WallSlot, World};
 
 /// Everything fixed for the life of a simulation.
 #[derive(Clone, Debug)]
@@ -56,19 +57,6 @@ impl std::fmt::Display for ContactModel {
         }
         Ok(())
     }
-}
-
-/// Errors when building a simulation or adding to it.
-#[derive(Debug, thiserror::Error)]
-pub enum DemError {
-    #[error(transparent)]
-    Material(#[from] MaterialError),
-    #[error(transparent)]
-    Wall(#[from] WallError),
-    #[error("invalid setting: {0}")]
-    Config(String),
-    #[error("insertion: {0}")]
-    Insert(String),
 }
 
 /// Handle of a wall.
@@ -472,7 +460,7 @@ impl Simulation {
                 + 2 * nl.near_len.capacity())
                 * 4
             + nl.x_ref.capacity() * size_of::<Vec3>()
-            + self.world.wc.capacity() * size_of::<crate::dem::engine::WallContact>()
+            + self.world.wc.capacity() * size_of::<crate::dem::world::WallContact>()
             + self.world.wc_start.capacity() * 4
     }
 

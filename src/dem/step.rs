@@ -38,10 +38,10 @@ use crate::dem::contact::{
     Tangential, V3, contact_force,
 };
 use crate::dem::crew::Units;
-use crate::dem::engine::{WallContact, WallSlot, World};
 use crate::dem::material::PairTable;
 use crate::dem::particles::Vec3;
 use crate::dem::walls::{Feature, Hit, Wall};
+use crate::dem::world::{WallContact, WallSlot, World};
 use std::marker::PhantomData;
 use std::ops::Range;
 use std::sync::atomic::{AtomicBool, Ordering};

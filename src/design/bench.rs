@@ -4,8 +4,8 @@
 //! default starts, and the Latin hypercubes compared with scipy.
 
 use super::{SamplerSpec, generate, report};
+use crate::factor::Factor;
 use crate::fit::terms::full_quadratic;
-use crate::study::Factor;
 use serde::Serialize;
 use std::path::Path;
 use std::time::Instant;

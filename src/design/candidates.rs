@@ -4,7 +4,7 @@
 use super::DesignError;
 use super::condition::Condition;
 use super::factorial::{full_factorial_coded, full_factorial_size};
-use crate::study::Factor;
+use crate::factor::Factor;
 use std::path::Path;
 
 /// Coded values may exceed ±1 by this much (rounded natural values in a
@@ -58,7 +58,7 @@ pub fn read_points(path: &Path, factors: &[Factor]) -> Result<Vec<Vec<f64>>, Des
                     f.name
                 ))
             })?;
-            if !v.is_finite() || (f.scale == crate::study::Scale::Log10 && v <= 0.0) {
+            if !v.is_finite() || (f.scale == crate::factor::Scale::Log10 && v <= 0.0) {
                 return Err(csv_err(format!(
                     "line {line}, column `{}`: `{cell}` is not a usable value for this factor",
                     f.name

@@ -1,6 +1,6 @@
 //! Full factorial: every combination of every factor's levels.
 
-use crate::study::Factor;
+use crate::factor::Factor;
 
 /// All combinations of the factors' coded levels, the last factor varying
 /// fastest (the order of nested loops, and of Python's `itertools.product`).
@@ -33,7 +33,7 @@ pub fn full_factorial_size(factors: &[Factor]) -> Option<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::study::Scale;
+    use crate::factor::Scale;
 
     #[test]
     fn mixed_levels_in_nested_loop_order() {

@@ -17,15 +17,16 @@ pub mod report;
 mod rng;
 pub mod spacefill;
 pub mod spec;
+pub mod table;
 pub mod write;
 
 pub use candidates::read_points;
-pub use report::{DesignReport, report};
+pub use report::{DesignReport, report, summary_line};
 pub use spec::{LhsCriterion, SamplerSpec};
 pub use write::write_design;
 
+use crate::factor::{Factor, Scale};
 use crate::fit::terms::{Term, model_row};
-use crate::study::{Factor, Scale};
 use std::path::Path;
 
 /// A design: one row per run, one value per factor.

@@ -3,13 +3,7 @@
 
 use rand_pcg::Pcg64Mcg;
 
-/// SplitMix64's finaliser: neighbouring inputs give unrelated outputs.
-fn splitmix(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
+use crate::util::seed::splitmix64 as splitmix;
 
 /// The generator of task `index` of a run seeded with `seed`.
 pub fn stream(seed: u64, index: u64) -> Pcg64Mcg {

@@ -3,7 +3,7 @@
 //! reader never sees half a file.
 
 use super::{Design, DesignError, DesignReport};
-use crate::study::Factor;
+use crate::factor::Factor;
 use std::path::Path;
 
 /// Write `dir/design.csv` and `dir/design_report.json` (creating `dir`).
@@ -72,8 +72,8 @@ fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
 mod tests {
     use super::*;
     use crate::design::report;
+    use crate::factor::Scale;
     use crate::fit::terms::full_quadratic;
-    use crate::study::Scale;
 
     #[test]
     fn writes_natural_and_coded_columns_and_a_named_report() {

@@ -75,11 +75,10 @@ pub struct BootstrapResult {
 
 /// A generator for resample `index` of a run seeded with `seed`.
 pub fn resample_rng(seed: u64, index: u64) -> Pcg64 {
-    // SplitMix64 of (seed, index): nearby seeds give unrelated streams.
-    let mut z = seed ^ index.wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    Pcg64::seed_from_u64(z ^ (z >> 31))
+    // SplitMix64's finaliser of (seed, index): nearby seeds give unrelated
+    // streams.
+    use crate::util::seed::{GOLDEN, mix};
+    Pcg64::seed_from_u64(mix(seed ^ index.wrapping_mul(GOLDEN)))
 }
 
 /// Run the bootstrap for the model matrix `x` and response `y`.
@@ -159,16 +158,7 @@ pub fn bootstrap(
     })
 }
 
-/// Quantile of sorted data by linear interpolation (type 7, as numpy).
-pub fn quantile_sorted(sorted: &[f64], q: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    let h = (sorted.len() - 1) as f64 * q.clamp(0.0, 1.0);
-    let lo = h.floor() as usize;
-    let hi = h.ceil() as usize;
-    sorted[lo] + (h - lo as f64) * (sorted[hi] - sorted[lo])
-}
+pub use crate::util::stats::quantile_sorted;
 
 /// Percentile interval of `values` at two-sided `level`.
 pub fn percentile_interval(values: &[f64], level: f64) -> (f64, f64) {

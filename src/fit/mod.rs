@@ -25,7 +25,7 @@ pub use model::{FittedModel, Prediction};
 pub use terms::Term;
 pub use transform::Transform;
 
-use crate::study::factor::Factor;
+use crate::factor::Factor;
 use estimate::{EstimateError, estimate};
 use model::{DroppedRun, FactorScaling, MODEL_SCHEMA, NaturalRow, TermRow};
 use natural::NaturalMap;
@@ -125,13 +125,6 @@ impl fmt::Display for FitError {
 
 impl std::error::Error for FitError {}
 
-fn sample_sd(v: &[f64]) -> (f64, f64) {
-    let n = v.len() as f64;
-    let m = v.iter().sum::<f64>() / n;
-    let s = (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
-    (m, s)
-}
-
 /// Runs at identical factor settings share a group (for pure error).
 fn replicate_groups(x: &[Vec<f64>]) -> Vec<usize> {
     let mut keys: Vec<&Vec<f64>> = Vec::new();
@@ -205,7 +198,7 @@ pub fn fit_response(data: &ResponseData, opts: &FitOptions) -> Result<FittedMode
     let mut scaling = Vec::with_capacity(k);
     for (i, f) in data.factors.iter().enumerate() {
         let col: Vec<f64> = m.iter().map(|r| r[i]).collect();
-        let (mean, mut sd) = sample_sd(&col);
+        let (mean, mut sd) = crate::util::stats::mean_sd(&col);
         if sd.is_nan() || sd <= 1e-12 * mean.abs().max(1e-300) {
             if opts.terms.iter().any(|t| t.powers[i] > 0) {
                 return Err(FitError::ConstantFactor {

@@ -18,7 +18,7 @@ use super::estimate::{AnovaRow, RunDiagnostic, t_quantile};
 use super::select::SelectionLog;
 use super::terms::Term;
 use super::transform::{Transform, TransformAdvice};
-use crate::study::factor::Scale;
+use crate::factor::Scale;
 
 pub const MODEL_SCHEMA: &str = "repose.model/1";
 
@@ -315,7 +315,7 @@ impl FittedModel {
 
     pub fn save(&self, path: &Path) -> std::io::Result<()> {
         let text = serde_json::to_string_pretty(self).map_err(std::io::Error::other)?;
-        crate::store::atomic::write_atomic(path, text.as_bytes())
+        crate::util::atomic::write_atomic(path, text.as_bytes())
     }
 
     pub fn load(path: &Path) -> Result<Self, String> {

@@ -3,21 +3,27 @@
 //! them. Stages read and write the output folder, so a stage run later (or
 //! on another machine) continues from what is there.
 
+pub mod learning;
+mod refine;
+mod study;
 pub mod uncertainty;
+
+pub use refine::{Refinement, Round, refine_calibration};
+pub use study::{RunOptions, StudyOutcome, run_study, run_study_with};
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
+use crate::observe::{Event, Observer};
 use anyhow::{Context, Result, bail};
-use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::fit::terms::Term;
 use crate::fit::{FitOptions, FittedModel, ResponseData, fit_response};
 use crate::report::tables::{FitSummaryRow, write_fit_summary, write_model_tables};
 use crate::sim::replay::Replay;
-use crate::sim::{RunRequest, RunResult, Simulator};
-use crate::store::{RUN_SCHEMA, RunRecord, Store};
+use crate::sim::{RunRequest, Simulator};
+use crate::store::{RunRecord, Store};
 use crate::study::{DesignSpec, SimulatorSpec, Study};
 
 /// A design point: its run label and factor values (natural units).
@@ -29,8 +35,6 @@ pub struct SimulateOptions {
     /// Run failed points again (a failure is kept otherwise: a blocked
     /// funnel stays blocked).
     pub retry_failed: bool,
-    /// Hide progress bars (tests, scripts).
-    pub quiet: bool,
 }
 
 /// Overrides of the fit stage from the command line.
@@ -48,10 +52,46 @@ pub fn default_out(study: &Study) -> PathBuf {
 
 /// The seed of run `index` of a study: distinct, reproducible streams.
 pub fn run_seed(study_seed: u64, index: usize) -> u64 {
-    let mut z = study_seed.wrapping_add((index as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15));
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
+    crate::util::seed::derive(study_seed, index as u64)
+}
+
+/// Calibrate a study against its `[calibration]` with the fitted models
+/// (the calibration stage given what it needs of the study).
+pub fn calibrate(
+    study: &Study,
+    models: &[FittedModel],
+    simulator: Option<&dyn Simulator>,
+    out: &Path,
+    obs: &dyn Observer,
+) -> Result<crate::calibrate::CalibrationReport> {
+    let spec = study.calibration.as_ref().ok_or_else(|| {
+        anyhow::anyhow!(
+            "{} has no [calibration] section: add targets (and fixed factors) to calibrate",
+            study.display_name()
+        )
+    })?;
+    let responses: Vec<String> = study.responses.iter().map(|r| r.name.clone()).collect();
+    let input = crate::calibrate::CalibrationInput {
+        study: &study.name,
+        seed: study.seed,
+        factors: &study.factors,
+        responses: &responses,
+        spec,
+    };
+    crate::calibrate::calibrate(&input, models, simulator, out, obs)
+}
+
+/// What the report says of a study.
+pub fn report_header(study: &Study) -> crate::report::markdown::ReportHeader<'_> {
+    crate::report::markdown::ReportHeader {
+        name: &study.name,
+        title: &study.title,
+        description: &study.description,
+        source: study.display_name(),
+        seed: study.seed,
+        factors: &study.factors,
+        alpha: study.fit.alpha,
+    }
 }
 
 /// The design's points.
@@ -96,14 +136,7 @@ pub fn write_design_files(
 ) -> Result<crate::design::DesignReport> {
     let coded: Vec<Vec<f64>> = points
         .iter()
-        .map(|(_, x)| {
-            study
-                .factors
-                .iter()
-                .zip(x)
-                .map(|(f, v)| f.to_coded(*v))
-                .collect()
-        })
+        .map(|(_, x)| crate::factor::coded_point(&study.factors, x))
         .collect();
     let origin = match &study.design {
         DesignSpec::Table { .. } => "table given in the study".to_string(),
@@ -123,6 +156,13 @@ pub fn write_design_files(
 /// The simulator a study names.
 pub fn build_simulator(study: &Study) -> Result<Box<dyn Simulator>> {
     let responses: Vec<String> = study.responses.iter().map(|r| r.name.clone()).collect();
+    let setup = |table| crate::sim::Setup {
+        source: study,
+        table,
+        scene: study.scene.as_ref(),
+        factors: &study.factors,
+        responses: &responses,
+    };
     match &study.simulator {
         SimulatorSpec::Replay {
             table,
@@ -142,10 +182,11 @@ pub fn build_simulator(study: &Study) -> Result<Box<dyn Simulator>> {
             Ok(Box::new(r))
         }
         SimulatorSpec::Other { kind, table } if kind == "dem" => Ok(Box::new(
-            crate::sim::dem::DemSimulator::from_study(study, table)?,
+            crate::sim::dem::DemSimulator::from_setup(&setup(table)).map_err(anyhow::Error::msg)?,
         )),
         SimulatorSpec::Other { kind, table } if kind == "external" => Ok(Box::new(
-            crate::sim::external::External::from_study(study, table).map_err(anyhow::Error::msg)?,
+            crate::sim::external::External::from_setup(&setup(table))
+                .map_err(anyhow::Error::msg)?,
         )),
         SimulatorSpec::Other { kind, .. } => bail!(
             "{}: [simulator] kind = \"{kind}\" is not available in this build; use kind = \"replay\", \"dem\" or \"external\"",
@@ -183,22 +224,6 @@ pub fn load_records(
         .collect()
 }
 
-fn progress(n: u64, quiet: bool, what: &str) -> ProgressBar {
-    if quiet {
-        return ProgressBar::hidden();
-    }
-    let pb = ProgressBar::new(n);
-    pb.set_style(
-        ProgressStyle::with_template(
-            "{prefix:>10} [{bar:30}] {pos}/{len} {msg} ({elapsed}, eta {eta})",
-        )
-        .expect("valid template")
-        .progress_chars("=> "),
-    );
-    pb.set_prefix(what.to_string());
-    pb
-}
-
 /// Run every point that has no stored result; each is saved the moment it
 /// finishes. Returns the records of all points.
 pub fn simulate(
@@ -207,6 +232,7 @@ pub fn simulate(
     points: &[Point],
     store: &Store,
     opts: &SimulateOptions,
+    obs: &dyn Observer,
 ) -> Result<Vec<Option<RunRecord>>> {
     let mut records = load_records(study, points, store)?;
     let pending: Vec<usize> = (0..points.len())
@@ -220,7 +246,11 @@ pub fn simulate(
     }
     let names = study.factor_names();
     let responses: Vec<String> = study.responses.iter().map(|r| r.name.clone()).collect();
-    let pb = progress(pending.len() as u64, opts.quiet, "simulate");
+    obs.event(Event::StageStarted {
+        stage: "simulate".into(),
+        total: Some(pending.len() as u64),
+    });
+    let finished = std::sync::atomic::AtomicU64::new(0);
     let errors = Mutex::new(Vec::new());
     let run_one = |i: usize| -> Option<RunRecord> {
         let (run, x) = &points[i];
@@ -235,24 +265,22 @@ pub fn simulate(
             work_dir: &work,
             responses: &responses,
         };
-        let result: RunResult = sim.run(&req);
-        let rec = RunRecord {
-            schema: RUN_SCHEMA.into(),
-            index: i,
-            run: run.clone(),
-            values: names.iter().cloned().zip(x.iter().copied()).collect(),
-            seed,
-            simulator: sim.describe(),
-            result,
-        };
+        let rec = crate::store::run_point(sim, &req);
         if let Err(e) = store.save(&rec) {
             errors
                 .lock()
                 .expect("no poisoned lock")
                 .push(format!("point {}: cannot save: {e}", i + 1));
         }
-        pb.set_message(format!("run {run}"));
-        pb.inc(1);
+        let done = finished.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
+        obs.event(Event::Progress {
+            stage: "simulate".into(),
+            done,
+            note: match &rec.result.failure {
+                None => format!("run {run} done in {:.1} s", rec.result.wall_s),
+                Some(f) => format!("run {run} failed: {f}"),
+            },
+        });
         Some(rec)
     };
     // Parallel runs go on plain threads pulling from a shared counter, one
@@ -279,7 +307,10 @@ pub fn simulate(
         }
     });
     let done: Vec<(usize, Option<RunRecord>)> = done_runs.into_inner().expect("no poisoned lock");
-    pb.finish_and_clear();
+    obs.event(Event::StageFinished {
+        stage: "simulate".into(),
+        summary: format!("{} runs made", pending.len()),
+    });
     let errors = errors.into_inner().expect("no poisoned lock");
     if !errors.is_empty() {
         bail!("results could not be saved:\n{}", errors.join("\n"));
@@ -348,6 +379,7 @@ pub fn fit_all(
     points: &[Point],
     records: &[Option<RunRecord>],
     overrides: &FitOverrides,
+    obs: &dyn Observer,
 ) -> Result<Vec<(String, std::result::Result<FittedModel, String>)>> {
     let names: Vec<String> = match &overrides.response {
         Some(r) => {
@@ -390,10 +422,10 @@ pub fn fit_all(
                 ) {
                     Ok(charts) => {
                         for (chart, why) in charts.not_drawn {
-                            println!("  {name}: {chart} not drawn: {why}");
+                            obs.event(Event::Warning(format!("{name}: {chart} not drawn: {why}")));
                         }
                     }
-                    Err(e) => println!("  {name}: charts not drawn: {e}"),
+                    Err(e) => obs.event(Event::Warning(format!("{name}: charts not drawn: {e}"))),
                 }
                 out_rows.push(FitSummaryRow::from_model(&m));
                 results.push((name, Ok(m)));
@@ -408,15 +440,19 @@ pub fn fit_all(
     Ok(results)
 }
 
-/// Print a short table of the fits.
-pub fn print_fits(fits: &[(String, std::result::Result<FittedModel, String>)]) {
-    println!(
+/// A short table of the fits, one line per response.
+pub fn fits_table(fits: &[(String, std::result::Result<FittedModel, String>)]) -> String {
+    use std::fmt::Write as _;
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
         "{:<18} {:>5} {:>6} {:>8} {:>8} {:>8} {:>10}  dropped",
         "response", "runs", "terms", "R2", "R2 adj", "R2 pred", "RMSE"
     );
     for (name, r) in fits {
-        match r {
-            Ok(m) => println!(
+        let _ = match r {
+            Ok(m) => writeln!(
+                out,
                 "{:<18} {:>5} {:>6} {:>8.4} {:>8.4} {:>8.4} {:>10.4e}  {}",
                 name,
                 m.n_runs,
@@ -427,9 +463,10 @@ pub fn print_fits(fits: &[(String, std::result::Result<FittedModel, String>)]) {
                 m.rmse,
                 m.dropped.len()
             ),
-            Err(e) => println!("{name:<18} not fitted: {e}"),
-        }
+            Err(e) => writeln!(out, "{name:<18} not fitted: {e}"),
+        };
     }
+    out
 }
 
 /// Runs that failed, with their reasons (for the report).

@@ -55,19 +55,7 @@ pub fn group<'a>(runs: impl IntoIterator<Item = RunView<'a>>) -> Campaign {
     out
 }
 
-/// Mean and sample standard deviation (NaN below two values).
-pub fn mean_sd(v: &[f64]) -> (f64, f64) {
-    if v.is_empty() {
-        return (f64::NAN, f64::NAN);
-    }
-    let n = v.len() as f64;
-    let m = v.iter().sum::<f64>() / n;
-    if v.len() < 2 {
-        return (m, f64::NAN);
-    }
-    let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0);
-    (m, var.sqrt())
-}
+pub use crate::util::stats::mean_sd;
 
 /// One response at one point.
 #[derive(Clone, Debug, serde::Serialize)]

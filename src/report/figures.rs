@@ -14,11 +14,11 @@ use super::charts::{
     self, AdjustedInput, AdjustedPanel, ChartError, DiagnosticsInput, EffectKind, FittedRun,
     OmittedRun, ParetoInput, ParetoOrder,
 };
+use crate::factor::Scale;
 use crate::fit::FittedModel;
 use crate::fit::bootstrap::percentile_interval;
 use crate::fit::estimate::t_quantile;
 use crate::fit::terms::Term;
-use crate::study::Scale;
 
 /// Points along each factor's axis for the effect line.
 const LINE_POINTS: usize = 41;

@@ -3,9 +3,9 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+use crate::factor::{Factor, Scale};
 use crate::fit::FittedModel;
 use crate::store::RunRecord;
-use crate::study::Study;
 
 /// A section a later stage adds (charts, calibration, uncertainty).
 pub struct Section {
@@ -21,9 +21,22 @@ fn fmt_p(p: f64) -> String {
     }
 }
 
+/// What the report says of the study itself.
+pub struct ReportHeader<'a> {
+    pub name: &'a str,
+    pub title: &'a str,
+    pub description: &'a str,
+    /// The study file's name as shown.
+    pub source: String,
+    pub seed: u64,
+    pub factors: &'a [Factor],
+    /// The term-selection threshold of the fits.
+    pub alpha: f64,
+}
+
 /// Write `report.md` under `out`.
 pub fn write_report(
-    study: &Study,
+    study: &ReportHeader<'_>,
     out: &Path,
     simulator: &str,
     records: &[Option<RunRecord>],
@@ -32,9 +45,9 @@ pub fn write_report(
 ) -> std::io::Result<PathBuf> {
     let mut s = String::new();
     let title = if study.title.is_empty() {
-        &study.name
+        study.name
     } else {
-        &study.title
+        study.title
     };
     let _ = writeln!(s, "# {title}\n");
     if !study.description.is_empty() {
@@ -54,9 +67,7 @@ pub fn write_report(
     let _ = writeln!(
         s,
         "Study `{}` ({}), seed {}.\n",
-        study.name,
-        study.display_name(),
-        study.seed
+        study.name, study.source, study.seed
     );
     let _ = writeln!(s, "- Simulator: {simulator}");
     let _ = writeln!(
@@ -77,7 +88,7 @@ pub fn write_report(
                 f.low,
                 f.high,
                 f.unit,
-                if f.scale == crate::study::Scale::Log10 {
+                if f.scale == Scale::Log10 {
                     ", log10"
                 } else {
                     ""
@@ -111,7 +122,7 @@ pub fn write_report(
     let _ = writeln!(
         s,
         "Least squares on standardised factors (pivoted QR); terms selected by hierarchical backward elimination at p > {} unless switched off. Summary: [fits.csv](fits.csv).\n",
-        study.fit.alpha
+        study.alpha
     );
     let _ = writeln!(
         s,
@@ -267,6 +278,6 @@ pub fn write_report(
         let _ = writeln!(s, "## {}\n\n{}\n", sec.title, sec.body.trim_end());
     }
     let path = out.join("report.md");
-    crate::store::atomic::write_atomic(&path, s.as_bytes())?;
+    crate::util::atomic::write_atomic(&path, s.as_bytes())?;
     Ok(path)
 }

@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use crate::fit::FittedModel;
-use crate::store::atomic::write_atomic;
+use crate::util::atomic::write_atomic;
 
 fn opt(v: Option<f64>) -> String {
     v.map_or(String::new(), |x| format!("{x}"))

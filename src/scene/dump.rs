@@ -40,7 +40,7 @@ pub fn write_dump(
         // Shortest round-trip form: the reader gets the same bits back.
         let _ = writeln!(out, "{id} {:?} {:?} {:?} {:?}", p[0], p[1], p[2], r);
     }
-    crate::store::atomic::write_atomic(path, out.as_bytes())
+    crate::util::atomic::write_atomic(path, out.as_bytes())
         .map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
 

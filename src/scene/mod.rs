@@ -11,7 +11,7 @@
 //!     params: &SceneParams,              // DEM parameters set by name over it (mu_s, log_y, d_um, ...)
 //!     wanted: &[String],                 // response names; empty = all
 //!     seed: u64,                         // packing seed (same seed, same run, any thread count)
-//!     progress: Option<&indicatif::ProgressBar>,
+//!     progress: Option<Progress>,    // told the stage and the simulated time
 //! ) -> Result<SceneOutcome, SceneError>
 //! ```
 //!
@@ -48,6 +48,10 @@ use end_state::PorosityRecord;
 use measure::{AorMeasurement, FlowMeasurement};
 use std::collections::BTreeMap;
 use std::path::Path;
+
+/// Told the stage and the simulated time (s) as a run goes on, every few
+/// milliseconds of simulated time; whoever runs the scene shows it.
+pub type Progress<'a> = &'a (dyn Fn(&str, f64) + Sync);
 
 /// The responses a scene can measure.
 pub const RESPONSES: &[&str] = &[
@@ -145,7 +149,7 @@ pub fn run_scene(
     params: &SceneParams,
     wanted: &[String],
     seed: u64,
-    progress: Option<&indicatif::ProgressBar>,
+    progress: Option<Progress<'_>>,
 ) -> Result<SceneOutcome, SceneError> {
     let clock = std::time::Instant::now();
     for w in wanted {

@@ -43,7 +43,7 @@ pub(crate) struct SceneRun<'a> {
     pub powder_mass: f64,
     pub warnings: Vec<String>,
     pub stages: Vec<StageRecord>,
-    pub progress: Option<&'a indicatif::ProgressBar>,
+    pub progress: Option<super::Progress<'a>>,
     vtk_dir: Option<PathBuf>,
 }
 
@@ -51,7 +51,7 @@ impl<'a> SceneRun<'a> {
     /// Materials, pairs, time step and the funnel walls (closed outlet).
     pub fn build(
         s: &'a SceneSettings,
-        progress: Option<&'a indicatif::ProgressBar>,
+        progress: Option<super::Progress<'a>>,
     ) -> Result<Self, SceneError> {
         let g = s.geometry();
         let p = &s.powder;
@@ -174,9 +174,8 @@ impl<'a> SceneRun<'a> {
     }
 
     fn tick(&self, stage: &str) {
-        if let Some(pb) = self.progress {
-            pb.set_message(format!("{stage}, t = {:.3} s", self.sim.time()));
-            pb.set_position((self.sim.time() * 1e3) as u64);
+        if let Some(report) = self.progress {
+            report(stage, self.sim.time());
         }
     }
 
@@ -585,11 +584,8 @@ impl<'a> SceneRun<'a> {
     }
 }
 
-/// Seeds of the packing stages, derived from the run's seed (SplitMix64
-/// step, so neighbouring run seeds give unrelated packings).
+/// Seeds of the packing stages, derived from the run's seed, so that
+/// neighbouring run seeds give unrelated packings.
 fn seed_for(seed: u64, k: u64) -> u64 {
-    let mut z = seed.wrapping_add(0x9E37_79B9_7F4A_7C15u64.wrapping_mul(k + 1));
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
+    crate::util::seed::derive(seed, k)
 }

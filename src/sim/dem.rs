@@ -16,9 +16,8 @@ use std::time::Instant;
 
 use serde::Deserialize;
 
-use super::{RunRequest, RunResult, Simulator, Status};
+use super::{RunRequest, RunResult, Setup, Simulator, Status};
 use crate::scene::{self, SceneParams, SceneSettings};
-use crate::study::Study;
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -40,50 +39,49 @@ pub struct DemSimulator {
 }
 
 impl DemSimulator {
-    pub fn from_study(study: &Study, table: &toml::Table) -> anyhow::Result<Self> {
-        let sec: DemSection = table.clone().try_into().map_err(|e: toml::de::Error| {
-            study.sub_table_error(
-                &["simulator"],
-                &e.message().to_string(),
-                "a dem simulator takes kind, threads, time_series and dumps",
-            )
-        })?;
-        let base = match study.origin {
-            crate::study::Origin::File(_) => study.resolve("."),
-            crate::study::Origin::Embedded(_) => crate::study::embedded::materialise()?,
-        };
-        let scene_table = study.scene.clone().unwrap_or_default();
+    /// Build from a `[simulator] kind = "dem"` table and the `[scene]`.
+    pub fn from_setup(setup: &Setup<'_>) -> Result<Self, String> {
+        let sec: DemSection = setup
+            .table
+            .clone()
+            .try_into()
+            .map_err(|e: toml::de::Error| {
+                setup.source.located(
+                    &["simulator"],
+                    &e.message().to_string(),
+                    "a dem simulator takes kind, threads, time_series and dumps",
+                )
+            })?;
+        let base = setup.source.base_dir()?;
+        let scene_table = setup.scene.cloned().unwrap_or_default();
         let settings = SceneSettings::from_table(&scene_table, &base).map_err(|e| {
-            study.sub_table_error(
+            setup.source.located(
                 &["scene"],
                 &e,
                 "see the scene reference in the book (dem.md)",
             )
         })?;
-        for (k, r) in study.responses.iter().enumerate() {
-            if !scene::RESPONSES.contains(&r.name.as_str()) {
-                return Err(study
-                    .response_error(
-                        k,
-                        format!("the DEM scene does not measure `{}`", r.name),
-                        &format!("use one of {}", scene::RESPONSES.join(", ")),
-                    )
-                    .into());
+        for (k, r) in setup.responses.iter().enumerate() {
+            if !scene::RESPONSES.contains(&r.as_str()) {
+                return Err(setup.source.located_entry(
+                    "responses",
+                    k,
+                    "name",
+                    &format!("the DEM scene does not measure `{r}`"),
+                    &format!("use one of {}", scene::RESPONSES.join(", ")),
+                ));
             }
         }
-        for f in &study.factors {
-            let probe = f.low;
-            SceneParams::new().set(&f.name, probe).map_err(|e| {
-                anyhow::anyhow!("{}: factor `{}`: {e}", study.display_name(), f.name)
-            })?;
+        for f in setup.factors {
+            SceneParams::new()
+                .set(&f.name, f.low)
+                .map_err(|e| format!("{}: factor `{}`: {e}", setup.source.name(), f.name))?;
         }
-        if let Some(t) = sec.threads
-            && t == 0
-        {
-            anyhow::bail!(
+        if sec.threads == Some(0) {
+            return Err(format!(
                 "{}: [simulator] threads must be at least 1",
-                study.display_name()
-            );
+                setup.source.name()
+            ));
         }
         let amount = match (settings.powder.mass_g, settings.powder.grains) {
             (Some(m), _) => format!("{m} g of powder"),

@@ -15,6 +15,23 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+/// What a simulator's set-up reads from its configuration: the
+/// `[simulator]` table, the `[scene]` table if there is one, the factors and
+/// the responses, and the source for located errors and the files it names.
+pub struct Setup<'a> {
+    pub source: &'a dyn crate::util::source::Source,
+    pub table: &'a toml::Table,
+    pub scene: Option<&'a toml::Table>,
+    pub factors: &'a [crate::factor::Factor],
+    pub responses: &'a [String],
+}
+
+impl Setup<'_> {
+    pub fn factor_names(&self) -> Vec<String> {
+        self.factors.iter().map(|f| f.name.clone()).collect()
+    }
+}
+
 /// One run to make.
 #[derive(Clone, Debug)]
 pub struct RunRequest<'a> {

@@ -6,81 +6,8 @@ use std::collections::BTreeMap;
 use std::time::Instant;
 
 use super::{RunRequest, RunResult, Simulator, Status};
-use crate::study::factor::Factor;
-
-/// A parsed CSV table: header and rows of text cells.
-struct Table {
-    headers: Vec<String>,
-    rows: Vec<Vec<String>>,
-}
-
-fn read_csv(text: &str) -> Result<Table, String> {
-    let mut r = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .from_reader(text.as_bytes());
-    let headers: Vec<String> = r
-        .headers()
-        .map_err(|e| format!("cannot read the header line: {e}"))?
-        .iter()
-        .map(String::from)
-        .collect();
-    let mut rows = Vec::new();
-    for (i, rec) in r.records().enumerate() {
-        let rec = rec.map_err(|e| format!("line {}: {e}", i + 2))?;
-        rows.push(rec.iter().map(String::from).collect());
-    }
-    Ok(Table { headers, rows })
-}
-
-impl Table {
-    fn column(&self, name: &str) -> Result<usize, String> {
-        self.headers.iter().position(|h| h == name).ok_or_else(|| {
-            format!(
-                "the table has no column `{name}`; its columns are: {}",
-                self.headers.join(", ")
-            )
-        })
-    }
-}
-
-fn parse_number(cell: &str, line: usize, column: &str) -> Result<f64, String> {
-    cell.parse::<f64>()
-        .map_err(|_| format!("line {line}, column `{column}`: `{cell}` is not a number"))
-}
-
-/// Read a design table: one column per factor (others ignored), and the run
-/// labels from `run_column` (default `run` if present, else 1, 2, ...).
-pub fn read_design_table(
-    text: &str,
-    factors: &[Factor],
-    run_column: Option<&str>,
-) -> Result<(Vec<String>, Vec<Vec<f64>>), String> {
-    let t = read_csv(text)?;
-    let cols: Vec<usize> = factors
-        .iter()
-        .map(|f| t.column(&f.name))
-        .collect::<Result<_, _>>()?;
-    let run_col = match run_column {
-        Some(c) => Some(t.column(c)?),
-        None => t.column("run").ok(),
-    };
-    let mut runs = Vec::new();
-    let mut points = Vec::new();
-    for (i, row) in t.rows.iter().enumerate() {
-        let line = i + 2;
-        let p: Vec<f64> = cols
-            .iter()
-            .zip(factors)
-            .map(|(&c, f)| parse_number(&row[c], line, &f.name))
-            .collect::<Result<_, _>>()?;
-        runs.push(run_col.map_or_else(|| (i + 1).to_string(), |c| row[c].clone()));
-        points.push(p);
-    }
-    if points.is_empty() {
-        return Err("the table has no runs".into());
-    }
-    Ok((runs, points))
-}
+use crate::design::table::{read_csv, read_design_table};
+use crate::factor::Factor;
 
 /// Recorded runs, looked up by factor values.
 pub struct Replay {

@@ -6,7 +6,7 @@ use anyhow::{Result, bail};
 
 use crate::pipeline::{self, Point};
 use crate::sim::{RunRequest, Simulator, Status};
-use crate::store::{RUN_SCHEMA, RunRecord, Store};
+use crate::store::{RunRecord, Store};
 use crate::study::Study;
 
 /// What `run_point` did.
@@ -80,19 +80,10 @@ pub fn run_point(
         work_dir: &work,
         responses: &responses,
     };
-    let mut result = sim.run(&req);
+    let mut rec = crate::store::run_point(sim, &req);
     if attempt > 1 {
-        result.notes.push(format!("attempt {attempt}"));
+        rec.result.notes.push(format!("attempt {attempt}"));
     }
-    let rec = RunRecord {
-        schema: RUN_SCHEMA.into(),
-        index,
-        run: run.clone(),
-        values: names.iter().cloned().zip(x.iter().copied()).collect(),
-        seed,
-        simulator: sim.describe(),
-        result,
-    };
     store.save(&rec)?;
     Ok(Outcome::Ran(Box::new(rec)))
 }

@@ -123,7 +123,7 @@ pub fn write_script(out: &Path, text: &str) -> Result<PathBuf, String> {
     std::fs::create_dir_all(dir.join("logs"))
         .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
     let path = dir.join("array.sh");
-    crate::store::atomic::write_atomic(&path, text.as_bytes())
+    crate::util::atomic::write_atomic(&path, text.as_bytes())
         .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
     Ok(path)
 }

@@ -7,8 +7,6 @@
 //! design point: run, index, factors, status, each response, reason).
 //! Running a study again loads the finished points and redoes none of them.
 
-pub mod atomic;
-
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -29,6 +27,25 @@ pub struct RunRecord {
     pub seed: u64,
     pub simulator: String,
     pub result: RunResult,
+}
+
+/// Run one design point and make its record: the one place a run becomes
+/// a record, whoever asks (a campaign, a Slurm task, a confirming run).
+pub fn run_point(sim: &dyn crate::sim::Simulator, req: &crate::sim::RunRequest<'_>) -> RunRecord {
+    RunRecord {
+        schema: RUN_SCHEMA.into(),
+        index: req.index,
+        run: req.run.to_string(),
+        values: req
+            .factor_names
+            .iter()
+            .cloned()
+            .zip(req.values.iter().copied())
+            .collect(),
+        seed: req.seed,
+        simulator: sim.describe(),
+        result: sim.run(req),
+    }
 }
 
 /// The store of one study's output folder.
@@ -64,7 +81,7 @@ impl Store {
     /// Save a finished point, atomically.
     pub fn save(&self, rec: &RunRecord) -> std::io::Result<()> {
         let text = serde_json::to_string_pretty(rec).map_err(std::io::Error::other)?;
-        atomic::write_atomic(&self.point_path(rec.index), text.as_bytes())
+        crate::util::atomic::write_atomic(&self.point_path(rec.index), text.as_bytes())
     }
 
     /// The stored record of a point, if it finished. A file that cannot be
@@ -163,7 +180,7 @@ impl Store {
             .into_inner()
             .map_err(|e| std::io::Error::other(e.to_string()))?;
         let path = self.dir.join("results.csv");
-        atomic::write_atomic(&path, &bytes)?;
+        crate::util::atomic::write_atomic(&path, &bytes)?;
         Ok(path)
     }
 }

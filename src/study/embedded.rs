@@ -30,7 +30,7 @@ pub fn materialise() -> std::io::Result<PathBuf> {
         let text = file(name).expect("listed above");
         let path = dir.join(name);
         if !path.exists() {
-            crate::store::atomic::write_atomic(&path, text.as_bytes())?;
+            crate::util::atomic::write_atomic(&path, text.as_bytes())?;
         }
     }
     Ok(dir)

@@ -5,13 +5,12 @@
 //! naming the file, line and column and saying how to fix it.
 
 pub mod embedded;
-pub mod factor;
 pub mod locate;
 pub mod schema;
 
 use std::path::{Path, PathBuf};
 
-pub use factor::{Factor, Scale};
+pub use crate::factor::{Factor, Scale};
 pub use locate::StudyError;
 
 use crate::fit::terms::{Term, full_quadratic, interaction_model, linear_model, parse_formula};
@@ -86,23 +85,7 @@ pub struct FitSpec {
     pub exclude: Vec<Exclusion>,
 }
 
-#[derive(Clone, Debug)]
-pub struct Target {
-    pub response: String,
-    pub value: f64,
-    pub weight: f64,
-    pub tolerance: Option<f64>,
-}
-
-#[derive(Clone, Debug)]
-pub struct CalibrationSpec {
-    /// (factor index, value) held fixed.
-    pub fixed: Vec<(usize, f64)>,
-    pub targets: Vec<Target>,
-    pub starts: usize,
-    pub confirm_runs: Option<usize>,
-    pub desirability: bool,
-}
+pub use crate::calibrate::{CalibrationSpec, Target};
 
 /// A validated study.
 #[derive(Clone, Debug)]
@@ -281,6 +264,41 @@ impl Study {
         let loc = Locator::new(&self.display_name(), &self.text);
         let segs: Vec<Seg<'_>> = path.iter().map(|k| Seg::Key(k)).collect();
         loc.sub_table_error(&segs, err, fix)
+    }
+}
+
+impl crate::util::source::Source for Study {
+    fn name(&self) -> String {
+        self.display_name()
+    }
+    fn located(&self, path: &[&str], message: &dyn std::fmt::Display, fix: &str) -> String {
+        self.sub_table_error(path, message, fix).to_string()
+    }
+    fn located_entry(
+        &self,
+        array: &str,
+        index: usize,
+        key: &str,
+        message: &str,
+        fix: &str,
+    ) -> String {
+        let loc = Locator::new(&self.display_name(), &self.text);
+        loc.error(
+            &[Seg::Key(array), Seg::Index(index), Seg::Key(key)],
+            message.to_string(),
+            fix,
+        )
+        .to_string()
+    }
+    fn read_referenced(&self, rel: &str) -> Result<String, String> {
+        Study::read_referenced(self, rel)
+    }
+    fn base_dir(&self) -> Result<PathBuf, String> {
+        match self.origin {
+            Origin::File(_) => Ok(self.resolve(".")),
+            Origin::Embedded(_) => embedded::materialise()
+                .map_err(|e| format!("cannot write the built-in scene presets: {e}")),
+        }
     }
 }
 
@@ -733,12 +751,52 @@ fn validate_calibration(
             ));
         }
     };
+    let refine = match &c.refine {
+        None => None,
+        Some(v) => {
+            let at = [Seg::Key("calibration"), Seg::Key("refine")];
+            let spec: crate::calibrate::refine::RefineSpec =
+                v.clone().try_into().map_err(|e: toml::de::Error| {
+                    loc.error(
+                        &at,
+                        format!("refine: {}", e.message()),
+                        "refine takes budget, rounds, add, tolerance = { factor = width }, margin, min_width, levels, replicates, local",
+                    )
+                })?;
+            for name in spec.tolerance.keys() {
+                if study.factor_index(name).is_none() {
+                    return Err(loc.error(
+                        &at,
+                        format!(
+                            "refine tolerance names `{name}`, which is not a factor of the study"
+                        ),
+                        &format!("use one of: {}", study.factor_names().join(", ")),
+                    ));
+                }
+            }
+            if spec.budget == 0
+                || spec.levels < 2
+                || spec.margin.is_nan()
+                || spec.margin < 0.0
+                || spec.min_width.is_nan()
+                || spec.min_width <= 0.0
+            {
+                return Err(loc.error(
+                    &at,
+                    "refine needs budget ≥ 1, levels ≥ 2, margin ≥ 0 and min_width > 0".into(),
+                    "fix the offending value (defaults: budget 60, levels 7, margin 0.1, min_width 0.3)",
+                ));
+            }
+            Some(spec)
+        }
+    };
     Ok(CalibrationSpec {
         fixed,
         targets,
         starts: c.starts.unwrap_or(64).max(1),
         confirm_runs: c.confirm_runs,
         desirability,
+        refine,
     })
 }
 
@@ -808,7 +866,7 @@ fn validate_design(
                     "give the CSV's path relative to the study file",
                 )
             })?;
-            let (runs, points) = crate::sim::replay::read_design_table(
+            let (runs, points) = crate::design::table::read_design_table(
                 &text,
                 &study.factors,
                 d.run_column.as_deref(),

@@ -5,8 +5,8 @@
 
 use serde::Deserialize;
 
+use crate::factor::Scale;
 use crate::fit::{BootstrapSpec, TransformChoice};
-use crate::study::factor::Scale;
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -146,6 +146,9 @@ pub struct CalibrationSection {
     pub confirm_runs: Option<usize>,
     /// `least_squares` (default) or `desirability`.
     pub objective: Option<String>,
+    /// Adaptive refinement (`refine = { budget = 40, ... }`), see
+    /// `calibrate::refine::RefineSpec`.
+    pub refine: Option<toml::Value>,
 }
 
 #[derive(Debug, Deserialize, Clone)]

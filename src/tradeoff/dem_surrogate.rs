@@ -14,10 +14,10 @@
 
 use super::surrogate::{Method, TradeRow, held_out_rmse};
 use crate::design::{self, SamplerSpec};
+use crate::factor::Factor;
 use crate::fit::ResponseData;
 use crate::fit::terms::full_quadratic;
 use crate::scene::{SceneParams, SceneSettings, run_scene};
-use crate::study::factor::Factor;
 use rayon::prelude::*;
 use statrs::statistics::Statistics;
 use std::collections::BTreeMap;

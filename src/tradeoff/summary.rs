@@ -94,12 +94,7 @@ pub struct Summary {
     pub fast: String,
 }
 
-fn mean_sd(v: &[f64]) -> (f64, f64) {
-    let n = v.len() as f64;
-    let m = v.iter().sum::<f64>() / n;
-    let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0);
-    (m, if v.len() > 1 { var.sqrt() } else { f64::NAN })
-}
+use crate::util::stats::mean_sd;
 
 /// A setting's grain count and time step (s), from its scene.
 pub type SceneSize<'a> = &'a dyn Fn(&Setting) -> Result<(usize, f64), String>;

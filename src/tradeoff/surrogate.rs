@@ -22,9 +22,9 @@
 //! divided by the standard deviation of the response over all recorded runs
 //! (1 = no better than predicting the mean), averaged over the seeds.
 
+use crate::factor::Factor;
 use crate::fit::terms::{Term, full_quadratic, model_row};
 use crate::fit::{FitOptions, ResponseData, TransformChoice, fit_response};
-use crate::study::factor::Factor;
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use std::path::Path;

@@ -10,7 +10,7 @@
 //! (it is almost surely a unit or range mistake). A uniform is intersected
 //! with the range and needs no rejection.
 
-use crate::study::factor::{Factor, Scale};
+use crate::factor::{Factor, Scale};
 use rand::Rng;
 use rand::distr::Distribution as _;
 use rand_distr::{LogNormal, Normal, Triangular, Uniform};

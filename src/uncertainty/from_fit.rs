@@ -4,9 +4,9 @@
 //! a log or Box–Cox scale.
 
 use super::surrogate::{PolynomialSurrogate, ResponseModels, Surrogate};
+use crate::factor::Scale;
 use crate::fit::model::FittedModel;
 use crate::fit::transform::Transform;
-use crate::study::factor::Scale;
 
 /// A polynomial fitted to a transformed response, predicting in the
 /// response's own units. It does not expose the polynomial: exact Sobol

@@ -62,7 +62,7 @@ pub use report::{ResponseUncertainty, UncertaintyReport};
 pub use sobol::{SaltelliDesign, SobolResult, sobol_indices};
 pub use surrogate::{FnSurrogate, PolynomialSurrogate, ResponseModels, Surrogate, from_fn};
 
-use crate::study::factor::Factor;
+use crate::factor::Factor;
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 

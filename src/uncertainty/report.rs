@@ -6,7 +6,7 @@ use super::propagate::Propagation;
 use super::sobol::SobolResult;
 use super::stats::{PROBABILITIES, Summary};
 use super::{UncertaintyError, UncertaintySettings, charts};
-use crate::study::factor::Factor;
+use crate::factor::Factor;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};

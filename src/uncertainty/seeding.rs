@@ -21,14 +21,7 @@ pub enum Purpose {
     SobolBootstrap = 4,
 }
 
-/// SplitMix64 finaliser: a bijective mix with good avalanche, so nearby
-/// (seed, index) pairs give unrelated generator seeds.
-fn splitmix64(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
+use crate::util::seed::splitmix64;
 
 /// The generator for chunk `index` of `purpose` under `seed`.
 pub fn stream(seed: u64, purpose: Purpose, index: u64) -> Pcg64 {

@@ -75,18 +75,7 @@ pub fn mean_var(values: &[f64]) -> (f64, f64) {
     (mean, ss / (n - 1) as f64)
 }
 
-/// Quantile of a sorted sample by linear interpolation between order
-/// statistics (Hyndman–Fan type 7, numpy's default).
-pub fn quantile_sorted(sorted: &[f64], p: f64) -> f64 {
-    let n = sorted.len();
-    if n == 0 {
-        return f64::NAN;
-    }
-    let h = (n - 1) as f64 * p.clamp(0.0, 1.0);
-    let lo = h.floor() as usize;
-    let hi = (lo + 1).min(n - 1);
-    sorted[lo] + (h - lo as f64) * (sorted[hi] - sorted[lo])
-}
+pub use crate::util::stats::quantile_sorted;
 
 /// Running count, mean and sum of squared deviations, combinable (Chan et
 /// al.) so per-chunk statistics merge in chunk order.

@@ -3,8 +3,8 @@
 //! fitting layer converts its models to a [`PolynomialSurrogate`] (or wraps
 //! them in a closure), and nothing here needs to know how they were fitted.
 
+use crate::factor::{Factor, Scale};
 use crate::fit::terms::Term;
-use crate::study::factor::{Factor, Scale};
 use serde::{Deserialize, Serialize};
 
 /// A response model: `x` holds one value per factor, in natural units

@@ -121,17 +121,23 @@ fn every_study_snippet_parses_and_small_replays_run() {
                             repose::store::Store::open(dir.path()).map_err(|e| e.to_string())?;
                         let opts = repose::pipeline::SimulateOptions {
                             retry_failed: false,
-                            quiet: true,
                         };
-                        let recs =
-                            repose::pipeline::simulate(&s, sim.as_ref(), &points, &store, &opts)
-                                .map_err(|e| e.to_string())?;
+                        let recs = repose::pipeline::simulate(
+                            &s,
+                            sim.as_ref(),
+                            &points,
+                            &store,
+                            &opts,
+                            &repose::observe::Silent,
+                        )
+                        .map_err(|e| e.to_string())?;
                         let fits = repose::pipeline::fit_all(
                             &s,
                             dir.path(),
                             &points,
                             &recs,
                             &Default::default(),
+                            &repose::observe::Silent,
                         )
                         .map_err(|e| e.to_string())?;
                         for (name, f) in fits {

@@ -7,7 +7,8 @@
 use std::path::Path;
 
 use repose::calibrate::confirm::ConfirmStatus;
-use repose::calibrate::{CalibrationReport, Reach, calibrate};
+use repose::calibrate::{CalibrationReport, Reach};
+use repose::pipeline::calibrate;
 use repose::pipeline::{self, FitOverrides, SimulateOptions};
 use repose::store::Store;
 use repose::study::Study;
@@ -92,14 +93,36 @@ fn spherolac100_replay_calibration() {
     let sim = pipeline::build_simulator(&study).unwrap();
     let opts = SimulateOptions {
         retry_failed: false,
-        quiet: true,
     };
-    let records = pipeline::simulate(&study, sim.as_ref(), &points, &store, &opts).unwrap();
-    let fits = pipeline::fit_all(&study, out, &points, &records, &FitOverrides::default()).unwrap();
+    let records = pipeline::simulate(
+        &study,
+        sim.as_ref(),
+        &points,
+        &store,
+        &opts,
+        &repose::observe::Silent,
+    )
+    .unwrap();
+    let fits = pipeline::fit_all(
+        &study,
+        out,
+        &points,
+        &records,
+        &FitOverrides::default(),
+        &repose::observe::Silent,
+    )
+    .unwrap();
     let models: Vec<_> = fits.into_iter().filter_map(|(_, f)| f.ok()).collect();
     assert_eq!(models.len(), 5);
 
-    let file = calibrate(&study, &models, Some(sim.as_ref()), out, true).unwrap();
+    let file = calibrate(
+        &study,
+        &models,
+        Some(sim.as_ref()),
+        out,
+        &repose::observe::Silent,
+    )
+    .unwrap();
     describe("porosity 50.65 % (study file)", &file);
     check(&study, &file);
 
@@ -110,7 +133,14 @@ fn spherolac100_replay_calibration() {
         .find(|t| t.response == "porosity_pct")
         .unwrap();
     por.value = 50.0;
-    let issue = calibrate(&study, &models, Some(sim.as_ref()), out, true).unwrap();
+    let issue = calibrate(
+        &study,
+        &models,
+        Some(sim.as_ref()),
+        out,
+        &repose::observe::Silent,
+    )
+    .unwrap();
     describe("porosity 50 %", &issue);
     check(&study, &issue);
 }

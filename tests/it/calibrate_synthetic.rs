@@ -8,11 +8,12 @@ use rand_distr::{Distribution, Normal};
 use rand_pcg::Pcg64;
 
 use repose::calibrate::confirm::ConfirmStatus;
-use repose::calibrate::{CalibrationReport, Reach, calibrate};
+use repose::calibrate::{CalibrationReport, Reach};
 use repose::fit::terms::{full_quadratic, linear_model};
 use repose::fit::{
     BootstrapSpec, FitOptions, FittedModel, ResponseData, TransformChoice, fit_response,
 };
+use repose::pipeline::calibrate;
 use repose::sim::{RunRequest, RunResult, Simulator, Status};
 use repose::study::{Origin, Study};
 
@@ -164,7 +165,14 @@ targets = [ {{ response = "y", value = 12.6, tolerance = 0.05 }} ]
     ));
     let models = two_root_models(&st);
     let dir = tempfile::tempdir().unwrap();
-    let r = calibrate(&st, &models, Some(&Exact), dir.path(), true).unwrap();
+    let r = calibrate(
+        &st,
+        &models,
+        Some(&Exact),
+        dir.path(),
+        &repose::observe::Silent,
+    )
+    .unwrap();
     assert_eq!(r.status, Reach::Reached, "{}", r.message);
     let found: Vec<f64> = r
         .solutions
@@ -227,7 +235,7 @@ targets = [
         fit(&st, "z", &x, &z, false, 100, 1),
     ];
     let dir = tempfile::tempdir().unwrap();
-    let r = calibrate(&st, &models, None, dir.path(), true).unwrap();
+    let r = calibrate(&st, &models, None, dir.path(), &repose::observe::Silent).unwrap();
     assert_eq!(r.status, Reach::Unreachable);
     assert!(r.message.starts_with("unreachable"), "{}", r.message);
     let best = r.chosen();
@@ -266,7 +274,14 @@ targets = [ { response = "y", value = 12.6, tolerance = 0.05 } ]
     );
     let models = two_root_models(&st);
     let dir = tempfile::tempdir().unwrap();
-    let r = calibrate(&st, &models, Some(&Empty), dir.path(), true).unwrap();
+    let r = calibrate(
+        &st,
+        &models,
+        Some(&Empty),
+        dir.path(),
+        &repose::observe::Silent,
+    )
+    .unwrap();
     assert_eq!(r.confirmation.status, ConfirmStatus::CannotConfirm);
     assert!(
         r.confirmation.headline().contains("no recorded run"),
@@ -297,7 +312,7 @@ fn coverage_replication(st: &Study, rep: u64) -> (f64, f64) {
         fit(st, "z", &x, &z, false, 50, rep),
     ];
     let dir = tempfile::tempdir().unwrap();
-    let r = calibrate(st, &models, None, dir.path(), true).unwrap();
+    let r = calibrate(st, &models, None, dir.path(), &repose::observe::Silent).unwrap();
     let u = r.uncertainty.as_ref().expect("bootstrap intervals");
     let p = u.parameters.iter().find(|p| p.factor == "a").unwrap();
     (p.low, p.high)
@@ -369,7 +384,9 @@ targets = [ { response = "y", value = 12.6, tolerance = 0.05 } ]
             .build()
             .unwrap();
         let dir = tempfile::tempdir().unwrap();
-        let mut r = pool.install(|| calibrate(&st, &models, None, dir.path(), true).unwrap());
+        let mut r = pool.install(|| {
+            calibrate(&st, &models, None, dir.path(), &repose::observe::Silent).unwrap()
+        });
         r.wall_s = 0.0;
         r
     };

@@ -49,13 +49,19 @@ fn liggghts_runs_a_small_design() {
     let store = Store::open(d.path()).unwrap();
     let opts = SimulateOptions {
         retry_failed: false,
-        quiet: true,
     };
-    let recs: Vec<_> = pipeline::simulate(&study, sim.as_ref(), &points, &store, &opts)
-        .unwrap()
-        .into_iter()
-        .map(Option::unwrap)
-        .collect();
+    let recs: Vec<_> = pipeline::simulate(
+        &study,
+        sim.as_ref(),
+        &points,
+        &store,
+        &opts,
+        &repose::observe::Silent,
+    )
+    .unwrap()
+    .into_iter()
+    .map(Option::unwrap)
+    .collect();
     let mut aor = Vec::new();
     let mut porosity = Vec::new();
     for r in &recs {

@@ -53,13 +53,19 @@ fn run_all(st: &Study, out: &Path) -> Vec<repose::store::RunRecord> {
     let store = Store::open(out).unwrap();
     let opts = SimulateOptions {
         retry_failed: false,
-        quiet: true,
     };
-    pipeline::simulate(st, sim.as_ref(), &points, &store, &opts)
-        .unwrap()
-        .into_iter()
-        .map(|r| r.expect("every point ran"))
-        .collect()
+    pipeline::simulate(
+        st,
+        sim.as_ref(),
+        &points,
+        &store,
+        &opts,
+        &repose::observe::Silent,
+    )
+    .unwrap()
+    .into_iter()
+    .map(|r| r.expect("every point ran"))
+    .collect()
 }
 
 #[test]

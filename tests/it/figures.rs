@@ -1,9 +1,9 @@
 //! Charts drawn from fitted models: the adjusted points are right.
 
+use repose::factor::Factor;
 use repose::fit::terms::{Term, linear_model};
 use repose::fit::{FitOptions, ResponseData, TransformChoice, fit_response};
 use repose::report::figures::adjusted_input;
-use repose::study::factor::Factor;
 
 /// For a model exactly linear in a factor, the adjusted points of that
 /// factor lie on its effect line: y = 1 + 2a + 3b exactly, so every

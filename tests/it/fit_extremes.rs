@@ -7,11 +7,11 @@
 use rand::{RngExt, SeedableRng};
 use rand_distr::{Distribution, Normal};
 use rand_pcg::Pcg64;
+use repose::factor::Factor;
 use repose::fit::terms::{Term, full_quadratic};
 use repose::fit::{
     BootstrapKind, BootstrapSpec, FitError, FitOptions, ResponseData, TransformChoice, fit_response,
 };
-use repose::study::factor::Factor;
 
 fn options(terms: Vec<Term>) -> FitOptions {
     FitOptions {

@@ -6,9 +6,9 @@
 
 use std::collections::BTreeMap;
 
+use repose::factor::Factor;
 use repose::fit::terms::{Term, full_quadratic, parse_formula};
 use repose::fit::{FitOptions, ResponseData, TransformChoice, fit_response};
-use repose::study::factor::Factor;
 use serde_json::Value;
 
 fn load_table(path: &str) -> (Vec<String>, Vec<BTreeMap<String, String>>) {

@@ -5,10 +5,12 @@
 mod common;
 
 mod book;
+mod calibrate_refine;
 mod calibrate_spherolac;
 mod calibrate_synthetic;
 mod charts_render;
 mod dem_cohesion;
+mod dem_digest;
 mod dem_energy;
 mod dem_friction;
 mod dem_funnel;
@@ -26,6 +28,7 @@ mod extremes;
 mod figures;
 mod fit_extremes;
 mod fit_statsmodels;
+mod layers;
 mod pipeline_resume;
 mod scene_physics;
 mod scene_run;

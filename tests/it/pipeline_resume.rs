@@ -87,34 +87,40 @@ fn a_second_run_redoes_nothing_and_keeps_failures() {
     };
     let opts = SimulateOptions {
         retry_failed: false,
-        quiet: true,
     };
 
     // A campaign interrupted after two points: only their files exist.
-    let first = pipeline::simulate(&s, &sim, &points[..2], &store, &opts).unwrap();
+    let first = pipeline::simulate(
+        &s,
+        &sim,
+        &points[..2],
+        &store,
+        &opts,
+        &repose::observe::Silent,
+    )
+    .unwrap();
     assert_eq!(sim.calls.load(Ordering::SeqCst), 2);
     assert!(first.iter().all(Option::is_some));
     assert!(store.point_path(0).exists() && store.point_path(1).exists());
     assert!(!store.point_path(2).exists());
 
     // Resumed: the three missing points run, the two done ones do not.
-    let all = pipeline::simulate(&s, &sim, &points, &store, &opts).unwrap();
+    let all =
+        pipeline::simulate(&s, &sim, &points, &store, &opts, &repose::observe::Silent).unwrap();
     assert_eq!(sim.calls.load(Ordering::SeqCst), 5);
     assert_eq!(all[2].as_ref().unwrap().result.status, Status::Failed);
 
     // Run again: nothing to do, the failure is kept with its reason.
-    let again = pipeline::simulate(&s, &sim, &points, &store, &opts).unwrap();
+    let again =
+        pipeline::simulate(&s, &sim, &points, &store, &opts, &repose::observe::Silent).unwrap();
     assert_eq!(sim.calls.load(Ordering::SeqCst), 5);
     assert_eq!(again, all);
     let why = again[2].as_ref().unwrap().result.failure.clone().unwrap();
     assert!(why.contains("blocked"));
 
     // Asked to, failed points run again (and only they).
-    let retry = SimulateOptions {
-        retry_failed: true,
-        quiet: true,
-    };
-    pipeline::simulate(&s, &sim, &points, &store, &retry).unwrap();
+    let retry = SimulateOptions { retry_failed: true };
+    pipeline::simulate(&s, &sim, &points, &store, &retry, &repose::observe::Silent).unwrap();
     assert_eq!(sim.calls.load(Ordering::SeqCst), 6);
 
     // The combined table lists every point with its status and reason.
@@ -127,7 +133,15 @@ fn a_second_run_redoes_nothing_and_keeps_failures() {
     assert!(table.contains("blocked: no mass left"), "{table}");
 
     // The fit drops the failed point, never a zero.
-    let fits = pipeline::fit_all(&s, dir.path(), &points, &again, &Default::default()).unwrap();
+    let fits = pipeline::fit_all(
+        &s,
+        dir.path(),
+        &points,
+        &again,
+        &Default::default(),
+        &repose::observe::Silent,
+    )
+    .unwrap();
     let m = fits[0].1.as_ref().unwrap();
     assert_eq!(m.n_runs, 4);
     assert!(m.dropped[0].reason.contains("blocked"));
@@ -148,18 +162,17 @@ fn a_changed_design_under_stored_results_is_an_error() {
     };
     let opts = SimulateOptions {
         retry_failed: false,
-        quiet: true,
     };
-    pipeline::simulate(&s, &sim, &points, &store, &opts).unwrap();
+    pipeline::simulate(&s, &sim, &points, &store, &opts, &repose::observe::Silent).unwrap();
     let mut moved = points.clone();
     moved[1].1[0] = 1.5;
-    let e = pipeline::simulate(&s, &sim, &moved, &store, &opts)
+    let e = pipeline::simulate(&s, &sim, &moved, &store, &opts, &repose::observe::Silent)
         .unwrap_err()
         .to_string();
     assert!(e.contains("design has changed"), "{e}");
     // A damaged record is named, not silently redone.
     std::fs::write(store.point_path(3), "{ not json").unwrap();
-    let e = pipeline::simulate(&s, &sim, &points, &store, &opts)
+    let e = pipeline::simulate(&s, &sim, &points, &store, &opts, &repose::observe::Silent)
         .unwrap_err()
         .to_string();
     assert!(e.contains("point-0004.json"), "{e}");

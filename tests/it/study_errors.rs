@@ -168,9 +168,16 @@ fn a_design_point_the_table_does_not_hold_is_a_failed_run_with_its_reason() {
     let points = pipeline::design_points(&s).unwrap();
     let opts = pipeline::SimulateOptions {
         retry_failed: false,
-        quiet: true,
     };
-    let recs = pipeline::simulate(&s, sim.as_ref(), &points, &store, &opts).unwrap();
+    let recs = pipeline::simulate(
+        &s,
+        sim.as_ref(),
+        &points,
+        &store,
+        &opts,
+        &repose::observe::Silent,
+    )
+    .unwrap();
     assert_eq!(recs[0].as_ref().unwrap().result.responses["y"], 3.5);
     let failed = &recs[1].as_ref().unwrap().result;
     let why = failed.failure.as_deref().unwrap();

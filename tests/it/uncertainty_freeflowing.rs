@@ -5,8 +5,8 @@
 //! `repose run studies/spherolac100-paper.toml --out DIR` and then
 //! `REPOSE_FF_OUT=DIR cargo test --test it uncertainty_freeflowing:: -- --ignored --nocapture`.
 
+use repose::factor::Factor;
 use repose::fit::model::FittedModel;
-use repose::study::factor::Factor;
 use repose::uncertainty::from_fit::response_models;
 use repose::uncertainty::{Distribution, UncertaintySettings, resolve_inputs, run};
 use std::collections::BTreeMap;

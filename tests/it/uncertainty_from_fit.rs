@@ -1,11 +1,11 @@
 //! Fitted models become surrogates that predict what the fit predicts, and
 //! keep their exact Sobol indices.
 
+use repose::factor::Factor;
 use repose::fit::terms::full_quadratic;
 use repose::fit::{
     BootstrapKind, BootstrapSpec, FitOptions, ResponseData, TransformChoice, fit_response,
 };
-use repose::study::factor::Factor;
 use repose::uncertainty::Surrogate;
 use repose::uncertainty::exact::exact_indices;
 use repose::uncertainty::from_fit::response_models;

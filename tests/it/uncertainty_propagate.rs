@@ -1,7 +1,7 @@
 //! Propagation against closed forms, truncation, the variance split and
 //! thread-count independence.
 
-use repose::study::factor::Factor;
+use repose::factor::Factor;
 use repose::uncertainty::{
     Budget, Distribution, Marginal, ResponseModels, Surrogate, from_fn, propagate,
 };

@@ -2,8 +2,8 @@
 //! it writes (JSON, CSV, SVG that an SVG renderer accepts) and the
 //! markdown section.
 
+use repose::factor::{Factor, Scale};
 use repose::fit::terms::full_quadratic;
-use repose::study::factor::{Factor, Scale};
 use repose::uncertainty::{
     Distribution, PolynomialSurrogate, ResponseModels, Surrogate, UncertaintyReport,
     UncertaintySettings, resolve_inputs, run,

@@ -10,8 +10,8 @@
 //! scipy.stats.norm.ppf(0.9995)): about 30 comparisons are made, so a
 //! tighter per-comparison level would fail by chance now and then.
 
+use repose::factor::Factor;
 use repose::fit::terms::Term;
-use repose::study::factor::Factor;
 use repose::uncertainty::exact::exact_indices;
 use repose::uncertainty::{Marginal, PolynomialSurrogate, SaltelliDesign, from_fn, sobol_indices};
 use serde_json::Value;

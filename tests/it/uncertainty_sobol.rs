@@ -1,8 +1,8 @@
 //! Sobol indices against closed forms: the Ishigami function, and a
 //! quadratic whose exact indices are derived by hand below.
 
+use repose::factor::{Factor, Scale};
 use repose::fit::terms::{Term, full_quadratic};
-use repose::study::factor::{Factor, Scale};
 use repose::uncertainty::exact::exact_indices;
 use repose::uncertainty::{Marginal, PolynomialSurrogate, SaltelliDesign, from_fn, sobol_indices};
 use std::f64::consts::PI;

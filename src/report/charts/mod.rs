@@ -10,7 +10,9 @@
 
 pub mod adjusted;
 pub mod diagnostics;
+pub mod learning;
 pub mod pareto;
+pub mod regions;
 pub mod series;
 pub mod style;
 pub mod svg;
@@ -22,7 +24,9 @@ pub use diagnostics::{
     DiagnosticsInput, FittedRun, OmittedRun, diagnostics_graph, normal_quantile_graph,
     normal_scores, predicted_vs_observed_graph, residuals_vs_fitted_graph,
 };
+pub use learning::{LearningInput, learning_graph};
 pub use pareto::{EffectKind, ParetoInput, ParetoOrder, pareto_graph};
+pub use regions::{RegionsInput, RoundRegions, regions_graph};
 pub use series::{RunSeries, SeriesInput, mass_flow_per_window, time_series_graph};
 pub use svg::write_svg;
 

@@ -23,7 +23,6 @@ use crate::scene::end_state;
 use crate::scene::measure::{mass_flow, na_tke};
 use crate::scene::params::SceneParams;
 use crate::scene::settings::{PairSettings, SceneSettings};
-use crate::study::{Origin, Study};
 
 /// The placeholders this module fills.
 pub const SCENE_KEYS: &[&str] = &[
@@ -129,42 +128,35 @@ pub fn seed_prime(seed: u64) -> u64 {
 }
 
 impl SceneContext {
-    pub fn from_study(study: &Study) -> Result<SceneContext, String> {
-        let table = study.scene.as_ref().ok_or_else(|| {
+    pub fn from_setup(setup: &crate::sim::Setup<'_>) -> Result<SceneContext, String> {
+        let table = setup.scene.ok_or_else(|| {
             format!(
                 "{}: [simulator.output] kind = \"liggghts_dump\" measures the angle-of-repose scene, but the study has no [scene] table",
-                study.display_name()
+                setup.source.name()
             )
         })?;
-        let base_dir = match &study.origin {
-            Origin::File(p) => p.parent().unwrap_or(Path::new(".")).to_path_buf(),
-            Origin::Embedded(_) => ".".into(),
-        };
+        let base_dir = setup.source.base_dir()?;
         let base = SceneSettings::from_table(table, &base_dir).map_err(|e| {
-            study
-                .sub_table_error(&["scene"], &e, "correct the scene setting named")
-                .to_string()
+            setup
+                .source
+                .located(&["scene"], &e, "correct the scene setting named")
         })?;
         if base.powder.polydispersity > 0.0 {
-            return Err(study
-                .sub_table_error(
-                    &["scene", "powder", "polydispersity"],
-                    &"the LIGGGHTS template inserts monodisperse grains",
-                    "set scene.powder.polydispersity = 0 for the LIGGGHTS simulator",
-                )
-                .to_string());
+            return Err(setup.source.located(
+                &["scene", "powder", "polydispersity"],
+                &"the LIGGGHTS template inserts monodisperse grains",
+                "set scene.powder.polydispersity = 0 for the LIGGGHTS simulator",
+            ));
         }
-        for f in &study.factors {
+        for f in setup.factors {
             SceneParams::new()
                 .set(&f.name, f.low.max(1.0))
                 .map_err(|e| {
-                    study
-                        .sub_table_error(
-                            &["factors"],
-                            &e,
-                            "name each factor after the scene parameter it sets",
-                        )
-                        .to_string()
+                    setup.source.located(
+                        &["factors"],
+                        &e,
+                        "name each factor after the scene parameter it sets",
+                    )
                 })?;
         }
         Ok(SceneContext { base })

@@ -23,8 +23,7 @@ use std::time::Duration;
 
 use serde::Deserialize;
 
-use super::{RunRequest, RunResult, Simulator, Status};
-use crate::study::Study;
+use super::{RunRequest, RunResult, Setup, Simulator, Status};
 use process::Exit;
 
 /// Lines of the program's log quoted in a failure.
@@ -123,16 +122,16 @@ fn constant_text(v: &toml::Value) -> Result<String, String> {
 pub const BUILTINS: &[&str] = &["seed", "seed_prime", "run_dir", "index", "run", "input"];
 
 impl External {
-    /// Build from a study whose `[simulator]` is `kind = "external"`.
-    pub fn from_study(study: &Study, table: &toml::Table) -> Result<External, String> {
+    /// Build from a `[simulator] kind = "external"` table.
+    pub fn from_setup(setup: &Setup<'_>) -> Result<External, String> {
         let at = |e: &dyn std::fmt::Display, key: &str, fix: &str| -> String {
             let mut path = vec!["simulator"];
             if !key.is_empty() {
                 path.push(key);
             }
-            study.sub_table_error(&path, e, fix).to_string()
+            setup.source.located(&path, e, fix)
         };
-        let sec: ExternalSection = toml::Value::Table(table.clone()).try_into().map_err(
+        let sec: ExternalSection = toml::Value::Table(setup.table.clone()).try_into().map_err(
             |e: toml::de::Error| {
                 at(
                     &e,
@@ -165,7 +164,7 @@ impl External {
                     "use a number or a quoted text",
                 )
             })?;
-            if study.factor_index(k).is_some() || BUILTINS.contains(&k.as_str()) {
+            if setup.factors.iter().any(|f| &f.name == k) || BUILTINS.contains(&k.as_str()) {
                 return Err(at(
                     &format!("constant `{k}` has the name of a factor or built-in placeholder"),
                     "constants",
@@ -177,7 +176,7 @@ impl External {
         let template = match &sec.template {
             None => None,
             Some(rel) => {
-                let text = study.read_referenced(rel)?;
+                let text = setup.source.read_referenced(rel)?;
                 let name = sec.input.clone().unwrap_or_else(|| {
                     Path::new(rel)
                         .file_name()
@@ -194,7 +193,7 @@ impl External {
             ));
         }
         let scene = match &sec.output {
-            OutputSection::LiggghtsDump(_) => Some(liggghts::SceneContext::from_study(study)?),
+            OutputSection::LiggghtsDump(_) => Some(liggghts::SceneContext::from_setup(setup)?),
             _ => None,
         };
         if let OutputSection::LogPatterns { patterns, .. } = &sec.output {
@@ -208,7 +207,7 @@ impl External {
                 })?;
             }
         }
-        let factor_names = study.factor_names();
+        let factor_names = setup.factor_names();
         let known = |n: &str| {
             factor_names.iter().any(|f| f == n)
                 || BUILTINS.contains(&n)

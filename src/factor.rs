@@ -106,6 +106,24 @@ impl Factor {
     }
 }
 
+/// A natural point in coded units, factor by factor.
+pub fn coded_point(factors: &[Factor], natural: &[f64]) -> Vec<f64> {
+    factors
+        .iter()
+        .zip(natural)
+        .map(|(f, v)| f.to_coded(*v))
+        .collect()
+}
+
+/// A coded point in natural units, factor by factor.
+pub fn natural_point(factors: &[Factor], coded: &[f64]) -> Vec<f64> {
+    factors
+        .iter()
+        .zip(coded)
+        .map(|(f, u)| f.from_coded(*u))
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

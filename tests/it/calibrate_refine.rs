@@ -1,0 +1,173 @@
+//! Adaptive refinement end to end, on a noisy simulator whose truth a
+//! quadratic cannot follow over the whole box (a tanh step in `a`): the
+//! first design's global fit misses the answer, the rounds add D-optimal
+//! runs around the solutions, refit locally and converge to the point
+//! where the simulator itself meets the targets. Run again, the chain
+//! adds no run and gives the same answer.
+
+use rand::SeedableRng;
+use rand_distr::{Distribution, Normal};
+use rand_pcg::Pcg64;
+
+use repose::calibrate::refine::StopReason;
+use repose::layout::OutputLayout;
+use repose::observe::Silent;
+use repose::pipeline::{RunOptions, run_study_with};
+use repose::sim::{RunRequest, RunResult, Simulator, Status};
+use repose::study::{Origin, Study};
+
+/// y rises steeply through a = 0.3 (tanh), z is quadratic; both noisy.
+struct Step;
+
+fn truth(a: f64, b: f64) -> (f64, f64) {
+    (
+        30.0 + 8.0 * (6.0 * (a - 0.3)).tanh() + 3.0 * b,
+        48.0 + 4.0 * b * b - 2.0 * a + 1.5 * a * b,
+    )
+}
+
+/// The true answer for the targets below.
+const ANSWER: (f64, f64) = (0.22, 0.6);
+
+impl Simulator for Step {
+    fn describe(&self) -> String {
+        "tanh step with noise".into()
+    }
+    fn stochastic(&self) -> bool {
+        true
+    }
+    fn run(&self, req: &RunRequest<'_>) -> RunResult {
+        let (y, z) = truth(req.values[0], req.values[1]);
+        let mut rng = Pcg64::seed_from_u64(req.seed);
+        let noise = Normal::new(0.0, 0.1).unwrap();
+        RunResult {
+            status: Status::Done,
+            failure: None,
+            responses: [
+                ("y".to_string(), y + noise.sample(&mut rng)),
+                ("z".to_string(), z + noise.sample(&mut rng)),
+            ]
+            .into_iter()
+            .collect(),
+            missing: Default::default(),
+            wall_s: 0.0,
+            particle_steps: None,
+            notes: vec![],
+        }
+    }
+}
+
+fn study() -> Study {
+    let (y, z) = truth(ANSWER.0, ANSWER.1);
+    let text = format!(
+        r#"
+[study]
+name = "refine"
+seed = 5
+[simulator]
+kind = "replay"
+table = "unused.csv"
+[[factors]]
+name = "a"
+low = 0.0
+high = 1.0
+[[factors]]
+name = "b"
+low = 0.0
+high = 1.0
+[design]
+kind = "table"
+points = [[0.0, 0.0], [0.5, 0.0], [1.0, 0.0], [0.0, 0.5], [0.5, 0.5], [1.0, 0.5], [0.0, 1.0], [0.5, 1.0], [1.0, 1.0], [0.5, 0.5]]
+[[responses]]
+name = "y"
+[[responses]]
+name = "z"
+[fit]
+select = false
+[calibration]
+confirm_runs = 2
+refine = {{ budget = 60, rounds = 5, tolerance = {{ a = 0.1, b = 0.1 }} }}
+[[calibration.targets]]
+response = "y"
+value = {y}
+tolerance = 0.3
+[[calibration.targets]]
+response = "z"
+value = {z}
+tolerance = 0.3
+"#
+    );
+    Study::from_text(&text, Origin::Embedded("refine")).expect("valid study")
+}
+
+#[test]
+fn refinement_converges_where_the_first_design_misses_and_resumes() {
+    let study = study();
+    let dir = tempfile::tempdir().unwrap();
+    let layout = OutputLayout::new(dir.path());
+    let run = || {
+        run_study_with(&study, &layout, &Step, &RunOptions::default(), &Silent).expect("chain runs")
+    };
+    let first = run();
+    let h = first.refinement.as_ref().expect("the calibration refines");
+    let cal = first.calibration.as_ref().unwrap().as_ref().unwrap();
+    let point = |c: &repose::calibrate::CalibrationReport| {
+        let v = |n: &str| c.chosen().point.iter().find(|p| p.name == n).unwrap().value;
+        (v("a"), v("b"))
+    };
+    let dist = |p: (f64, f64)| (p.0 - ANSWER.0).hypot(p.1 - ANSWER.1);
+    for r in &h.rounds {
+        eprintln!(
+            "round {}: {} runs, chosen {:?}, missing {:?}",
+            r.round, r.runs_used, r.chosen, r.missing
+        );
+    }
+    let r0 = &h.rounds[0];
+    let first_dist = dist((r0.chosen[0].1, r0.chosen[1].1));
+    let last = point(cal);
+    assert!(h.rounds.len() >= 2, "{h:#?}");
+    assert_eq!(h.stop, StopReason::Converged, "{:#?}", h.rounds);
+    assert!(dist(last) < 0.05, "final {last:?}, answer {ANSWER:?}");
+    assert!(dist(last) < first_dist, "round 0 at {first_dist}");
+    // Every round is on disk, and the runs it took are in the store.
+    for r in &h.rounds {
+        assert!(
+            dir.path()
+                .join(format!("refine/round-{}.json", r.round))
+                .exists()
+        );
+    }
+    assert!(dir.path().join("refine/points.csv").exists());
+    assert!(dir.path().join("refine/regions.svg").exists());
+    let runs_after = std::fs::read_dir(dir.path().join("runs"))
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .path()
+                .extension()
+                .is_some_and(|x| x == "json")
+        })
+        .count();
+    assert_eq!(runs_after, first.records.len());
+    assert!(h.rounds.last().unwrap().runs_used <= 60);
+    // Again: the same rounds, no new run.
+    let again = run();
+    let h2 = again.refinement.as_ref().unwrap();
+    assert_eq!(h2.rounds.len(), h.rounds.len());
+    assert_eq!(
+        point(again.calibration.as_ref().unwrap().as_ref().unwrap()),
+        last
+    );
+    let runs_again = std::fs::read_dir(dir.path().join("runs"))
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .path()
+                .extension()
+                .is_some_and(|x| x == "json")
+        })
+        .count();
+    assert_eq!(runs_again, runs_after);
+}
