@@ -87,6 +87,10 @@ pub enum StopReason {
     /// simulator gives in the design's bounds (more runs cannot help; a
     /// wider range, another scene or another free factor might).
     Unreachable,
+    /// A round could not be made (no new candidate in the trust region, a
+    /// target that could not be fitted); the last round that calibrated is
+    /// the answer, and the reason is recorded.
+    RoundFailed,
 }
 
 impl StopReason {
@@ -97,6 +101,9 @@ impl StopReason {
             }
             StopReason::BudgetSpent => "the run budget is spent",
             StopReason::RoundsDone => "the round limit is reached",
+            StopReason::RoundFailed => {
+                "a round could not be made; the last calibrated round is the answer"
+            }
             StopReason::Unreachable => {
                 "unreachable: no point in the bounds meets every target, and the confirming runs at the nearest point agree with the models there, so the simulator itself cannot reach the targets in these bounds"
             }

@@ -299,6 +299,7 @@ pub fn refine_calibration(
         Vec::new(),
         cal.wall_s,
     )?);
+    let mut failure = None;
     let stop_reason = loop {
         let v = verdict(spec, &cal);
         let add = if spec.add > 0 {
@@ -367,8 +368,14 @@ pub fn refine_calibration(
                 .collect();
             let cands = refine::candidates(&trust, &free, &coded_base, spec.levels);
             let seed = crate::util::seed::derive(study.seed, (1 << 24) + round as u64);
-            let chosen = refine::augment(&existing, &cands, &terms, add, seed)
-                .map_err(|e| anyhow::anyhow!("refine round {round}: {e}"))?;
+            let chosen = refine::augment(&existing, &cands, &terms, add, seed);
+            let chosen = match chosen {
+                Ok(c) => c,
+                Err(e) => {
+                    failure = Some(format!("round {round}: {e}"));
+                    break StopReason::RoundFailed;
+                }
+            };
             let to_natural = |u: &[f64]| crate::factor::natural_point(&study.factors, u);
             for (j, u) in chosen.iter().enumerate() {
                 new_pts.push((format!("r{round}.{}", j + 1), to_natural(u)));
@@ -438,7 +445,14 @@ pub fn refine_calibration(
             .filter_map(|(_, f)| f.as_ref().ok())
             .cloned()
             .collect();
-        cal = super::calibrate(study, &models, Some(sim), &round_out, obs)?;
+        cal = match super::calibrate(study, &models, Some(sim), &round_out, obs) {
+            Ok(c) => c,
+            Err(e) => {
+                // The last round that calibrated stays the answer.
+                failure = Some(format!("round {round}: {e:#}"));
+                break StopReason::RoundFailed;
+            }
+        };
         confirm_total += cal.confirmation.runs.len();
         let used = runs_used(&records, confirm_total);
         let fitted_on = fit_recs
@@ -474,7 +488,10 @@ pub fn refine_calibration(
         spec: spec.clone(),
         rounds,
         stop: stop_reason,
-        stop_description: stop_reason.describe().into(),
+        stop_description: match &failure {
+            Some(why) => format!("{}: {why}", stop_reason.describe()),
+            None => stop_reason.describe().into(),
+        },
     };
     write_atomic(
         &dir(out).join("refine.json"),
