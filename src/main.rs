@@ -52,6 +52,14 @@ enum Command {
 }
 
 fn main() {
+    // Rust ignores SIGPIPE, so printing into a closed pipe (`repose run |
+    // head -1`) would panic; the default action ends the process quietly.
+    #[cfg(unix)]
+    // SAFETY: called first in main, before any thread starts; it only
+    // resets one signal's disposition to the system default.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run(a) => cli::run::run(a),

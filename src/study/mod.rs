@@ -631,6 +631,15 @@ fn validate_fit(
     })
 }
 
+/// Inversion starts a study may ask for.
+pub const MAX_STARTS: usize = 100_000;
+/// Confirming runs a study may ask for.
+pub const MAX_CONFIRM_RUNS: usize = 1_000;
+/// Simulator runs (and rounds, points per round) a refinement may take.
+pub const MAX_REFINE_BUDGET: usize = 100_000;
+/// Candidate levels per free factor in a trust region.
+pub const MAX_REFINE_LEVELS: usize = 101;
+
 fn validate_calibration(
     loc: &Locator<'_>,
     c: &CalibrationSection,
@@ -662,6 +671,13 @@ fn validate_calibration(
             }
         };
         let f = &study.factors[i];
+        if !value.is_finite() {
+            return Err(loc.error(
+                &at,
+                format!("fixed value of `{name}` is {value}"),
+                "give a finite number inside the factor's range",
+            ));
+        }
         if value < f.low.min(f.high) || value > f.high.max(f.low) {
             return Err(loc.error(
                 &at,
@@ -709,6 +725,13 @@ fn validate_calibration(
                 ),
             ));
         }
+        if !t.value.is_finite() {
+            return Err(loc.error(
+                &at("value"),
+                format!("target value {} is not a finite number", t.value),
+                "give the laboratory's measured value",
+            ));
+        }
         let weight = t.weight.unwrap_or(1.0);
         if !(weight > 0.0 && weight.is_finite()) {
             return Err(loc.error(
@@ -751,6 +774,20 @@ fn validate_calibration(
             ));
         }
     };
+    for (key, value, max) in [
+        ("starts", c.starts, MAX_STARTS),
+        ("confirm_runs", c.confirm_runs, MAX_CONFIRM_RUNS),
+    ] {
+        if let Some(v) = value
+            && (v == 0 || v > max)
+        {
+            return Err(loc.error(
+                &[Seg::Key("calibration"), Seg::Key(key)],
+                format!("{key} = {v} is outside 1 to {max}"),
+                &format!("use a count from 1 to {max}"),
+            ));
+        }
+    }
     let refine = match &c.refine {
         None => None,
         Some(v) => {
@@ -773,6 +810,31 @@ fn validate_calibration(
                         &format!("use one of: {}", study.factor_names().join(", ")),
                     ));
                 }
+            }
+            if spec.budget > MAX_REFINE_BUDGET
+                || spec.rounds > MAX_REFINE_BUDGET
+                || spec.add > MAX_REFINE_BUDGET
+                || spec.replicates > MAX_REFINE_BUDGET
+                || spec.levels > MAX_REFINE_LEVELS
+            {
+                return Err(loc.error(
+                    &at,
+                    format!(
+                        "refine counts are bounded: budget, rounds, add and replicates at most {MAX_REFINE_BUDGET}, levels at most {MAX_REFINE_LEVELS}"
+                    ),
+                    "lower the offending count",
+                ));
+            }
+            if spec
+                .tolerance
+                .values()
+                .any(|t| t.is_nan() || *t <= 0.0 || t.is_infinite())
+            {
+                return Err(loc.error(
+                    &at,
+                    "every refine tolerance must be a positive finite width".into(),
+                    "give each factor's interval width in its natural units",
+                ));
             }
             if spec.budget == 0
                 || spec.levels < 2

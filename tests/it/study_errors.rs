@@ -252,3 +252,114 @@ name = "flow_g_per_25ms"
     );
     assert!(e.contains("mdot_g_per_25ms"), "lists what it measures: {e}");
 }
+
+#[test]
+fn calibration_numbers_must_be_finite_and_counts_bounded() {
+    let with = |cal: &str| format!("{GOOD}\n[calibration]\n{cal}\n");
+    let base = "targets = [{ response = \"y\", value = 1.0 }]";
+    // A NaN fixed value, a NaN or infinite target.
+    for (cal, needle, says) in [
+        (
+            format!("fixed = {{ a = nan }}\n{base}"),
+            "fixed",
+            "fixed value of `a`",
+        ),
+        (
+            "targets = [{ response = \"y\", value = nan }]".to_string(),
+            "targets",
+            "not a finite",
+        ),
+        (
+            "targets = [{ response = \"y\", value = inf }]".to_string(),
+            "targets",
+            "not a finite",
+        ),
+        (
+            format!("{base}\nconfirm_runs = 1000000000"),
+            "confirm_runs",
+            "outside 1 to",
+        ),
+        (format!("{base}\nstarts = 0"), "starts", "outside 1 to"),
+        (
+            format!("{base}\nrefine = {{ budget = 10000000 }}"),
+            "refine",
+            "bounded",
+        ),
+        (
+            format!("{base}\nrefine = {{ tolerance = {{ a = nan }} }}"),
+            "refine",
+            "positive finite",
+        ),
+        (
+            format!("{base}\nrefine = {{ tolerance = {{ zz = 0.1 }} }}"),
+            "refine",
+            "`zz`",
+        ),
+        (
+            format!("{base}\nrefine = {{ budjet = 3 }}"),
+            "refine",
+            "budjet",
+        ),
+    ] {
+        let text = with(&cal);
+        let e = err(&text);
+        assert!(e.message.contains(says), "{cal}: {e}");
+        assert!(e.line >= line_of(&text, needle), "{cal}: {e}");
+        assert!(!e.fix.is_empty(), "{cal}: {e}");
+    }
+    // And a good refine table is accepted.
+    let ok = with(&format!(
+        "{base}\nrefine = {{ budget = 30, tolerance = {{ a = 0.05 }} }}"
+    ));
+    let s = load(&ok).unwrap();
+    let r = s.calibration.unwrap().refine.unwrap();
+    assert_eq!(r.budget, 30);
+    assert_eq!(r.tolerance["a"], 0.05);
+}
+
+/// Output into a pipe closed by its reader (`repose ... | head -1`) ends
+/// the process quietly, never with a panic.
+#[cfg(unix)]
+#[test]
+fn a_closed_pipe_is_not_a_panic() {
+    use std::io::Read;
+    use std::process::{Command, Stdio};
+    let mut child = Command::new(env!("CARGO_BIN_EXE_repose"))
+        .args(["check", "--help"])
+        .arg("--help")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let mut err = String::new();
+    child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut err)
+        .unwrap();
+    child.wait().unwrap();
+    assert!(!err.contains("panicked"), "{err}");
+    // A long output (the reference study's check) into a pipe read for one
+    // line only.
+    let mut child = Command::new("sh")
+        .arg("-c")
+        .arg(format!(
+            "{} run studies/spherolac100-paper.toml --out \"$0\" | head -c 1 > /dev/null",
+            env!("CARGO_BIN_EXE_repose")
+        ))
+        .arg(tempfile::tempdir().unwrap().keep())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut err = String::new();
+    child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut err)
+        .unwrap();
+    child.wait().unwrap();
+    assert!(!err.contains("panicked"), "{err}");
+}
