@@ -55,7 +55,7 @@ pub enum TradeoffCommand {
         #[arg(long, default_value = "data")]
         data: PathBuf,
         /// Also run it on a DEM study: full factorial, Latin hypercube and
-        /// D-optimal designs of the quickstart's three factors run through
+        /// D-optimal designs of the quickstart's factors run through
         /// the base scene, judged on an independent test set.
         #[arg(long)]
         dem: bool,
@@ -301,14 +301,15 @@ fn surrogate_trade(out: &Path, data: &Path, seeds: u64) -> anyhow::Result<()> {
 
 fn dem_surrogate_trade(out: &Path, base_path: &Path) -> anyhow::Result<()> {
     let base = SceneSettings::from_toml_file(base_path).map_err(|e| anyhow!(e))?;
-    // The quickstart's factors (μs, μr, e and their ranges), from the
-    // embedded study itself rather than a copy of it.
+    // The quickstart's factors and their ranges, from the embedded study
+    // itself rather than a copy of it (figures/dem_surrogate_trade.md was
+    // made when the quickstart also varied μs).
     let quickstart = super::common::load_study(None)?;
     let plan = dem_surrogate::DemTradePlan {
         name: format!("DEM, {}", base_path.display()),
         factors: quickstart.factors.clone(),
-        // From two runs above the ten terms of the full quadratic (a
-        // saturated design leaves no residual to select terms with) to 20.
+        // From two runs above the terms of a three-factor full quadratic
+        // (a saturated design leaves no residual to select terms with) to 20.
         sizes: vec![12, 16, 20],
         test_runs: 20,
         replicates: 4,
