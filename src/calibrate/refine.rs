@@ -82,9 +82,9 @@ pub enum StopReason {
     BudgetSpent,
     /// The round limit was reached.
     RoundsDone,
-    /// No point meets the targets, and the simulator agrees with the
-    /// models at the nearest point: the targets lie outside what the
-    /// simulator gives in the design's bounds (more runs cannot help; a
+    /// No point meets the targets, and the simulator misses them at the
+    /// nearest point as the models do (same side, beyond the tolerance):
+    /// the targets lie outside what the simulator gives in the bounds (more runs cannot help; a
     /// wider range, another scene or another free factor might).
     Unreachable,
     /// A round could not be made (no new candidate in the trust region, a
@@ -105,7 +105,7 @@ impl StopReason {
                 "a round could not be made; the last calibrated round is the answer"
             }
             StopReason::Unreachable => {
-                "unreachable: no point in the bounds meets every target, and the confirming runs at the nearest point agree with the models there, so the simulator itself cannot reach the targets in these bounds"
+                "unreachable: no point in the bounds meets every target, and the confirming runs at the nearest point miss the same targets on the same side by more than their tolerance, so the simulator itself cannot reach them in these bounds"
             }
         }
     }
@@ -119,10 +119,12 @@ pub struct RoundVerdict {
     pub intervals: Vec<(String, f64, f64)>,
     /// The confirming runs' means lie within every target's tolerance.
     pub confirmed: bool,
-    /// The confirming runs lie inside the models' prediction intervals
-    /// (the models are right there, whether or not the targets are met).
+    /// The simulator itself misses the targets at the nearest point: the
+    /// confirming runs lie inside the models' prediction intervals, and
+    /// every target the models miss there the runs miss too, on the same
+    /// side and by more than its tolerance.
     #[serde(default)]
-    pub models_confirmed: bool,
+    pub simulator_out_of_reach: bool,
 }
 
 impl RoundVerdict {
@@ -163,7 +165,7 @@ pub fn stop(
 ) -> Option<StopReason> {
     if verdict.converged() {
         Some(StopReason::Converged)
-    } else if verdict.regions == 0 && verdict.models_confirmed {
+    } else if verdict.regions == 0 && verdict.simulator_out_of_reach {
         Some(StopReason::Unreachable)
     } else if round >= spec.rounds {
         Some(StopReason::RoundsDone)
@@ -361,7 +363,7 @@ mod tests {
             regions,
             intervals: vec![("mu_r".into(), w, 0.05)],
             confirmed,
-            models_confirmed: false,
+            simulator_out_of_reach: false,
         };
         assert_eq!(
             stop(&v(1, 0.04, true), 1, &spec, 30, 8),
@@ -380,12 +382,12 @@ mod tests {
         // Nothing feasible, and the simulator agrees with the models at the
         // nearest point: unreachable, whatever the budget left.
         let mut out_of_reach = v(0, 0.01, false);
-        out_of_reach.models_confirmed = true;
+        out_of_reach.simulator_out_of_reach = true;
         assert_eq!(
             stop(&out_of_reach, 1, &spec, 10, 8),
             Some(StopReason::Unreachable)
         );
-        out_of_reach.models_confirmed = false;
+        out_of_reach.simulator_out_of_reach = false;
         assert_eq!(stop(&out_of_reach, 1, &spec, 10, 8), None);
     }
 }

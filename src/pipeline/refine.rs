@@ -149,8 +149,42 @@ pub fn verdict(spec: &RefineSpec, cal: &CalibrationReport) -> RoundVerdict {
         regions: cal.regions.len(),
         intervals,
         confirmed,
-        models_confirmed: cal.confirmation.status == ConfirmStatus::Confirmed,
+        simulator_out_of_reach: simulator_out_of_reach(cal),
     }
+}
+
+/// Does the simulator itself miss the targets where the models say they
+/// cannot be met? Only then is "unreachable" the simulator's verdict and
+/// not a poor model's: the confirming runs lie inside the prediction
+/// intervals, and each target the models miss at the nearest point the
+/// runs' mean misses on the same side by more than its tolerance.
+fn simulator_out_of_reach(cal: &CalibrationReport) -> bool {
+    if cal.confirmation.status != ConfirmStatus::Confirmed {
+        return false;
+    }
+    let chosen = cal.chosen();
+    let mut any_missed = false;
+    for t in &cal.targets {
+        let Some(pred) = chosen.targets.iter().find(|r| r.response == t.response) else {
+            return false;
+        };
+        if t.met(pred.predicted) {
+            continue;
+        }
+        any_missed = true;
+        let sim = cal
+            .confirmation
+            .rows
+            .iter()
+            .find(|r| r.response == t.response)
+            .and_then(|r| r.simulated);
+        let Some(sim) = sim else { return false };
+        let same_side = (sim - t.value).signum() == (pred.predicted - t.value).signum();
+        if !same_side || t.met(sim) {
+            return false;
+        }
+    }
+    any_missed
 }
 
 /// The coded regions of a report (back from natural units).

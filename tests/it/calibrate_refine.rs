@@ -59,6 +59,10 @@ impl Simulator for Step {
 
 fn study() -> Study {
     let (y, z) = truth(ANSWER.0, ANSWER.1);
+    study_with_targets(y, z)
+}
+
+fn study_with_targets(y: f64, z: f64) -> Study {
     let text = format!(
         r#"
 [study]
@@ -170,4 +174,23 @@ fn refinement_converges_where_the_first_design_misses_and_resumes() {
         })
         .count();
     assert_eq!(runs_again, runs_after);
+}
+
+#[test]
+fn a_target_beyond_the_simulator_stops_as_unreachable_without_more_runs() {
+    // y never exceeds 41 in the box: a target of 45 cannot be met, and the
+    // confirming runs at the nearest point miss it as the models do.
+    let study = study_with_targets(45.0, 50.0);
+    let dir = tempfile::tempdir().unwrap();
+    let layout = OutputLayout::new(dir.path());
+    let out = run_study_with(&study, &layout, &Step, &RunOptions::default(), &Silent).unwrap();
+    let h = out.refinement.expect("refines");
+    assert_eq!(h.stop, StopReason::Unreachable, "{:#?}", h.rounds);
+    // It stops as soon as the simulator agrees (here after one round that
+    // mended the global model at the corner), long before the budget.
+    assert!(h.rounds.len() <= 2, "{:#?}", h.rounds);
+    assert!(h.rounds.last().unwrap().runs_used < 30);
+    // The nearest point lies where the tanh step has saturated.
+    let a = h.rounds.last().unwrap().chosen[0].1;
+    assert!(a > 0.6, "nearest point a = {a}");
 }
