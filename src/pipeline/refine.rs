@@ -457,8 +457,18 @@ pub fn refine_calibration(
                 })
             })
             .collect();
+        // Only runs with values count: a blocked or failed run inside the
+        // trust region informs no fit.
+        let inside_done = inside
+            .iter()
+            .filter(|&&k| {
+                records[k]
+                    .as_ref()
+                    .is_some_and(|r| r.result.failure.is_none())
+            })
+            .count();
         let (fit_pts, fit_recs): (Vec<Point>, Vec<Option<RunRecord>>) =
-            if spec.local && inside.len() >= terms.len() + 3 {
+            if spec.local && inside_done >= terms.len() + 3 {
                 inside
                     .iter()
                     .map(|&k| (points[k].clone(), records[k].clone()))
