@@ -1056,3 +1056,46 @@ fn write_chart_examples() {
         write_svg(&dir.join(name), &svg).unwrap();
     }
 }
+
+#[test]
+fn refinement_regions_and_learning_curve_render() {
+    let round = |k: usize, w: f64| RoundRegions {
+        label: format!("round {k} ({} runs)", 10 + 8 * k),
+        regions: vec![vec![(0.5 - w, 0.5 + w), (0.4 - w / 2.0, 0.4 + w / 2.0)]],
+        trust: vec![(0.45 - w, 0.55 + w), (0.35 - w, 0.45 + w)],
+        chosen: vec![0.5, 0.4],
+    };
+    let regions = RegionsInput {
+        title: "quickstart: solution regions by round".into(),
+        axes: vec![
+            ("rolling friction (-)".into(), 0.2, 0.75),
+            ("restitution (-)".into(), 0.3, 0.6),
+        ],
+        rounds: vec![round(0, 0.15), round(1, 0.08), round(2, 0.03)],
+    };
+    let svg = regions_graph(&regions).unwrap();
+    check_chart(
+        "regions",
+        &svg,
+        &["round 0 (10 runs)", "round 2 (26 runs)", "restitution"],
+    );
+    check_deterministic("regions", &(), |_| regions_graph(&regions).unwrap());
+    let curve = LearningInput {
+        title: "spherolac100-paper: runs to the calibrated answer".into(),
+        one_shot: (14..=40).map(|n| (n, 0.5 / (n as f64 - 12.0))).collect(),
+        one_shot_median: (14..=40).map(|n| (n, 0.5 / (n as f64 - 12.0))).collect(),
+        adaptive: vec![
+            (0..7)
+                .map(|k| (14 + 4 * k, 0.3 / (1.0 + k as f64)))
+                .collect(),
+        ],
+        within: 0.02,
+        y_label: "largest |Δ| from the full table's answer".into(),
+    };
+    let svg = learning_graph(&curve).unwrap();
+    check_chart(
+        "learning curve",
+        &svg,
+        &["simulator runs", "adaptive refinement"],
+    );
+}

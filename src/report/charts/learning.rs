@@ -6,7 +6,7 @@
 use plotters::prelude::*;
 
 use super::ChartError;
-use super::style::{BLUE, GRID, INK, REFERENCE, VERMILION};
+use super::style::{BLUE, GRID, INK, LABEL_PX, REFERENCE, TICK_PX, TITLE_PX, VERMILION, font};
 
 pub struct LearningInput {
     pub title: String,
@@ -53,10 +53,10 @@ pub fn learning_graph(input: &LearningInput) -> Result<String, ChartError> {
         let root = SVGBackend::with_string(&mut out, (820, 520)).into_drawing_area();
         root.fill(&WHITE).map_err(err)?;
         let mut chart = ChartBuilder::on(&root)
-            .caption(&input.title, ("sans-serif", 18).into_font().color(&INK))
+            .caption(&input.title, font(TITLE_PX))
             .margin(14)
             .x_label_area_size(48)
-            .y_label_area_size(64)
+            .y_label_area_size(84)
             .build_cartesian_2d(x0..x1, (floor..y1).log_scale())
             .map_err(err)?;
         chart
@@ -66,8 +66,8 @@ pub fn learning_graph(input: &LearningInput) -> Result<String, ChartError> {
             .axis_style(INK)
             .x_desc("simulator runs")
             .y_desc(input.y_label.as_str())
-            .label_style(("sans-serif", 13).into_font().color(&INK))
-            .axis_desc_style(("sans-serif", 14).into_font().color(&INK))
+            .label_style(font(TICK_PX))
+            .axis_desc_style(font(LABEL_PX))
             .y_label_formatter(&|y| format!("{y:.3}"))
             .draw()
             .map_err(err)?;
@@ -124,7 +124,7 @@ pub fn learning_graph(input: &LearningInput) -> Result<String, ChartError> {
             .configure_series_labels()
             .background_style(WHITE.mix(0.9))
             .border_style(INK)
-            .label_font(("sans-serif", 13).into_font().color(&INK))
+            .label_font(font(TICK_PX))
             .position(SeriesLabelPosition::UpperRight)
             .draw()
             .map_err(err)?;

@@ -6,7 +6,7 @@
 use plotters::prelude::*;
 
 use super::ChartError;
-use super::style::{GRID, INK, series_colour};
+use super::style::{GRID, INK, LABEL_PX, TICK_PX, TITLE_PX, font, series_colour};
 
 /// One round as the chart needs it (natural units of the free factors).
 pub struct RoundRegions {
@@ -60,7 +60,7 @@ pub fn regions_graph(input: &RegionsInput) -> Result<String, ChartError> {
             ("round".to_string(), -0.5, input.rounds.len() as f64 - 0.5)
         };
         let mut chart = ChartBuilder::on(&root)
-            .caption(&input.title, ("sans-serif", 18).into_font().color(&INK))
+            .caption(&input.title, font(TITLE_PX))
             .margin(14)
             .x_label_area_size(48)
             .y_label_area_size(60)
@@ -73,8 +73,8 @@ pub fn regions_graph(input: &RegionsInput) -> Result<String, ChartError> {
             .axis_style(INK)
             .x_desc(xl)
             .y_desc(yl)
-            .label_style(("sans-serif", 13).into_font().color(&INK))
-            .axis_desc_style(("sans-serif", 14).into_font().color(&INK))
+            .label_style(font(TICK_PX))
+            .axis_desc_style(font(LABEL_PX))
             .draw()
             .map_err(err)?;
         for (k, r) in input.rounds.iter().enumerate() {
@@ -123,7 +123,7 @@ pub fn regions_graph(input: &RegionsInput) -> Result<String, ChartError> {
             .configure_series_labels()
             .background_style(WHITE.mix(0.9))
             .border_style(INK)
-            .label_font(("sans-serif", 13).into_font().color(&INK))
+            .label_font(font(TICK_PX))
             .position(SeriesLabelPosition::UpperRight)
             .draw()
             .map_err(err)?;
