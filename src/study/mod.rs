@@ -226,6 +226,7 @@ impl Study {
             None => None,
         };
         study.design = validate_design(&loc, &raw.design, &study)?;
+        check_design_size(&loc, &study)?;
         Ok(study)
     }
 
@@ -860,6 +861,34 @@ fn validate_calibration(
         desirability,
         refine,
     })
+}
+
+/// A sampled design must be able to fit the study's model: more runs than
+/// terms (n = p leaves no residual, so no test, interval or selection).
+/// Tables are taken as they are (a campaign of reference runs has no model).
+fn check_design_size(loc: &Locator<'_>, study: &Study) -> Result<(), StudyError> {
+    let DesignSpec::Sampler(spec) = &study.design else {
+        return Ok(());
+    };
+    let n = match spec {
+        crate::design::SamplerSpec::LatinHypercube {
+            n, center_points, ..
+        } => n + center_points.unwrap_or(0),
+        crate::design::SamplerSpec::DOptimal { n, .. } => *n,
+        crate::design::SamplerSpec::FullFactorial { .. } => return Ok(()),
+    };
+    let p = study.design_terms().len();
+    if n <= p {
+        return Err(loc.error(
+            &[Seg::Key("design"), Seg::Key("n")],
+            format!("n = {n} runs cannot fit the study's model of {p} terms"),
+            &format!(
+                "use n ≥ {} (the terms plus a few runs for the residual), or a smaller model ([fit] model or terms)",
+                p + 3
+            ),
+        ));
+    }
+    Ok(())
 }
 
 fn validate_design(

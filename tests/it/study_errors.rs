@@ -363,3 +363,17 @@ fn a_closed_pipe_is_not_a_panic() {
     child.wait().unwrap();
     assert!(!err.contains("panicked"), "{err}");
 }
+
+#[test]
+fn a_sampled_design_too_small_for_the_model_is_refused() {
+    let text = GOOD.replace(
+        "kind = \"table\"\npoints = [[0.0, 1e7], [1.0, 1e9]]",
+        "kind = \"latin_hypercube\"\nn = 6",
+    );
+    let e = err(&text);
+    assert_eq!(e.line, line_of(&text, "n = 6"), "{e}");
+    assert!(e.message.contains("6 terms"), "{e}");
+    assert!(e.fix.contains("n ≥ 9"), "{e}");
+    // Seven runs for six terms is accepted.
+    assert!(load(&text.replace("n = 6", "n = 7")).is_ok());
+}
