@@ -293,7 +293,19 @@ pub fn frontier_svg(t: &Summary, title: &str) -> Result<String, String> {
 /// Write a scene preset file holding the whole scene of one setting (every
 /// key, so it does not depend on another preset file).
 pub fn write_preset(scene: &SceneSettings, path: &Path, header: &str) -> Result<(), String> {
-    let value = toml::Value::try_from(scene).map_err(|e| io(path, e))?;
+    let mut value = toml::Value::try_from(scene).map_err(|e| io(path, e))?;
+    // A whole-bed control volume takes no cylinder keys (the scene refuses
+    // them as a likely mistake): leave them out of the file.
+    if let Some(cv) = value
+        .get_mut("measure")
+        .and_then(|m| m.get_mut("porosity_cv"))
+        .and_then(|c| c.as_table_mut())
+        && cv.get("kind").and_then(|k| k.as_str()) == Some("bed")
+    {
+        for k in ["radius_mm", "bottom_mm", "height_mm"] {
+            cv.remove(k);
+        }
+    }
     let mut top = toml::Table::new();
     top.insert("scene".into(), value);
     let body = toml::to_string(&top).map_err(|e| io(path, e))?;
@@ -310,4 +322,24 @@ pub fn write_preset(scene: &SceneSettings, path: &Path, header: &str) -> Result<
 /// Write an SVG atomically.
 pub fn write_chart(path: &Path, svg: &str) -> Result<(), String> {
     write_svg(path, svg).map_err(|e| io(path, e))
+}
+
+#[cfg(test)]
+mod preset_tests {
+    use super::*;
+
+    #[test]
+    fn a_default_scene_round_trips_through_its_preset_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("scene.toml");
+        let scene = SceneSettings::default();
+        write_preset(&scene, &path, "a test preset").unwrap();
+        let back = SceneSettings::from_toml_file(&path).unwrap();
+        assert_eq!(back.measure.porosity_cv, scene.measure.porosity_cv);
+        assert!(
+            std::fs::read_to_string(&path)
+                .unwrap()
+                .starts_with("# a test preset")
+        );
+    }
 }
