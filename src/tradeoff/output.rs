@@ -56,13 +56,22 @@ pub fn markdown(t: &Summary) -> String {
         let yes = |b: bool| if b { "yes" } else { "" };
         let _ = writeln!(
             s,
-            "| {name} | {} | {} | {:.2} | {} | {:.1} | {:.3e} | {} | {} | {} | {} | {} |",
+            "| {name} | {} | {} | {:.2} | {} | {} | {} | {} | {} | {} | {} | {} |",
             r.setting.knob.label(),
             r.grains,
             r.dt_s * 1e6,
             r.runs,
-            r.mean_wall_s,
-            r.mean_particle_steps,
+            // No run yet: no cost to show (not a mean of nothing).
+            if r.runs == 0 {
+                "–".to_string()
+            } else {
+                format!("{:.1}", r.mean_wall_s)
+            },
+            if r.runs == 0 {
+                "–".to_string()
+            } else {
+                format!("{:.3e}", r.mean_particle_steps)
+            },
             cell(r.max_abs_error.get("aor_deg").copied(), 2, false),
             cell(r.max_abs_error.get("porosity_pct").copied(), 2, false),
             yes(r.faithful || r.setting.knob == Knob::Reference),
