@@ -227,10 +227,21 @@ fn chosen_free(cal: &CalibrationReport) -> Vec<(String, f64)> {
         .collect()
 }
 
+/// Label of a confirming run kept as data in the store (`rK.confirmJ`).
+fn confirm_copy_label(round: usize, k: usize) -> String {
+    format!("r{round}.confirm{k}")
+}
+
 /// Runs the calibration has used: every stored design or added point that
-/// ran, and each round's confirming runs.
+/// ran, and each round's confirming runs, each once (a confirming run kept
+/// as data is in the store too, and is not counted again).
 fn runs_used(records: &[Option<RunRecord>], confirm_runs: usize) -> usize {
-    records.iter().flatten().count() + confirm_runs
+    records
+        .iter()
+        .flatten()
+        .filter(|r| !r.run.contains(".confirm"))
+        .count()
+        + confirm_runs
 }
 
 /// What a refinement gives back: the final calibration, the points and
@@ -428,7 +439,7 @@ pub fn refine_calibration(
                 continue;
             }
             let index = points.len() + new_pts.len() + confirm_pts.len();
-            let run = format!("r{}.confirm{}", round - 1, k + 1);
+            let run = confirm_copy_label(round - 1, k + 1);
             let x: Vec<f64> = names
                 .iter()
                 .map(|n| rec.values.get(n).copied().unwrap_or(f64::NAN))

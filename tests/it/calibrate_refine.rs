@@ -155,6 +155,12 @@ fn refinement_converges_where_the_first_design_misses_and_resumes() {
         .count();
     assert_eq!(runs_after, first.records.len());
     assert!(h.rounds.last().unwrap().runs_used <= 60);
+    // Runs used: the design, the added points and each round's confirming
+    // runs, each once (the confirming runs kept as data are not counted
+    // twice).
+    let added: usize = h.rounds.iter().map(|r| r.added.len()).sum();
+    let confirming = 2 * h.rounds.len();
+    assert_eq!(h.rounds.last().unwrap().runs_used, 10 + added + confirming);
     // Again: the same rounds, no new run.
     let again = run();
     let h2 = again.refinement.as_ref().unwrap();
