@@ -142,24 +142,10 @@ pub fn run(a: LearningArgs) -> Result<()> {
     println!("{}", summary(&c));
     let json = a.out.with_extension("json");
     write_atomic(&json, serde_json::to_string_pretty(&c)?.as_bytes())?;
-    let mut medians = Vec::new();
-    for n in spec.start..=spec.max {
-        let mut d: Vec<f64> = c
-            .one_shot
-            .iter()
-            .filter(|p| p.runs == n)
-            .map(|p| p.distance)
-            .collect();
-        if d.is_empty() {
-            continue;
-        }
-        d.sort_by(f64::total_cmp);
-        medians.push((n, crate::util::stats::quantile_sorted(&d, 0.5)));
-    }
     let input = LearningInput {
         title: format!("{}: runs to the calibrated answer", c.study),
         one_shot: c.one_shot.iter().map(|p| (p.runs, p.distance)).collect(),
-        one_shot_median: medians,
+        one_shot_median: c.one_shot_median.clone(),
         adaptive: c
             .adaptive
             .iter()

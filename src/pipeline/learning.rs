@@ -80,6 +80,9 @@ pub struct LearningCurve {
     pub one_shot: Vec<CurvePoint>,
     /// One trace per repeat, a point per round.
     pub adaptive: Vec<Vec<CurvePoint>>,
+    /// (runs, median distance over the repeats) of the one-shot designs.
+    #[serde(default)]
+    pub one_shot_median: Vec<(usize, f64)>,
     /// Smallest n from which the one-shot median distance stays within.
     pub one_shot_runs_needed: Option<usize>,
     /// Per repeat: the runs from which the adaptive distance stays within.
@@ -456,6 +459,7 @@ pub fn learning_curve(study: &Study, spec: &CurveSpec, scratch: &Path) -> Result
         targets_moved_to: targets_at,
         full,
         one_shot_runs_needed: runs_needed(&medians, spec.within),
+        one_shot_median: medians,
         one_shot,
         adaptive,
         adaptive_runs_needed,

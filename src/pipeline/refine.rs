@@ -346,7 +346,11 @@ pub fn refine_calibration(
     )?);
     let mut failure = None;
     let stop_reason = loop {
-        let v = verdict(spec, &cal);
+        // The verdict the last round recorded (each round is recorded first).
+        let v = rounds
+            .last()
+            .map(|r: &Round| r.verdict.clone())
+            .expect("round 0 is recorded");
         let add = if spec.add > 0 {
             spec.add
         } else {
