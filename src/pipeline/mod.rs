@@ -5,15 +5,16 @@
 
 pub mod learning;
 mod refine;
+mod simulate;
 mod study;
 pub mod uncertainty;
 
 pub use refine::{Refinement, Round, refine_calibration};
+pub use simulate::{load_records, simulate};
 pub use study::{RunOptions, StudyOutcome, run_study, run_study_with};
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 
 use crate::observe::{Event, Observer};
 use anyhow::{Context, Result, bail};
@@ -21,9 +22,9 @@ use anyhow::{Context, Result, bail};
 use crate::fit::terms::Term;
 use crate::fit::{FitOptions, FittedModel, ResponseData, fit_response};
 use crate::report::tables::{FitSummaryRow, write_fit_summary, write_model_tables};
+use crate::sim::Simulator;
 use crate::sim::replay::Replay;
-use crate::sim::{RunRequest, Simulator};
-use crate::store::{RunRecord, Store};
+use crate::store::RunRecord;
 use crate::study::{DesignSpec, SimulatorSpec, Study};
 
 /// A design point: its run label and factor values (natural units).
@@ -193,132 +194,6 @@ pub fn build_simulator(study: &Study) -> Result<Box<dyn Simulator>> {
             study.display_name()
         ),
     }
-}
-
-/// Stored records of the points, in design order (None: not run yet).
-/// A stored record for a different point is an error: the design changed
-/// under a half-finished campaign.
-pub fn load_records(
-    study: &Study,
-    points: &[Point],
-    store: &Store,
-) -> Result<Vec<Option<RunRecord>>> {
-    let names = study.factor_names();
-    points
-        .iter()
-        .enumerate()
-        .map(|(i, (_, x))| {
-            let rec = store.load(i).map_err(anyhow::Error::msg)?;
-            if let Some(r) = &rec
-                && !Store::matches(r, &names, x)
-            {
-                    bail!(
-                        "{} holds a run at other factor values than design point {} ({:?}): the design has changed since it was run; use another --out folder or move the old results aside",
-                        store.point_path(i).display(),
-                        i + 1,
-                        x
-                    );
-            }
-            Ok(rec)
-        })
-        .collect()
-}
-
-/// Run every point that has no stored result; each is saved the moment it
-/// finishes. Returns the records of all points.
-pub fn simulate(
-    study: &Study,
-    sim: &dyn Simulator,
-    points: &[Point],
-    store: &Store,
-    opts: &SimulateOptions,
-    obs: &dyn Observer,
-) -> Result<Vec<Option<RunRecord>>> {
-    let mut records = load_records(study, points, store)?;
-    let pending: Vec<usize> = (0..points.len())
-        .filter(|&i| match &records[i] {
-            None => true,
-            Some(r) => opts.retry_failed && r.result.failure.is_some(),
-        })
-        .collect();
-    if pending.is_empty() {
-        return Ok(records);
-    }
-    let names = study.factor_names();
-    let responses: Vec<String> = study.responses.iter().map(|r| r.name.clone()).collect();
-    obs.event(Event::StageStarted {
-        stage: "simulate".into(),
-        total: Some(pending.len() as u64),
-    });
-    let finished = std::sync::atomic::AtomicU64::new(0);
-    let errors = Mutex::new(Vec::new());
-    let run_one = |i: usize| -> Option<RunRecord> {
-        let (run, x) = &points[i];
-        let work = store.work_dir(i);
-        let seed = run_seed(study.seed, i);
-        let req = RunRequest {
-            index: i,
-            run,
-            values: x,
-            factor_names: &names,
-            seed,
-            work_dir: &work,
-            responses: &responses,
-        };
-        let rec = crate::store::run_point(sim, &req);
-        if let Err(e) = store.save(&rec) {
-            errors
-                .lock()
-                .expect("no poisoned lock")
-                .push(format!("point {}: cannot save: {e}", i + 1));
-        }
-        let done = finished.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
-        obs.event(Event::Progress {
-            stage: "simulate".into(),
-            done,
-            note: match &rec.result.failure {
-                None => format!("run {run} done in {:.1} s", rec.result.wall_s),
-                Some(f) => format!("run {run} failed: {f}"),
-            },
-        });
-        Some(rec)
-    };
-    // Parallel runs go on plain threads pulling from a shared counter, one
-    // run per thread at a time: a simulator that uses a rayon pool of its
-    // own inside a run must not be called from a rayon worker, which would
-    // start further runs while it waits and interleave them all.
-    let workers = if sim.parallel_runs() {
-        rayon::current_num_threads().clamp(1, pending.len())
-    } else {
-        1
-    };
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let done_runs = Mutex::new(Vec::with_capacity(pending.len()));
-    std::thread::scope(|scope| {
-        for _ in 0..workers {
-            scope.spawn(|| {
-                loop {
-                    let k = next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
-                    let Some(&i) = pending.get(k) else { break };
-                    let rec = run_one(i);
-                    done_runs.lock().expect("no poisoned lock").push((i, rec));
-                }
-            });
-        }
-    });
-    let done: Vec<(usize, Option<RunRecord>)> = done_runs.into_inner().expect("no poisoned lock");
-    obs.event(Event::StageFinished {
-        stage: "simulate".into(),
-        summary: format!("{} runs made", pending.len()),
-    });
-    let errors = errors.into_inner().expect("no poisoned lock");
-    if !errors.is_empty() {
-        bail!("results could not be saved:\n{}", errors.join("\n"));
-    }
-    for (i, r) in done {
-        records[i] = r;
-    }
-    Ok(records)
 }
 
 /// The data of one response from the records.

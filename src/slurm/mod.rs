@@ -5,13 +5,13 @@
 //! design point; the task id is the point's 1-based number, as in
 //! `runs/point-NNNN.json`) and submits it with `sbatch`. Each task runs
 //! `repose run-point STUDY --out OUT --index I` up to `1 + retries` times
-//! until it succeeds. `run-point` holds a marker file
-//! `OUT/slurm/running/point-NNNN` while it works (host, pid, job, attempt),
-//! so `repose status` can tell running points even without `squeue`.
-//! The store's atomic writes make concurrent tasks safe: each writes only
-//! its own point file.
+//! until it succeeds. `run-point` holds the point's claim in
+//! the store (`OUT/runs/claims/point-NNNN`, locked, naming host, pid, job
+//! and attempt) while it works, the same claim a `repose run` on the same
+//! store takes, so no point runs twice and `repose status` can tell running
+//! points even without `squeue`. Each task writes only its own point file,
+//! atomically.
 
-pub mod lock;
 pub mod point;
 pub mod script;
 pub mod status;

@@ -61,7 +61,15 @@ pub fn run_point(
         }
         _ => {}
     }
-    let _held = super::lock::acquire(store.dir(), index, attempt).map_err(anyhow::Error::msg)?;
+    let _held = match crate::store::claim::try_claim(&store.claim_path(index), attempt)? {
+        crate::store::claim::Taken::Mine(c) => c,
+        crate::store::claim::Taken::Busy(who) => bail!(
+            "point {} is already running on {}; its claim is {}",
+            index + 1,
+            who.map_or("another process".into(), |m| m.who()),
+            store.claim_path(index).display()
+        ),
+    };
     // Another task may have finished it between the check and the marker.
     if let Some(r) = check(store.load(index).map_err(anyhow::Error::msg)?)?
         && r.result.status == Status::Done

@@ -1,6 +1,6 @@
 //! Where each design point stands: done, failed, running or pending.
 //! Running comes from `squeue` for this output folder's jobs when Slurm is
-//! there, else from the markers `run-point` holds.
+//! there, else from the claims that `run-point` and `run` hold in the store.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -110,7 +110,7 @@ pub fn states(out: &Path, records: &[Option<RunRecord>]) -> Vec<PointState> {
 
 fn state_of(out: &Path, i: usize, rec: &Option<RunRecord>) -> PointState {
     if !matches!(rec, Some(r) if r.result.status == Status::Done)
-        && let Some(m) = super::lock::read(out, i)
+        && let Some(m) = crate::store::claim::read(out, i)
         && !m.is_stale()
     {
         return PointState::Running(format!(

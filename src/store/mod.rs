@@ -6,6 +6,10 @@
 //! values, seed, simulator, status and result) and `results.csv` (one row per
 //! design point: run, index, factors, status, each response, reason).
 //! Running a study again loads the finished points and redoes none of them.
+//! `runs/claims/` holds the claims of points being run ([`claim`]), so
+//! that processes sharing the store never run a point twice.
+
+pub mod claim;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -54,11 +58,22 @@ pub struct Store {
 }
 
 impl Store {
+    /// Open (or create) the store in `out`, sweeping the temporary files a
+    /// killed writer left there.
     pub fn open(out: &Path) -> std::io::Result<Store> {
-        std::fs::create_dir_all(out.join("runs"))?;
+        let runs = out.join("runs");
+        std::fs::create_dir_all(&runs)
+            .map_err(|e| std::io::Error::new(e.kind(), format!("{}: {e}", runs.display())))?;
+        crate::util::atomic::sweep_stale(out);
+        crate::util::atomic::sweep_stale(&runs);
         Ok(Store {
             dir: out.to_path_buf(),
         })
+    }
+
+    /// The claim marker of a point.
+    pub fn claim_path(&self, index: usize) -> PathBuf {
+        claim::marker_path(&self.dir, index)
     }
 
     pub fn dir(&self) -> &Path {

@@ -34,6 +34,7 @@ mod scene_physics;
 mod scene_run;
 mod slurm_array;
 mod slurm_point;
+mod store_sharing;
 mod study_errors;
 mod uncertainty_bench;
 mod uncertainty_freeflowing;

@@ -148,7 +148,7 @@ fn job_array_runs_retries_and_resumes() {
         .map(|e| std::fs::read_to_string(e.unwrap().path()).unwrap())
         .collect();
     assert!(logs.contains("attempt 1 of point 2 failed"), "{logs}");
-    assert!(!out.join("slurm/running/point-0002").exists());
+    assert!(!out.join("runs/claims/point-0002").exists());
 
     let t = repose(&["status", &study, "--out", &out_s]);
     assert!(

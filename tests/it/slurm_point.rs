@@ -89,12 +89,15 @@ fn run_point_status_and_dry_run() {
     assert!(!repose(&["run-point", &study, "--out", &out_s, "--index", "4"]).0);
     assert!(!repose(&["run-point", &study, "--out", &out_s, "--index", "0"]).0);
 
-    // A live marker (this test's own pid on this host) shows as running.
-    let marker_dir = out.join("slurm/running");
-    std::fs::create_dir_all(&marker_dir).unwrap();
+    // A held claim (this test holds the lock, under its own pid on this
+    // host) shows as running...
+    let claim = out.join("runs/claims/point-0003");
+    std::fs::create_dir_all(claim.parent().unwrap()).unwrap();
     let host = std::fs::read_to_string("/proc/sys/kernel/hostname").unwrap();
+    let held = std::fs::File::create(&claim).unwrap();
+    held.lock().unwrap();
     std::fs::write(
-        marker_dir.join("point-0003"),
+        &claim,
         format!(
             "host={}\npid={}\njob=\nattempt=1\nstarted=0\n",
             host.trim(),
@@ -111,9 +114,11 @@ fn run_point_status_and_dry_run() {
     // ...and keeps a second task off the point.
     let (ok, t) = repose(&["run-point", &study, "--out", &out_s, "--index", "3"]);
     assert!(!ok && t.contains("already running"), "{t}");
-    // A marker of a dead process is stale: the point is pending again.
+    // A claim its holder lost by dying (the lock gone, the marker left,
+    // naming a dead pid) is stale: the point is pending again.
+    drop(held);
     std::fs::write(
-        marker_dir.join("point-0003"),
+        &claim,
         format!(
             "host={}\npid=999999999\njob=\nattempt=1\nstarted=0\n",
             host.trim()
