@@ -195,6 +195,21 @@ pub fn settings(base: &SceneSettings) -> Vec<Setting> {
         k.settle_ke_j_per_kg = 10.0 * r.settle_ke_j_per_kg
     });
     add("cloud 0.3", PourCloud, &|k| k.fill_solid_fraction = 0.3);
+    // Appended once the first runs showed that halving the mass lowers the
+    // angle by 9-12°: the cheap scenes must come from grain size and
+    // stiffness, and the reference's own size needs a look from above.
+    add("soft d x1.5", Combined, &|k| {
+        soft(k, 0.2, 0.25);
+        k.d_um = r.d_um * 1.5;
+    });
+    add("Y/5 d x1.25", Combined, &|k| {
+        k.youngs_modulus = r.youngs_modulus / 5.0;
+        k.d_um = r.d_um * 1.25;
+    });
+    add("soft mass x2", Combined, &|k| {
+        soft(k, 0.2, 0.25);
+        k.mass_g = r.mass_g * 2.0;
+    });
     out
 }
 
