@@ -32,7 +32,13 @@ pub fn parse_assignments(text: &str) -> Result<BTreeMap<String, f64>> {
             .trim()
             .parse()
             .map_err(|_| anyhow!("`{}` in `{part}` is not a number", v.trim()))?;
-        out.insert(k.trim().to_string(), v);
+        if !v.is_finite() {
+            return Err(anyhow!("`{part}`: the value must be a finite number"));
+        }
+        let k = k.trim();
+        if out.insert(k.to_string(), v).is_some() {
+            return Err(anyhow!("`{k}` is given twice"));
+        }
     }
     Ok(out)
 }
@@ -47,9 +53,21 @@ pub fn run(args: PredictArgs) -> Result<()> {
         .point_from_named(&values)
         .map_err(anyhow::Error::msg)?;
     let p = model.predict_with_intervals(&x, args.level);
+    // Outside the fitted ranges a quadratic says little: the prediction is
+    // given, flagged, never refused.
+    let outside = model.extrapolation(&x);
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&p)?);
+        let mut v = serde_json::to_value(&p)?;
+        v["extrapolation"] = serde_json::json!(!outside.is_empty());
+        v["outside_range"] = serde_json::json!(outside);
+        println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
+        if !outside.is_empty() {
+            eprintln!(
+                "warning: extrapolation: {} outside the range the model was fitted on; the prediction and its intervals are not supported by runs",
+                outside.join(", ")
+            );
+        }
         let pct = args.level * 100.0;
         println!("{} = {:.6} {}", model.response, p.value, model.unit);
         println!(

@@ -336,6 +336,118 @@ impl FittedModel {
                 model.schema
             ));
         }
+        model.validate().map_err(|(key, why)| {
+            format!(
+                "{}:{}: {why}; the file is damaged or edited by hand: refit with `repose fit` to write it again",
+                path.display(),
+                line_of(&text, key)
+            )
+        })?;
         Ok(model)
     }
+
+    /// Check what a prediction relies on: sizes that agree, finite numbers,
+    /// residual degrees of freedom. Returns the offending key and why.
+    pub fn validate(&self) -> Result<(), (&'static str, String)> {
+        let k = self.factors.len();
+        let p = self.terms.len();
+        if k == 0 {
+            return Err(("factors", "the model has no factors".into()));
+        }
+        for f in &self.factors {
+            if ![f.low, f.high, f.mean, f.sd].iter().all(|v| v.is_finite()) || f.sd <= 0.0 {
+                return Err((
+                    "factors",
+                    format!(
+                        "factor `{}` has a non-finite range or scaling, or sd {} ≤ 0",
+                        f.name, f.sd
+                    ),
+                ));
+            }
+        }
+        if p == 0 {
+            return Err(("terms", "the model has no terms".into()));
+        }
+        for t in &self.terms {
+            if t.powers.len() != k {
+                return Err((
+                    "terms",
+                    format!(
+                        "term `{}` has {} powers for {k} factors",
+                        t.name,
+                        t.powers.len()
+                    ),
+                ));
+            }
+            if !t.estimate_std.is_finite() {
+                return Err((
+                    "terms",
+                    format!("term `{}` has a non-finite coefficient", t.name),
+                ));
+            }
+        }
+        if self.cov_unscaled.len() != p || self.cov_unscaled.iter().any(|r| r.len() != p) {
+            return Err((
+                "cov_unscaled",
+                format!(
+                    "cov_unscaled is {}×{} but the model has {p} terms",
+                    self.cov_unscaled.len(),
+                    self.cov_unscaled.first().map_or(0, Vec::len)
+                ),
+            ));
+        }
+        if self.cov_unscaled.iter().flatten().any(|v| !v.is_finite()) {
+            return Err((
+                "cov_unscaled",
+                "cov_unscaled holds a non-finite value".into(),
+            ));
+        }
+        if !(self.df_resid.is_finite() && self.df_resid >= 1.0) {
+            return Err((
+                "df_resid",
+                format!(
+                    "df_resid is {}: a model needs at least one residual degree of freedom (more runs than terms) for its intervals",
+                    self.df_resid
+                ),
+            ));
+        }
+        if !(self.rmse.is_finite() && self.rmse >= 0.0) {
+            return Err(("rmse", format!("rmse is {}", self.rmse)));
+        }
+        if let Some(b) = &self.bootstrap
+            && let Some(d) = b
+                .draws
+                .iter()
+                .find(|d| d.len() != p || d.iter().any(|v| !v.is_finite()))
+        {
+            return Err((
+                "bootstrap",
+                format!(
+                    "a bootstrap draw has {} coefficients (or a non-finite one) for {p} terms",
+                    d.len()
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Factors of `natural` outside the model's fitted range, as
+    /// "name = value (range low–high)".
+    pub fn extrapolation(&self, natural: &[f64]) -> Vec<String> {
+        self.factors
+            .iter()
+            .zip(natural)
+            .filter(|(f, x)| **x < f.low.min(f.high) || **x > f.low.max(f.high))
+            .map(|(f, x)| format!("{} = {x} (range {}–{})", f.name, f.low, f.high))
+            .collect()
+    }
+}
+
+/// The 1-based line of a model file where `"key":` first appears (1 if it
+/// does not).
+fn line_of(text: &str, key: &str) -> usize {
+    let needle = format!("\"{key}\":");
+    text.lines()
+        .position(|l| l.contains(&needle))
+        .map_or(1, |i| i + 1)
 }

@@ -29,6 +29,7 @@ mod figures;
 mod fit_extremes;
 mod fit_statsmodels;
 mod layers;
+mod model_files;
 mod pipeline_resume;
 mod scene_physics;
 mod scene_run;
