@@ -40,8 +40,73 @@ impl Table {
 }
 
 pub(crate) fn parse_number(cell: &str, line: usize, column: &str) -> Result<f64, String> {
-    cell.parse::<f64>()
-        .map_err(|_| format!("line {line}, column `{column}`: `{cell}` is not a number"))
+    let v = cell
+        .parse::<f64>()
+        .map_err(|_| format!("line {line}, column `{column}`: `{cell}` is not a number"))?;
+    if !v.is_finite() {
+        return Err(format!(
+            "line {line}, column `{column}`: `{cell}` is not a finite number"
+        ));
+    }
+    Ok(v)
+}
+
+/// What is wrong with a design's runs, if anything: the 0-based row, the
+/// message and the fix. A design's values must lie inside their factors'
+/// ranges (the models are fitted, coded and inverted on those ranges) and
+/// its labels must be unique and printable (they name files, rows and
+/// points in charts).
+pub fn check_design_rows(
+    runs: &[String],
+    points: &[Vec<f64>],
+    factors: &[Factor],
+) -> Result<(), (usize, String, String)> {
+    let mut seen = std::collections::BTreeMap::new();
+    for (i, (run, x)) in runs.iter().zip(points).enumerate() {
+        if let Some(c) = run.chars().find(|c| c.is_control()) {
+            return Err((
+                i,
+                format!("run label {run:?} holds the control character {c:?}"),
+                "use printable characters in run labels".into(),
+            ));
+        }
+        if let Some(first) = seen.insert(run.as_str(), i) {
+            return Err((
+                i,
+                format!(
+                    "run label `{run}` is used twice (rows {} and {})",
+                    first + 1,
+                    i + 1
+                ),
+                "give every run its own label (replicates too: `C/1`, `C/2`)".into(),
+            ));
+        }
+        for (v, f) in x.iter().zip(factors) {
+            let (lo, hi) = (f.low.min(f.high), f.low.max(f.high));
+            let slack = 1e-9 * (hi - lo).abs().max(f64::MIN_POSITIVE);
+            if !v.is_finite() {
+                return Err((
+                    i,
+                    format!("run `{run}`: {} = {v} is not a finite number", f.name),
+                    "give a finite value".into(),
+                ));
+            }
+            if *v < lo - slack || *v > hi + slack {
+                return Err((
+                    i,
+                    format!(
+                        "run `{run}`: {} = {v} lies outside the factor's range {}–{}",
+                        f.name, f.low, f.high
+                    ),
+                    format!(
+                        "widen [[factors]] `{}` (low, high) to cover every run, or correct the value",
+                        f.name
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Read a design table: one column per factor (others ignored), and the run

@@ -97,19 +97,22 @@ pub fn report_header(study: &Study) -> crate::report::markdown::ReportHeader<'_>
 
 /// The design's points.
 pub fn design_points(study: &Study) -> Result<Vec<Point>> {
-    match &study.design {
+    let points: Vec<Point> = match &study.design {
         DesignSpec::Table { runs, points } => {
-            Ok(runs.iter().cloned().zip(points.iter().cloned()).collect())
+            runs.iter().cloned().zip(points.iter().cloned()).collect()
         }
         DesignSpec::Sampler(spec) => {
             let d = make_design(study, spec)?;
-            Ok(d.natural
+            d.natural
                 .iter()
                 .enumerate()
                 .map(|(i, x)| ((i + 1).to_string(), x.clone()))
-                .collect())
+                .collect()
         }
-    }
+    };
+    let runs: Vec<&str> = points.iter().map(|(r, _)| r.as_str()).collect();
+    study.check_exclusions(&runs)?;
+    Ok(points)
 }
 
 /// Build a sampler's design for the study's model.

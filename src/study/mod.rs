@@ -209,6 +209,18 @@ impl Study {
             scene: raw.scene.as_ref().map(|s| s.get_ref().clone()),
             uncertainty: raw.uncertainty.as_ref().map(|s| s.get_ref().clone()),
         };
+        for (key, text) in [
+            ("title", Some(study.title.as_str())),
+            ("description", Some(study.description.as_str())),
+        ] {
+            if let Some(c) = text.and_then(|t| t.chars().find(|c| c.is_control() && *c != '\n')) {
+                return Err(loc.error(
+                    &[Seg::Key("study"), Seg::Key(key)],
+                    format!("the study's {key} holds the control character {c:?}"),
+                    "use printable characters (the title heads the report and its charts)",
+                ));
+            }
+        }
         if !is_identifier(&study.name.replace('-', "_")) {
             return Err(loc.error(
                 &[Seg::Key("study"), Seg::Key("name")],
@@ -253,6 +265,62 @@ impl Study {
             message,
             fix,
         )
+    }
+
+    /// An error located at the run of the `index`-th `[[fit.exclude]]`.
+    pub fn exclusion_error(&self, index: usize, message: String, fix: &str) -> StudyError {
+        let loc = Locator::new(&self.display_name(), &self.text);
+        loc.error(
+            &[
+                Seg::Key("fit"),
+                Seg::Key("exclude"),
+                Seg::Index(index),
+                Seg::Key("run"),
+            ],
+            message,
+            fix,
+        )
+    }
+
+    /// Exclusions must name runs of the design: one that names no run would
+    /// silently leave nothing out.
+    pub fn check_exclusions(&self, runs: &[&str]) -> Result<(), StudyError> {
+        let refines = self
+            .calibration
+            .as_ref()
+            .is_some_and(|c| c.refine.is_some());
+        // A refinement's runs (`r1.4`, `r2.rep1`, `r1.confirm2`) exist only
+        // once it has run; their labels are taken on trust.
+        let refinement_run = |r: &str| {
+            refines
+                && r.strip_prefix('r')
+                    .and_then(|t| t.split_once('.'))
+                    .is_some_and(|(k, rest)| {
+                        !k.is_empty() && k.bytes().all(|b| b.is_ascii_digit()) && !rest.is_empty()
+                    })
+        };
+        for (i, e) in self.fit.exclude.iter().enumerate() {
+            if !runs.contains(&e.run.as_str()) && !refinement_run(&e.run) {
+                let shown: Vec<&str> = runs.iter().take(8).copied().collect();
+                return Err(self.exclusion_error(
+                    i,
+                    format!(
+                        "exclusion names run `{}`, which the design does not have",
+                        e.run
+                    ),
+                    &format!(
+                        "use a run label of the design ({}{})",
+                        shown.join(", "),
+                        if runs.len() > shown.len() {
+                            ", …"
+                        } else {
+                            ""
+                        }
+                    ),
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// Locate an error in a sub-section that another module deserialises.
@@ -334,6 +402,28 @@ fn validate_factors(loc: &Locator<'_>, raw: &[FactorEntry]) -> Result<Vec<Factor
                 format!("factor `{}`: bounds must be finite numbers", f.name),
                 "give numbers for low and high",
             ));
+        }
+        if !(f.high - f.low).is_finite() || f.low.abs().max(f.high.abs()) > 1e300 {
+            return Err(loc.error(
+                &at("low"),
+                format!(
+                    "factor `{}`: the range {}–{} is too wide to code (its width overflows)",
+                    f.name, f.low, f.high
+                ),
+                "give the range in units where it spans less than 1e300 (a DEM factor spans a few decades at most)",
+            ));
+        }
+        for (key, text) in [
+            ("label", f.label.as_deref()),
+            ("unit", Some(f.unit.as_str())),
+        ] {
+            if let Some(c) = text.and_then(|t| t.chars().find(|c| c.is_control())) {
+                return Err(loc.error(
+                    &at(key),
+                    format!("factor `{}`: its {key} holds the control character {c:?}", f.name),
+                    "use printable characters (labels and units are written into charts and tables)",
+                ));
+            }
         }
         if f.low >= f.high {
             return Err(loc.error(
@@ -519,6 +609,18 @@ fn validate_responses(
                 format!("`{}` is already the name of a response or factor", r.name),
                 "give each response its own name",
             ));
+        }
+        for (key, text) in [
+            ("label", r.label.as_deref()),
+            ("unit", Some(r.unit.as_str())),
+        ] {
+            if let Some(c) = text.and_then(|t| t.chars().find(|c| c.is_control())) {
+                return Err(loc.error(
+                    &at(key),
+                    format!("response `{}`: its {key} holds the control character {c:?}", r.name),
+                    "use printable characters (labels and units are written into charts and tables)",
+                ));
+            }
         }
         if let TransformChoice::BoxCox { lambda: Some(l) } = r.transform
             && !(-5.0..=5.0).contains(&l)
@@ -944,8 +1046,18 @@ fn validate_design(
                     ));
                 }
             }
+            let runs: Vec<String> = (1..=points.len()).map(|i| i.to_string()).collect();
+            crate::design::table::check_design_rows(&runs, points, &study.factors).map_err(
+                |(i, msg, fix)| {
+                    loc.error(
+                        &[Seg::Key("design"), Seg::Key("points"), Seg::Index(i)],
+                        msg,
+                        &fix,
+                    )
+                },
+            )?;
             Ok(DesignSpec::Table {
-                runs: (1..=points.len()).map(|i| i.to_string()).collect(),
+                runs,
                 points: points.clone(),
             })
         }
@@ -969,6 +1081,15 @@ fn validate_design(
                     "the design table needs one column per factor, named as the factors",
                 )
             })?;
+            crate::design::table::check_design_rows(&runs, &points, &study.factors).map_err(
+                |(i, msg, fix)| {
+                    loc.error(
+                        &[Seg::Key("design"), Seg::Key("table")],
+                        format!("{table}, line {}: {msg}", i + 2),
+                        &fix,
+                    )
+                },
+            )?;
             Ok(DesignSpec::Table { runs, points })
         }
     }

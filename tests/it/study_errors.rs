@@ -377,3 +377,104 @@ fn a_sampled_design_too_small_for_the_model_is_refused() {
     // Seven runs for six terms is accepted.
     assert!(load(&text.replace("n = 6", "n = 7")).is_ok());
 }
+
+#[test]
+fn inline_runs_outside_the_range_or_not_finite_are_refused_at_their_line() {
+    for (bad, why) in [
+        (
+            "[[0.0, 1e7],\n  [1.5, 1e9]]",
+            "a = 1.5 lies outside the factor's range 0–1",
+        ),
+        (
+            "[[0.0, 1e7],\n  [nan, 1e9]]",
+            "a = NaN is not a finite number",
+        ),
+        (
+            "[[0.0, 1e7],\n  [1.0, 1e10]]",
+            "b = 10000000000 lies outside",
+        ),
+    ] {
+        let text = GOOD.replace("[[0.0, 1e7], [1.0, 1e9]]", bad);
+        let e = err(&text);
+        assert!(e.message.contains(why), "{bad}: {e}");
+        assert_eq!(e.line, line_of(&text, "\n  [") + 1, "{bad}: {e}");
+        assert!(!e.fix.is_empty(), "{e}");
+    }
+}
+
+#[test]
+fn design_tables_with_bad_cells_or_repeated_labels_are_refused_with_the_csv_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = GOOD.replace(
+        "points = [[0.0, 1e7], [1.0, 1e9]]",
+        "table = \"design.csv\"",
+    );
+    let path = dir.path().join("study.toml");
+    std::fs::write(&path, &text).unwrap();
+    for (csv, why) in [
+        (
+            "run,a,b\nr1,0,1e7\nr2,inf,1e9\n",
+            "line 3, column `a`: `inf` is not a finite number",
+        ),
+        (
+            "run,a,b\nr1,0,1e7\nr2,2,1e9\n",
+            "design.csv, line 3: run `r2`: a = 2 lies outside",
+        ),
+        (
+            "run,a,b\nr1,0,1e7\nr1,1,1e9\n",
+            "run label `r1` is used twice (rows 1 and 2)",
+        ),
+        (
+            "run,a,b\nr1,0,1e7\n\"r\u{7}2\",1,1e9\n",
+            "control character",
+        ),
+    ] {
+        std::fs::write(dir.path().join("design.csv"), csv).unwrap();
+        let e = match Study::load(&path) {
+            Ok(_) => panic!("accepted {csv:?}"),
+            Err(e) => e,
+        };
+        assert!(e.to_string().contains(why), "{csv:?}: {e}");
+        assert_eq!(e.line, line_of(&text, "table = \"design.csv\""), "{e}");
+    }
+}
+
+#[test]
+fn an_exclusion_of_a_run_the_design_does_not_have_is_an_error_at_its_line() {
+    let text = format!(
+        "{GOOD}\n[fit]\nexclude = [\n  {{ response = \"y\", run = \"7\", reason = \"funnel blocked\" }},\n]\n"
+    );
+    let s = load(&text).unwrap();
+    let e = pipeline::design_points(&s)
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(
+        e.contains("exclusion names run `7`, which the design does not have")
+            && e.contains("use a run label of the design (1, 2)"),
+        "{e}"
+    );
+    assert!(
+        e.contains(&format!("bad.toml:{}:", line_of(&text, "{ response"))),
+        "{e}"
+    );
+    let ok = text.replace("run = \"7\"", "run = \"2\"");
+    assert_eq!(
+        pipeline::design_points(&load(&ok).unwrap()).unwrap().len(),
+        2
+    );
+}
+
+#[test]
+fn control_characters_and_uncodable_ranges_are_refused() {
+    let text = GOOD.replace(
+        "name = \"a\"\n",
+        "name = \"a\"\nlabel = \"fr\\u0007iction\"\n",
+    );
+    let e = err(&text);
+    assert!(e.message.contains("control character"), "{e}");
+    assert_eq!(e.line, line_of(&text, "label = "), "{e}");
+    let text = GOOD.replace("low = 0.0\nhigh = 1.0", "low = -1.7e308\nhigh = 1.7e308");
+    let e = err(&text);
+    assert!(e.message.contains("too wide to code"), "{e}");
+}
