@@ -446,8 +446,7 @@ fn an_exclusion_of_a_run_the_design_does_not_have_is_an_error_at_its_line() {
     );
     let s = load(&text).unwrap();
     let e = pipeline::design_points(&s)
-        .err()
-        .expect("refused")
+        .expect_err("refused")
         .to_string();
     assert!(
         e.contains("exclusion names run `7`, which the design does not have")
