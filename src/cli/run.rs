@@ -44,5 +44,17 @@ pub fn run(args: RunArgs) -> Result<()> {
             t0.elapsed().as_secs_f64()
         );
     }
-    Ok(())
+    let verdict = outcome.verdict();
+    let why = match &verdict {
+        pipeline::Verdict::Done => return Ok(()),
+        pipeline::Verdict::NothingFitted => "no response could be fitted".to_string(),
+        pipeline::Verdict::NotCalibrated(e) => format!("not calibrated: {e}"),
+        pipeline::Verdict::NotConfirmed(e) => format!("not confirmed: {e}"),
+    };
+    // Everything computed is saved; the code says which stage fell short.
+    eprintln!(
+        "repose run: {why} (exit code {}; the report says more)",
+        verdict.exit_code()
+    );
+    std::process::exit(verdict.exit_code());
 }

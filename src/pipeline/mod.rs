@@ -11,7 +11,7 @@ pub mod uncertainty;
 
 pub use refine::{Refinement, Round, refine_calibration};
 pub use simulate::{load_records, simulate};
-pub use study::{RunOptions, StudyOutcome, run_study, run_study_with};
+pub use study::{RunOptions, StudyOutcome, Verdict, run_study, run_study_with};
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

@@ -38,6 +38,66 @@ pub struct StudyOutcome {
     pub report: Option<std::path::PathBuf>,
 }
 
+/// Whether the chain did what the study asked of it; `repose run` turns a
+/// shortfall into its exit code (the book's list of exit codes).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Verdict {
+    /// Every stage did its job.
+    Done,
+    /// No response could be fitted.
+    NothingFitted,
+    /// The calibration could not be made, or its targets are out of reach.
+    NotCalibrated(String),
+    /// The confirming runs missed the prediction, or none gave values.
+    NotConfirmed(String),
+}
+
+impl Verdict {
+    /// The process exit code of this verdict (1 is an error of input or
+    /// I/O, 2 a wrong command line).
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            Verdict::Done => 0,
+            Verdict::NothingFitted => 3,
+            Verdict::NotCalibrated(_) => 4,
+            Verdict::NotConfirmed(_) => 5,
+        }
+    }
+}
+
+impl StudyOutcome {
+    /// What the chain achieved, judged stage by stage.
+    pub fn verdict(&self) -> Verdict {
+        use crate::calibrate::Reach;
+        use crate::calibrate::confirm::ConfirmStatus;
+        if self.report.is_none() {
+            return Verdict::Done; // simulate only: nothing else was asked
+        }
+        if !self.fits.is_empty() && self.fits.iter().all(|(_, f)| f.is_err()) {
+            return Verdict::NothingFitted;
+        }
+        match &self.calibration {
+            None => Verdict::Done,
+            Some(Err(e)) => Verdict::NotCalibrated(e.clone()),
+            Some(Ok(c)) if c.status == Reach::Unreachable => {
+                Verdict::NotCalibrated(format!("the targets are out of reach: {}", c.message))
+            }
+            Some(Ok(c)) => match c.confirmation.status {
+                ConfirmStatus::Confirmed | ConfirmStatus::NotRun => Verdict::Done,
+                ConfirmStatus::NotConfirmed => Verdict::NotConfirmed(
+                    "a target's simulated value lies outside its prediction interval".into(),
+                ),
+                ConfirmStatus::CannotConfirm => Verdict::NotConfirmed(
+                    c.confirmation
+                        .reason
+                        .clone()
+                        .unwrap_or_else(|| "no confirming run gave values".into()),
+                ),
+            },
+        }
+    }
+}
+
 /// Carry `study` through every stage it has, into `layout`, with the
 /// simulator the study names.
 pub fn run_study(

@@ -118,5 +118,10 @@ pub trait Simulator: Send + Sync {
     fn parallel_runs(&self) -> bool {
         true
     }
+    /// Can it run a point nobody ran before? (A replay of recorded runs
+    /// cannot, so a calibration's answer is not "confirmed" by it.)
+    fn runs_new_points(&self) -> bool {
+        true
+    }
     fn run(&self, req: &RunRequest<'_>) -> RunResult;
 }

@@ -94,6 +94,10 @@ impl Replay {
 }
 
 impl Simulator for Replay {
+    fn runs_new_points(&self) -> bool {
+        false
+    }
+
     fn describe(&self) -> String {
         format!(
             "replay of {} recorded runs from {}",

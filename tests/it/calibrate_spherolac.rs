@@ -74,12 +74,16 @@ fn check(study: &Study, r: &CalibrationReport) {
     for p in &u.parameters {
         assert!(p.low <= p.value && p.value <= p.high, "{p:?}");
     }
-    // The replay table holds only the 40 design runs: no invented value.
-    assert_eq!(r.confirmation.status, ConfirmStatus::CannotConfirm);
+    // A replay cannot run the answer: no invented value, and no claim to
+    // have confirmed it.
+    assert_eq!(r.confirmation.status, ConfirmStatus::NotRun);
     assert!(
-        r.confirmation.headline().contains("holds no run"),
-        "{}",
-        r.confirmation.headline()
+        r.confirmation
+            .reason
+            .as_deref()
+            .is_some_and(|w| w.contains("replays recorded runs")),
+        "{:?}",
+        r.confirmation.reason
     );
 }
 

@@ -21,6 +21,7 @@ mod design_d_optimal;
 mod design_factorial;
 mod design_figures;
 mod design_lhs;
+mod exit_codes;
 mod external_liggghts;
 mod external_program;
 mod external_side_by_side;

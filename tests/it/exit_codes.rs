@@ -1,0 +1,101 @@
+//! `repose run` says by its exit code how far a study got (the book's
+//! troubleshooting chapter lists them): 0 done, 3 nothing fitted, 4 not
+//! calibrated, and the report is written in every case.
+
+use std::path::Path;
+use std::process::Command;
+
+fn run(dir: &Path, study: &str) -> (i32, String) {
+    let path = dir.join("study.toml");
+    std::fs::write(&path, study).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_repose"))
+        .args(["run", &path.display().to_string(), "--out"])
+        .arg(dir.join("out"))
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    (
+        o.status.code().unwrap_or(-1),
+        format!(
+            "{}{}",
+            String::from_utf8_lossy(&o.stdout),
+            String::from_utf8_lossy(&o.stderr)
+        ),
+    )
+}
+
+/// A replay study of y = 20 + 10 a over a in [0, 1], with `extra` appended.
+fn study(dir: &Path, y: &str, extra: &str) -> String {
+    let mut csv = String::from("a,y\n");
+    for i in 0..6 {
+        let a = i as f64 / 5.0;
+        let v = if y == "blocked" {
+            "blocked".to_string()
+        } else {
+            format!(
+                "{}",
+                20.0 + 10.0 * a + [0.02, -0.01, 0.03, -0.02, 0.0, 0.01][i]
+            )
+        };
+        csv.push_str(&format!("{a},{v}\n"));
+    }
+    std::fs::write(dir.join("runs.csv"), csv).unwrap();
+    format!(
+        r#"[study]
+name = "exit-codes"
+[simulator]
+kind = "replay"
+table = "runs.csv"
+[[factors]]
+name = "a"
+low = 0.0
+high = 1.0
+[design]
+kind = "table"
+points = [[0.0], [0.2], [0.4], [0.6], [0.8], [1.0]]
+[[responses]]
+name = "y"
+[fit]
+model = "linear"
+bootstrap = false
+{extra}"#
+    )
+}
+
+#[test]
+fn run_exit_codes_follow_what_the_stages_achieved() {
+    let d = tempfile::tempdir().unwrap();
+    let calib = |v: f64| {
+        format!(
+            "[calibration]\ntargets = [{{ response = \"y\", value = {v}, tolerance = 0.2 }}]\nconfirm_runs = 1\n"
+        )
+    };
+    let (code, t) = run(d.path(), &study(d.path(), "line", &calib(25.0)));
+    assert_eq!(code, 0, "{t}");
+
+    let d = tempfile::tempdir().unwrap();
+    let (code, t) = run(d.path(), &study(d.path(), "line", &calib(45.0)));
+    assert_eq!(code, 4, "{t}");
+    assert!(
+        t.contains("not calibrated") && t.contains("exit code 4"),
+        "{t}"
+    );
+    assert!(
+        d.path().join("out/report.md").exists(),
+        "the report is kept"
+    );
+
+    let d = tempfile::tempdir().unwrap();
+    let (code, t) = run(d.path(), &study(d.path(), "blocked", ""));
+    assert_eq!(code, 3, "{t}");
+    assert!(t.contains("no response could be fitted"), "{t}");
+
+    let d = tempfile::tempdir().unwrap();
+    let (code, t) = run(d.path(), "[study]\nname = \"x\"\n");
+    assert_eq!(code, 1, "{t}");
+    let o = Command::new(env!("CARGO_BIN_EXE_repose"))
+        .args(["run", "--no-such-flag"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+}
