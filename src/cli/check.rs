@@ -14,6 +14,7 @@ pub fn run(args: CheckArgs) -> Result<()> {
     let study = super::common::load_study(Some(&args.study))?;
     let points = crate::pipeline::design_points(&study)?;
     let sim = crate::pipeline::build_simulator(&study)?;
+    crate::pipeline::uncertainty::check(&study)?;
     println!(
         "{}: ok — {} factors, {} design points, {} responses; simulator: {}",
         study.display_name(),

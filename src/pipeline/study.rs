@@ -120,6 +120,8 @@ pub fn run_study_with(
 ) -> Result<StudyOutcome> {
     let out = layout.root();
     let points = super::design_points(study)?;
+    // A stage's settings refused before any run, not after hours of them.
+    super::uncertainty::check(study)?;
     let store = Store::open(out)?;
     let design = super::write_design_files(study, out, &points)?;
     obs.event(Event::StageFinished {

@@ -13,7 +13,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use serde::Deserialize;
 
 use crate::fit::FittedModel;
@@ -51,14 +51,15 @@ fn calibrated_point(study: &Study, out: &Path) -> Option<Vec<f64>> {
         .collect()
 }
 
-/// Run the stage if the study has `[uncertainty]`; `None` otherwise.
-pub fn run(
-    study: &Study,
-    models: &[FittedModel],
-    out: &Path,
-) -> Result<Option<(UncertaintyReport, Section)>> {
+/// Read and check the study's `[uncertainty]` (`None` if it has none), so
+/// that `check` and the start of `run` refuse what the stage would refuse,
+/// each error at its key.
+pub fn check(study: &Study) -> Result<Option<UncertaintySectionChecked>> {
     let Some(table) = &study.uncertainty else {
         return Ok(None);
+    };
+    let located = |path: &[&str], msg: String, fix: &str| {
+        anyhow::Error::new(study.sub_table_error(path, &msg, fix))
     };
     let sec: UncertaintySection = table.clone().try_into().map_err(|e: toml::de::Error| {
         study.sub_table_error(
@@ -67,21 +68,76 @@ pub fn run(
             "[uncertainty] takes at, inputs, noise_sd and settings",
         )
     })?;
-    for name in sec.noise_sd.keys() {
+    for (name, sd) in &sec.noise_sd {
         if study.response(name).is_none() {
-            bail!(
-                "{}: [uncertainty] noise_sd names `{name}`, which is not a response of the study",
-                study.display_name()
-            );
+            return Err(located(
+                &["uncertainty", "noise_sd"],
+                format!("noise_sd names `{name}`, which is not a response of the study"),
+                "name responses of the study",
+            ));
+        }
+        if !(sd.is_finite() && *sd >= 0.0) {
+            return Err(located(
+                &["uncertainty", "noise_sd"],
+                format!("noise_sd of `{name}` is {sd}; it must be a finite number ≥ 0"),
+                "give the simulator's seed-to-seed standard deviation of the response",
+            ));
         }
     }
-    let point = match sec.at.as_deref() {
-        None | Some("calibrated") => calibrated_point(study, out),
-        Some("centre") | Some("center") => None,
-        Some(other) => bail!(
-            "{}: [uncertainty] at = \"{other}\": use \"calibrated\" or \"centre\"",
-            study.display_name()
-        ),
+    let centre = match sec.at.as_deref() {
+        None | Some("calibrated") => false,
+        Some("centre") | Some("center") => true,
+        Some(other) => {
+            return Err(located(
+                &["uncertainty", "at"],
+                format!("at = \"{other}\" is not a place to hold the other factors"),
+                "use at = \"calibrated\" or \"centre\"",
+            ));
+        }
+    };
+    let inputs = uncertainty::resolve_inputs(&sec.inputs, &study.factors, None).map_err(|e| {
+        located(
+            &["uncertainty", "inputs"],
+            e.to_string(),
+            "name factors of the study",
+        )
+    })?;
+    uncertainty::check_inputs(&inputs, &study.factors).map_err(|e| {
+        located(
+            &["uncertainty", "inputs"],
+            e.to_string(),
+            "see the book's uncertainty chapter for the distributions and their parameters",
+        )
+    })?;
+    sec.settings.validate().map_err(|e| {
+        located(
+            &["uncertainty", "settings"],
+            e.to_string(),
+            "lower the count; the defaults suit a study",
+        )
+    })?;
+    Ok(Some(UncertaintySectionChecked { sec, centre }))
+}
+
+/// A checked `[uncertainty]`.
+pub struct UncertaintySectionChecked {
+    sec: UncertaintySection,
+    centre: bool,
+}
+
+/// Run the stage if the study has `[uncertainty]`; `None` otherwise.
+pub fn run(
+    study: &Study,
+    models: &[FittedModel],
+    out: &Path,
+) -> Result<Option<(UncertaintyReport, Section)>> {
+    let Some(UncertaintySectionChecked { sec, centre }) = check(study)? else {
+        return Ok(None);
+    };
+    let point = if centre {
+        None
+    } else {
+        calibrated_point(study, out)
     };
     let inputs = uncertainty::resolve_inputs(&sec.inputs, &study.factors, point.as_deref())
         .map_err(|e| anyhow::anyhow!("{}: [uncertainty] {e}", study.display_name()))?;

@@ -878,7 +878,7 @@ impl SceneSettings {
 /// Read `path`, take its `[scene]` table and resolve a `preset` key in it.
 fn load_scene_table(path: &Path, depth: usize) -> Result<toml::Table, String> {
     let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        .map_err(|e| format!("scene.preset: cannot read {}: {e}", path.display()))?;
     let doc: toml::Table = text
         .parse()
         .map_err(|e| format!("{}: {e}", path.display()))?;

@@ -29,6 +29,9 @@ struct DemSection {
     dumps: Option<bool>,
 }
 
+/// Threads one run may ask for.
+pub const MAX_THREADS: usize = 1024;
+
 /// repose's solver on the study's scene.
 pub struct DemSimulator {
     settings: SceneSettings,
@@ -72,15 +75,24 @@ impl DemSimulator {
                 ));
             }
         }
-        for f in setup.factors {
-            SceneParams::new()
-                .set(&f.name, f.low)
-                .map_err(|e| format!("{}: factor `{}`: {e}", setup.source.name(), f.name))?;
+        for (i, f) in setup.factors.iter().enumerate() {
+            SceneParams::new().set(&f.name, f.low).map_err(|e| {
+                setup.source.located_entry(
+                    "factors",
+                    i,
+                    "name",
+                    &format!("factor `{}`: {e}", f.name),
+                    "a DEM study's factors are parameters of its scene; name one of those listed",
+                )
+            })?;
         }
-        if sec.threads == Some(0) {
-            return Err(format!(
-                "{}: [simulator] threads must be at least 1",
-                setup.source.name()
+        if let Some(t) = sec.threads
+            && !(1..=MAX_THREADS).contains(&t)
+        {
+            return Err(setup.source.located(
+                &["simulator", "threads"],
+                &format!("threads = {t} is outside 1 to {MAX_THREADS}"),
+                "give the threads one run uses (1 runs as many runs at once as there are cores), or leave it out to give one run every core",
             ));
         }
         let amount = match (settings.powder.mass_g, settings.powder.grains) {

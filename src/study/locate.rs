@@ -134,6 +134,19 @@ impl<'t> Locator<'t> {
         walk(self.value_at(path)?.0.get_ref(), name)
     }
 
+    /// The first key under `path` whose value is written as `text` (for
+    /// messages that quote a value but not its key).
+    pub fn find_value_under(&self, path: &[Seg<'_>], text: &str) -> Option<Range<usize>> {
+        let (v, _) = self.value_at(path)?;
+        let DeValue::Table(t) = v.get_ref() else {
+            return None;
+        };
+        t.iter().find_map(|(k, v)| {
+            let written = self.text.get(v.span())?.trim();
+            (written == text).then(|| k.span())
+        })
+    }
+
     /// An error at a byte range (or at the top of the file if unknown).
     pub fn error_at(&self, span: Option<Range<usize>>, message: String, fix: &str) -> StudyError {
         let (line, column) = span.map_or((1, 1), |s| self.line_col(s.start));
@@ -168,17 +181,58 @@ impl<'t> Locator<'t> {
     ) -> StudyError {
         let msg = err.to_string();
         let msg = msg.trim().to_string();
-        let named = msg
-            .split('`')
-            .nth(1)
-            .and_then(|k| self.find_key_under(path, k));
+        let named = key_candidates(&msg, path).into_iter().find_map(|cand| {
+            let mut full: Vec<Seg<'_>> = path.to_vec();
+            full.extend(cand.iter().map(|k| Seg::Key(k)));
+            self.span(&full, true)
+                .or_else(|| self.find_key_under(path, cand.last()?))
+        });
+        // A message that quotes only a value (`invalid value: integer
+        // `-1``) points at the key holding it; a tagged enum's unknown
+        // variant at its `kind`.
+        let named = named
+            .or_else(|| {
+                msg.split('`')
+                    .skip(1)
+                    .step_by(2)
+                    .find_map(|v| self.find_value_under(path, v))
+            })
+            .or_else(|| {
+                let mut full: Vec<Seg<'_>> = path.to_vec();
+                full.push(Seg::Key("kind"));
+                msg.contains("unknown variant")
+                    .then(|| self.span(&full, true))
+                    .flatten()
+            });
         let span = named.or_else(|| self.span(path, true));
         self.error_at(span, msg, fix)
     }
 
     /// Turn a toml parse or type error into a located study error.
     pub fn from_toml(&self, err: &toml::de::Error) -> StudyError {
-        let msg = err.message().trim().to_string();
+        let mut msg = err.message().trim().to_string();
+        // serde's words for a value that fits none of a key's forms name a
+        // Rust type; say what the key takes instead.
+        if msg.contains("untagged enum BootstrapEntry") {
+            msg = "bootstrap must be true, false or a table such as { kind = \"residual\", resamples = 2000 } (resamples a whole number from 50 up)".into();
+        }
+        if msg == "duplicate key" {
+            let key = err
+                .span()
+                .and_then(|s| self.text.get(s))
+                .map(|k| k.trim().trim_matches(['[', ']']).trim().to_string())
+                .unwrap_or_default();
+            msg = format!(
+                "`{key}` is defined twice{}",
+                if key.is_empty() {
+                    String::new()
+                } else {
+                    format!(
+                        "; a repeated table is written [[{key}]] (an array of tables), a repeated key once"
+                    )
+                }
+            );
+        }
         let fix = if msg.contains("unknown field") {
             "remove the key or correct its spelling; the keys this table accepts are listed above"
         } else if msg.contains("missing field") {
@@ -187,9 +241,46 @@ impl<'t> Locator<'t> {
             "give the value the type named above (numbers without quotes, text in quotes)"
         } else if msg.contains("unknown variant") {
             "use one of the values listed above"
+        } else if msg.contains("defined twice") {
+            "keep one of the two, or write a repeated table as [[name]]"
+        } else if msg.starts_with("bootstrap must be") {
+            "write the bootstrap as shown"
         } else {
             "correct the TOML syntax at this place"
         };
         self.error_at(err.span(), msg, fix)
     }
+}
+
+/// Keys a sub-table's error message may name, best first, as paths below
+/// `path`: serde's "in `a.b`", a dotted `scene.a.b` (the table's own name
+/// dropped), then each backticked word.
+fn key_candidates<'m>(msg: &'m str, path: &[Seg<'_>]) -> Vec<Vec<&'m str>> {
+    let mut out: Vec<Vec<&str>> = Vec::new();
+    if let Some(i) = msg.rfind("in `")
+        && let Some(inner) = msg[i + 4..].split('`').next()
+    {
+        let mut p: Vec<&str> = inner.split('.').filter(|s| !s.is_empty()).collect();
+        // serde names the table an unknown field was found in, not the
+        // field: the field is the message's first backticked word.
+        if msg.contains("unknown field `")
+            && let Some(k) = msg.split('`').nth(1)
+        {
+            p.push(k);
+        }
+        out.push(p);
+    }
+    if let Some(Seg::Key(table)) = path.last() {
+        let prefix = format!("{table}.");
+        for word in msg.split(|c: char| c.is_whitespace() || "(),:=`".contains(c)) {
+            if let Some(rest) = word.strip_prefix(prefix.as_str()) {
+                let p: Vec<&str> = rest.split('.').filter(|s| !s.is_empty()).collect();
+                if !p.is_empty() {
+                    out.push(p);
+                }
+            }
+        }
+    }
+    out.extend(msg.split('`').skip(1).step_by(2).map(|k| vec![k]));
+    out
 }

@@ -664,6 +664,16 @@ fn validate_fit(
         None | Some(BootstrapEntry::Switch(true)) => Some(BootstrapSpec::default()),
         Some(BootstrapEntry::Switch(false)) => None,
         Some(BootstrapEntry::Settings(s)) => {
+            if s.resamples > MAX_RESAMPLES {
+                return Err(loc.error(
+                    &[Seg::Key("fit"), Seg::Key("bootstrap")],
+                    format!(
+                        "{} bootstrap resamples are more than the {MAX_RESAMPLES} a fit may draw",
+                        s.resamples
+                    ),
+                    "use resamples = 2000 (percentile intervals settle by then)",
+                ));
+            }
             if s.resamples < 50 {
                 return Err(loc.error(
                     &[Seg::Key("fit"), Seg::Key("bootstrap")],
@@ -993,6 +1003,60 @@ fn check_design_size(loc: &Locator<'_>, study: &Study) -> Result<(), StudyError>
     Ok(())
 }
 
+/// Runs a sampled design may have (centre points included): a campaign
+/// of more DEM runs than this is a mistake, and an allocation for one
+/// could abort the process.
+pub const MAX_DESIGN_RUNS: usize = 100_000;
+/// Optimiser iterations and random starts a sampler may take.
+pub const MAX_SAMPLER_EFFORT: usize = 100_000;
+/// Bootstrap resamples a fit (or an uncertainty stage) may draw.
+pub const MAX_RESAMPLES: usize = 100_000;
+
+/// Every count of a sampler bounded, at its key.
+fn check_sampler_bounds(
+    loc: &Locator<'_>,
+    spec: &crate::design::SamplerSpec,
+) -> Result<(), StudyError> {
+    use crate::design::SamplerSpec::*;
+    let counts: Vec<(&str, Option<usize>, usize)> = match spec {
+        FullFactorial { center_points } => vec![("center_points", *center_points, MAX_DESIGN_RUNS)],
+        LatinHypercube {
+            n,
+            iterations,
+            starts,
+            center_points,
+            ..
+        } => vec![
+            ("n", Some(*n), MAX_DESIGN_RUNS),
+            ("center_points", *center_points, MAX_DESIGN_RUNS),
+            ("iterations", *iterations, MAX_SAMPLER_EFFORT),
+            ("starts", *starts, MAX_SAMPLER_EFFORT),
+        ],
+        DOptimal {
+            n,
+            starts,
+            center_points,
+            ..
+        } => vec![
+            ("n", Some(*n), MAX_DESIGN_RUNS),
+            ("starts", *starts, MAX_SAMPLER_EFFORT),
+            ("center_points", *center_points, MAX_DESIGN_RUNS),
+        ],
+    };
+    for (key, v, max) in counts {
+        if let Some(v) = v
+            && v > max
+        {
+            return Err(loc.error(
+                &[Seg::Key("design"), Seg::Key(key)],
+                format!("{key} = {v} is more than the {max} a design may ask for"),
+                &format!("use {key} of at most {max}"),
+            ));
+        }
+    }
+    Ok(())
+}
+
 fn validate_design(
     loc: &Locator<'_>,
     t: &toml::Spanned<toml::Table>,
@@ -1012,6 +1076,7 @@ fn validate_design(
                 "kinds: \"table\", \"full_factorial\", \"latin_hypercube\" (n), \"d_optimal\" (n, starts, candidates, keep, center_points, exclude); see the book's design chapter",
             )
         })?;
+        check_sampler_bounds(loc, &spec)?;
         return Ok(DesignSpec::Sampler(spec));
     }
     let d: TableDesignSection = t

@@ -126,9 +126,25 @@ impl Default for UncertaintySettings {
     }
 }
 
+/// The most samples of any kind the stage may draw: more would take hours
+/// or exhaust memory, and no estimate here needs them.
+pub const MAX_SAMPLES: usize = 10_000_000;
+
 impl UncertaintySettings {
     pub fn validate(&self) -> Result<(), UncertaintyError> {
         let bad = |m: String| Err(UncertaintyError::Settings(m));
+        for (key, v) in [
+            ("samples", self.samples),
+            ("sobol_samples", self.sobol_samples),
+            ("sobol_bootstrap", self.sobol_bootstrap),
+            ("bins", self.bins),
+            ("bootstrap_models", self.bootstrap_models),
+            ("split_samples", self.split_samples),
+        ] {
+            if v > MAX_SAMPLES {
+                return bad(format!("`{key}` is {v}; it may be at most {MAX_SAMPLES}"));
+            }
+        }
         if self.samples < 2 {
             return bad(format!(
                 "samples is {}; it must be at least 2",
@@ -158,6 +174,14 @@ impl UncertaintySettings {
         }
         Ok(())
     }
+}
+
+/// Check the inputs as the stage would use them, without drawing.
+pub fn check_inputs(
+    inputs: &[InputDistribution],
+    factors: &[Factor],
+) -> Result<(), UncertaintyError> {
+    marginals_for(inputs, factors).map(|_| ())
 }
 
 /// One truncated sampler per factor, in the factors' order.

@@ -30,6 +30,7 @@ mod figures;
 mod fit_extremes;
 mod fit_statsmodels;
 mod layers;
+mod malformed_corpus;
 mod model_files;
 mod pipeline_resume;
 mod scene_physics;
