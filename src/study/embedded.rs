@@ -11,6 +11,8 @@ pub const DEFAULT_TEXT: &str = include_str!("../../studies/quickstart.toml");
 pub fn file(rel: &str) -> Option<&'static str> {
     match rel {
         "quickstart-scene.toml" => Some(include_str!("../../studies/quickstart-scene.toml")),
+        "scene-5g.toml" => Some(include_str!("../../studies/scene-5g.toml")),
+        "scene-5g-fast.toml" => Some(include_str!("../../studies/scene-5g-fast.toml")),
         "../data/spherolac100_table3.csv" => {
             Some(include_str!("../../data/spherolac100_table3.csv"))
         }
@@ -25,7 +27,11 @@ pub fn file(rel: &str) -> Option<&'static str> {
 pub fn materialise() -> std::io::Result<PathBuf> {
     let dir = std::env::temp_dir().join(format!("repose-embedded-{}", std::process::id()));
     // The presets the embedded studies name.
-    const PRESETS: &[&str] = &["quickstart-scene.toml"];
+    const PRESETS: &[&str] = &[
+        "quickstart-scene.toml",
+        "scene-5g.toml",
+        "scene-5g-fast.toml",
+    ];
     for name in PRESETS {
         let text = file(name).expect("listed above");
         let path = dir.join(name);
