@@ -23,5 +23,19 @@ pub fn run(args: CheckArgs) -> Result<()> {
         study.responses.len(),
         sim.describe()
     );
+    if study.scene.is_none()
+        && matches!(&study.simulator, crate::study::SimulatorSpec::Other { kind, .. } if kind == "dem")
+    {
+        println!(
+            "note: the study has no [scene]: it runs the built-in default scene (5 g of powder at 690 µm); give [scene] preset = \"...\" to choose one"
+        );
+    }
+    let nothing_stored = vec![None; points.len()];
+    if let Some(c) = crate::pipeline::cost::estimate(&study, sim.as_ref(), &points, &nothing_stored)
+    {
+        for l in c.lines() {
+            println!("{l}");
+        }
+    }
     Ok(())
 }

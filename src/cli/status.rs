@@ -52,5 +52,12 @@ pub fn run(args: StatusArgs) -> Result<()> {
         };
         println!("  point {:>4} (run {run}): {line}", i + 1);
     }
+    if let Ok(sim) = pipeline::build_simulator(&study)
+        && let Some(c) = pipeline::cost::estimate(&study, sim.as_ref(), &points, &records)
+    {
+        for l in c.lines() {
+            println!("{l}");
+        }
+    }
     Ok(())
 }

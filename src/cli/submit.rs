@@ -86,10 +86,28 @@ pub fn run(args: SubmitArgs) -> Result<()> {
     let study_path = abs(&args.study)?;
     let out_abs = abs(&out)?;
     let exe = std::env::current_exe().context("cannot find the repose executable")?;
+    // Without --time, each task's limit comes from the cost model: the
+    // longest run to go, with a margin, for every attempt.
+    let time = match &args.time {
+        Some(t) => Some(t.clone()),
+        None => {
+            let sim = pipeline::build_simulator(&study)?;
+            pipeline::cost::estimate(&study, sim.as_ref(), &points, &records).map(|c| {
+                let t = pipeline::cost::slurm_time_limit(c.longest_pending_s, args.retries + 1);
+                println!(
+                    "time limit per task: {t} ({}× the longest run expected, {}, for each of {} attempt(s); --time overrides)",
+                    pipeline::cost::TIME_MARGIN,
+                    pipeline::cost::duration(c.longest_pending_s),
+                    args.retries + 1
+                );
+                t
+            })
+        }
+    };
     let opts = ArrayOptions {
         max_parallel: args.max_parallel,
         partition: args.partition.clone(),
-        time: args.time.clone(),
+        time,
         cpus: args.cpus,
         retries: args.retries,
     };

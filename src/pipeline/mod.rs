@@ -3,6 +3,7 @@
 //! them. Stages read and write the output folder, so a stage run later (or
 //! on another machine) continues from what is there.
 
+pub mod cost;
 pub mod learning;
 mod refine;
 mod simulate;

@@ -46,7 +46,7 @@ pub enum Verdict {
     Done,
     /// No response could be fitted.
     NothingFitted,
-    /// The calibration could not be made, or its targets are out of reach.
+    /// The calibration could not be made.
     NotCalibrated(String),
     /// The confirming runs missed the prediction, or none gave values.
     NotConfirmed(String),
@@ -68,7 +68,6 @@ impl Verdict {
 impl StudyOutcome {
     /// What the chain achieved, judged stage by stage.
     pub fn verdict(&self) -> Verdict {
-        use crate::calibrate::Reach;
         use crate::calibrate::confirm::ConfirmStatus;
         if self.report.is_none() {
             return Verdict::Done; // simulate only: nothing else was asked
@@ -79,9 +78,10 @@ impl StudyOutcome {
         match &self.calibration {
             None => Verdict::Done,
             Some(Err(e)) => Verdict::NotCalibrated(e.clone()),
-            Some(Ok(c)) if c.status == Reach::Unreachable => {
-                Verdict::NotCalibrated(format!("the targets are out of reach: {}", c.message))
-            }
+            // Targets out of the models' reach are an answer, not a failure
+            // of the stage: the nearest point is calibrated, confirmed and
+            // reported as unreachable (a warning, and the status in
+            // calibration.json).
             Some(Ok(c)) => match c.confirmation.status {
                 ConfirmStatus::Confirmed | ConfirmStatus::NotRun => Verdict::Done,
                 ConfirmStatus::NotConfirmed => Verdict::NotConfirmed(

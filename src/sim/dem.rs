@@ -158,6 +158,19 @@ impl Simulator for DemSimulator {
         self.threads.is_some()
     }
 
+    fn threads_per_run(&self) -> Option<usize> {
+        self.threads
+    }
+
+    fn expected_particle_steps(&self, req: &RunRequest<'_>) -> Option<f64> {
+        let mut params = SceneParams::new();
+        for (name, v) in req.factor_names.iter().zip(req.values) {
+            params.set(name, *v).ok()?;
+        }
+        let settings = params.apply(&self.settings).ok()?;
+        Some(scene::cost::run_cost(&settings).particle_steps)
+    }
+
     fn run(&self, req: &RunRequest<'_>) -> RunResult {
         let t0 = Instant::now();
         match self.run_scene(req) {

@@ -123,5 +123,14 @@ pub trait Simulator: Send + Sync {
     fn runs_new_points(&self) -> bool {
         true
     }
+    /// The particle-steps a run of `req` is expected to take, before it
+    /// runs, when the simulator can say (the campaign's cost estimate).
+    fn expected_particle_steps(&self, _req: &RunRequest<'_>) -> Option<f64> {
+        None
+    }
+    /// Threads one run uses (for CPU-hours); `None`: every core.
+    fn threads_per_run(&self) -> Option<usize> {
+        Some(1)
+    }
     fn run(&self, req: &RunRequest<'_>) -> RunResult;
 }

@@ -210,6 +210,14 @@ pub fn settings(base: &SceneSettings) -> Vec<Setting> {
         soft(k, 0.2, 0.25);
         k.mass_g = r.mass_g * 2.0;
     });
+    // The fast preset itself (studies/scene-5g-fast.toml): Y/5 d x1.25 at
+    // the step the low-restitution corner needs (0.2 and 0.25 go unstable
+    // there at mu_s 0.61, studies/stability-corner.toml).
+    add("Y/5 d x1.25 step 0.15", Combined, &|k| {
+        k.youngs_modulus = r.youngs_modulus / 5.0;
+        k.d_um = r.d_um * 1.25;
+        k.step_fraction = 0.15;
+    });
     out
 }
 

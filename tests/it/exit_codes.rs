@@ -73,8 +73,34 @@ fn run_exit_codes_follow_what_the_stages_achieved() {
     let (code, t) = run(d.path(), &study(d.path(), "line", &calib(25.0)));
     assert_eq!(code, 0, "{t}");
 
+    // Out of reach: an answer (the nearest point), reported, exit 0.
     let d = tempfile::tempdir().unwrap();
     let (code, t) = run(d.path(), &study(d.path(), "line", &calib(45.0)));
+    assert_eq!(code, 0, "{t}");
+    assert!(t.to_lowercase().contains("unreachable"), "{t}");
+
+    // A target on a response that could not be fitted: no calibration.
+    let d = tempfile::tempdir().unwrap();
+    let text = study(d.path(), "line", &calib(25.0))
+        .replace(
+            "name = \"y\"\n[fit]",
+            "name = \"y\"\n[[responses]]\nname = \"z\"\n[fit]",
+        )
+        .replace("response = \"y\"", "response = \"z\"");
+    let csv = std::fs::read_to_string(d.path().join("runs.csv")).unwrap();
+    let csv: String = csv
+        .lines()
+        .enumerate()
+        .map(|(i, l)| {
+            if i == 0 {
+                format!("{l},z\n")
+            } else {
+                format!("{l},blocked\n")
+            }
+        })
+        .collect();
+    std::fs::write(d.path().join("runs.csv"), csv).unwrap();
+    let (code, t) = run(d.path(), &text);
     assert_eq!(code, 4, "{t}");
     assert!(
         t.contains("not calibrated") && t.contains("exit code 4"),

@@ -9,6 +9,7 @@ mod calibrate_refine;
 mod calibrate_spherolac;
 mod calibrate_synthetic;
 mod charts_render;
+mod cost_model;
 mod dem_cohesion;
 mod dem_digest;
 mod dem_energy;
