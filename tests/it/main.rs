@@ -30,6 +30,7 @@ mod extremes;
 mod figures;
 mod fit_extremes;
 mod fit_statsmodels;
+mod fuzz_inputs;
 mod layers;
 mod malformed_corpus;
 mod model_files;
