@@ -879,9 +879,23 @@ impl SceneSettings {
 fn load_scene_table(path: &Path, depth: usize) -> Result<toml::Table, String> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| format!("scene.preset: cannot read {}: {e}", path.display()))?;
-    let doc: toml::Table = text
-        .parse()
-        .map_err(|e| format!("{}: {e}", path.display()))?;
+    // The parser's message, with the line and column, but not its snippet
+    // of the file: a preset may name any readable file, and its content is
+    // not to be echoed.
+    let doc: toml::Table = text.parse().map_err(|e: toml::de::Error| {
+        let (line, col) = e.span().map_or((1, 1), |s| {
+            let before = &text[..s.start.min(text.len())];
+            (
+                before.matches('\n').count() + 1,
+                before.len() - before.rfind('\n').map_or(0, |p| p + 1) + 1,
+            )
+        });
+        format!(
+            "scene.preset: {}:{line}:{col}: not a TOML scene file ({})",
+            path.display(),
+            e.message().trim()
+        )
+    })?;
     let scene = match doc.get("scene") {
         Some(toml::Value::Table(t)) => t.clone(),
         Some(_) => return Err(format!("{}: `scene` must be a table", path.display())),

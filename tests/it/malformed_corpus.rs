@@ -48,6 +48,9 @@ fn every_malformed_study_gets_a_located_error_with_a_fix_and_no_panic() {
         {
             why.push(format!("not at line {line}"));
         }
+        if err.contains("#!/usr/bin/env python3") {
+            why.push("echoes a foreign file".to_string());
+        }
         if !err.contains("\n  fix: ") {
             why.push("no fix".to_string());
         }
