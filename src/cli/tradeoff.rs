@@ -60,7 +60,7 @@ pub enum TradeoffCommand {
         #[arg(long)]
         dem: bool,
         /// The DEM trade's base scene preset.
-        #[arg(long, default_value = "studies/scene-fast.toml")]
+        #[arg(long, default_value = "studies/scene-5g-fast.toml")]
         base: PathBuf,
         /// Seeds per (method, design size).
         #[arg(long, default_value_t = 8)]
