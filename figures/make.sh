@@ -21,4 +21,12 @@ INHA="mu_r + mu_s + e + log_y + d_um + c_j_per_m3 + mu_s:log_y + log_y:c_j_per_m
   --start 14 --targets-at mu_r=0.58,e=0.566 --out figures/learning_curve_spherolac100_paper
 ./target/release/repose learning-curve studies/inhalac251-paper.toml --terms "$INHA" \
   --start 20 --max 53 --on mu_r,e --out figures/learning_curve_inhalac251_lab
+# The scene trade against the 5 g reference, from its committed run records
+# (figures/tradeoff-5g/runs; `repose run-point` makes a missing one).
+./target/release/repose tradeoff summarise studies/tradeoff-5g.toml \
+  --store figures/tradeoff-5g --out figures --presets-dir studies
 echo "figures written under figures/"
+# Not rerun here (each takes 20 minutes to hours of DEM; their records are
+# committed): the quickstart (repose run, then its charts, calibration and
+# refine files copied to figures/quickstart/), the calibrations
+# (figures/*-calibrate/), the stability corner and the LIGGGHTS cross-check.
