@@ -4,6 +4,9 @@
 
 use super::{Design, DesignError, DesignReport};
 use crate::factor::Factor;
+// The shared atomic write: its temporary file names the host and pid, so
+// two processes writing one design (two runs on one store) never collide.
+use crate::util::atomic::write_atomic;
 use std::path::Path;
 
 /// Write `dir/design.csv` and `dir/design_report.json` (creating `dir`).
@@ -60,12 +63,6 @@ pub fn write_design(
     let text = serde_json::to_string_pretty(&value).map_err(|e| io(&json_path, &e))?;
     write_atomic(&json_path, format!("{text}\n").as_bytes()).map_err(|e| io(&json_path, &e))?;
     Ok(())
-}
-
-fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, bytes)?;
-    std::fs::rename(&tmp, path)
 }
 
 #[cfg(test)]

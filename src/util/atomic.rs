@@ -19,10 +19,14 @@ use super::process::{hostname, pid_alive};
 pub const STALE_AFTER: Duration = Duration::from_secs(3600);
 
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    // Every error names the file it is about.
+    let named = |p: &Path, e: std::io::Error| {
+        std::io::Error::new(e.kind(), format!("{}: {e}", p.display()))
+    };
     if let Some(dir) = path.parent()
         && !dir.as_os_str().is_empty()
     {
-        fs::create_dir_all(dir)?;
+        fs::create_dir_all(dir).map_err(|e| named(dir, e))?;
     }
     let name = path
         .file_name()
@@ -30,11 +34,14 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
         .unwrap_or_else(|| "out".into());
     let tmp = path.with_file_name(format!(".{name}.tmp-{}-{}", hostname(), std::process::id()));
     {
-        let mut f = File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
+        let mut f = File::create(&tmp).map_err(|e| named(&tmp, e))?;
+        f.write_all(bytes).map_err(|e| named(&tmp, e))?;
+        f.sync_all().map_err(|e| named(&tmp, e))?;
     }
-    fs::rename(&tmp, path)
+    fs::rename(&tmp, path).map_err(|e| {
+        let _ = fs::remove_file(&tmp);
+        named(path, e)
+    })
 }
 
 /// Remove the temporary files a killed writer left in `dir` (not its

@@ -1,6 +1,5 @@
 //! From drawing code to an SVG string, and from the string to a file.
 
-use std::io::Write;
 use std::path::Path;
 
 use plotters::coord::Shift;
@@ -27,32 +26,16 @@ where
 /// renamed over the target, so a reader never sees half a chart and an
 /// interrupted run leaves the previous chart intact.
 pub fn write_svg(path: &Path, svg: &str) -> std::io::Result<()> {
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    let name = path.file_name().ok_or_else(|| {
-        std::io::Error::new(
+    if path.file_name().is_none() {
+        return Err(std::io::Error::new(
             std::io::ErrorKind::InvalidInput,
             format!("{} does not name a file", path.display()),
-        )
-    })?;
-    // The process id keeps two writers of the same chart from sharing a temp file.
-    let mut tmp_name = std::ffi::OsString::from(".");
-    tmp_name.push(name);
-    tmp_name.push(format!(".{}.tmp", std::process::id()));
-    let tmp = dir.join(tmp_name);
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(svg.as_bytes())?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        // Best effort: the original error is the one worth reporting.
-        let _ = std::fs::remove_file(&tmp);
+        ));
     }
-    result
+    // The shared atomic write: its temporary file names the host and pid,
+    // so two writers of the same chart never share one, and a killed
+    // writer's is swept.
+    crate::util::atomic::write_atomic(path, svg.as_bytes())
 }
 
 #[cfg(test)]
@@ -71,10 +54,14 @@ mod tests {
     }
 
     #[test]
-    fn missing_folder_is_an_error_not_a_panic() {
+    fn a_missing_folder_is_made_and_a_file_in_its_place_is_an_error() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("no/such/folder/chart.svg");
-        assert!(write_svg(&path, "<svg/>").is_err());
+        write_svg(&path, "<svg/>").unwrap();
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "<svg/>");
+        std::fs::write(dir.path().join("file"), "x").unwrap();
+        let e = write_svg(&dir.path().join("file/chart.svg"), "<svg/>").unwrap_err();
+        assert!(e.to_string().contains("file"), "{e}");
     }
 
     #[test]
