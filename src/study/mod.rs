@@ -209,17 +209,14 @@ impl Study {
             scene: raw.scene.as_ref().map(|s| s.get_ref().clone()),
             uncertainty: raw.uncertainty.as_ref().map(|s| s.get_ref().clone()),
         };
-        for (key, text) in [
-            ("title", Some(study.title.as_str())),
-            ("description", Some(study.description.as_str())),
-        ] {
-            if let Some(c) = text.and_then(|t| t.chars().find(|c| c.is_control() && *c != '\n')) {
-                return Err(loc.error(
-                    &[Seg::Key("study"), Seg::Key(key)],
-                    format!("the study's {key} holds the control character {c:?}"),
-                    "use printable characters (the title heads the report and its charts)",
-                ));
-            }
+        for (key, text) in [("title", &study.title), ("description", &study.description)] {
+            printable(
+                &loc,
+                &[Seg::Key("study"), Seg::Key(key)],
+                "the study's",
+                key,
+                Some(text),
+            )?;
         }
         if !is_identifier(&study.name.replace('-', "_")) {
             return Err(loc.error(
@@ -371,6 +368,27 @@ impl crate::util::source::Source for Study {
     }
 }
 
+/// Text that goes into reports, charts and tables holds no control
+/// character (in an SVG one makes invalid XML); only the study's
+/// description, which is prose, may break lines.
+fn printable(
+    loc: &Locator<'_>,
+    path: &[Seg<'_>],
+    whose: &str,
+    key: &str,
+    text: Option<&str>,
+) -> Result<(), StudyError> {
+    let prose = key == "description";
+    match text.and_then(|t| t.chars().find(|c| c.is_control() && !(prose && *c == '\n'))) {
+        Some(c) => Err(loc.error(
+            path,
+            format!("{whose} {key} holds the control character {c:?}"),
+            "use printable characters (titles, labels and units are written into charts and tables)",
+        )),
+        None => Ok(()),
+    }
+}
+
 fn validate_factors(loc: &Locator<'_>, raw: &[FactorEntry]) -> Result<Vec<Factor>, StudyError> {
     if raw.is_empty() {
         return Err(loc.error(
@@ -413,18 +431,9 @@ fn validate_factors(loc: &Locator<'_>, raw: &[FactorEntry]) -> Result<Vec<Factor
                 "give the range in units where it spans less than 1e300 (a DEM factor spans a few decades at most)",
             ));
         }
-        for (key, text) in [
-            ("label", f.label.as_deref()),
-            ("unit", Some(f.unit.as_str())),
-        ] {
-            if let Some(c) = text.and_then(|t| t.chars().find(|c| c.is_control())) {
-                return Err(loc.error(
-                    &at(key),
-                    format!("factor `{}`: its {key} holds the control character {c:?}", f.name),
-                    "use printable characters (labels and units are written into charts and tables)",
-                ));
-            }
-        }
+        let whose = format!("factor `{}`: its", f.name);
+        printable(loc, &at("label"), &whose, "label", f.label.as_deref())?;
+        printable(loc, &at("unit"), &whose, "unit", Some(&f.unit))?;
         if f.low >= f.high {
             return Err(loc.error(
                 &at("low"),
@@ -610,18 +619,9 @@ fn validate_responses(
                 "give each response its own name",
             ));
         }
-        for (key, text) in [
-            ("label", r.label.as_deref()),
-            ("unit", Some(r.unit.as_str())),
-        ] {
-            if let Some(c) = text.and_then(|t| t.chars().find(|c| c.is_control())) {
-                return Err(loc.error(
-                    &at(key),
-                    format!("response `{}`: its {key} holds the control character {c:?}", r.name),
-                    "use printable characters (labels and units are written into charts and tables)",
-                ));
-            }
-        }
+        let whose = format!("response `{}`: its", r.name);
+        printable(loc, &at("label"), &whose, "label", r.label.as_deref())?;
+        printable(loc, &at("unit"), &whose, "unit", Some(&r.unit))?;
         if let TransformChoice::BoxCox { lambda: Some(l) } = r.transform
             && !(-5.0..=5.0).contains(&l)
         {
