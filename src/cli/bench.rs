@@ -1,8 +1,12 @@
 //! `repose bench`: time the DEM solver on the scenes of `benches/liggghts`
 //! (heap of 2000 spheres, Hertz–Mindlin + EPSD2, and + SJKR; 1 and 2
-//! threads) and a settled 20 000-sphere bed; print a table or JSON.
+//! threads) and a settled 20 000-sphere bed, or (`--scene funnel`) whole
+//! angle-of-repose runs of the embedded scene presets at the published
+//! centre point, with their end states; print a table or JSON.
 
 use crate::dem::bench::{bed_scene, heap_scene};
+use crate::scene::SceneSettings;
+use crate::scene::bench::{FunnelTiming, same_end_state, time_funnel};
 use anyhow::Context;
 use std::time::Instant;
 
@@ -26,7 +30,11 @@ pub struct BenchArgs {
     /// Skip the bed.
     #[arg(long)]
     pub no_bed: bool,
-    /// Only these scenes (heap_hm, heap_sjkr, bed); default all.
+    /// Only these scenes: heap_hm, heap_sjkr, bed (the default is these
+    /// three), and the whole angle-of-repose run of a scene preset at the
+    /// published centre point: funnel_quick (quickstart-scene.toml),
+    /// funnel_5g_fast (scene-5g-fast.toml), funnel_5g (scene-5g.toml, about
+    /// 13 minutes on one core); `funnel` is funnel_quick and funnel_5g_fast.
     #[arg(long = "scene")]
     pub scenes: Vec<String>,
 }
@@ -78,13 +86,51 @@ fn timed(
     })
 }
 
+/// The funnel scenes, by bench name: the embedded preset each runs.
+const FUNNEL_SCENES: [(&str, &str); 3] = [
+    ("funnel_quick", "quickstart-scene.toml"),
+    ("funnel_5g_fast", "scene-5g-fast.toml"),
+    ("funnel_5g", "scene-5g.toml"),
+];
+const SOLVER_SCENES: [&str; 3] = ["heap_hm", "heap_sjkr", "bed"];
+
 pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     let threads = if args.threads.is_empty() {
         vec![1, 2]
     } else {
         args.threads.clone()
     };
-    let want = |s: &str| args.scenes.is_empty() || args.scenes.iter().any(|x| x == s);
+    if let Some(&t) = threads
+        .iter()
+        .find(|&&t| t == 0 || t > crate::sim::dem::MAX_THREADS)
+    {
+        anyhow::bail!(
+            "--threads {t}: a thread count is 1 to {}",
+            crate::sim::dem::MAX_THREADS
+        );
+    }
+    let mut scenes = Vec::new();
+    for s in &args.scenes {
+        match s.as_str() {
+            "funnel" => scenes.extend(["funnel_quick", "funnel_5g_fast"].map(String::from)),
+            s if SOLVER_SCENES.contains(&s) || FUNNEL_SCENES.iter().any(|f| f.0 == s) => {
+                scenes.push(s.to_string())
+            }
+            other => anyhow::bail!(
+                "--scene {other}: unknown bench scene; the scenes are {}, {} and funnel",
+                SOLVER_SCENES.join(", "),
+                FUNNEL_SCENES.map(|f| f.0).join(", ")
+            ),
+        }
+    }
+    let funnels: Vec<(&str, &str)> = FUNNEL_SCENES
+        .into_iter()
+        .filter(|f| scenes.iter().any(|s| s == f.0))
+        .collect();
+    if !funnels.is_empty() {
+        return run_funnels(&funnels, &threads, args.json);
+    }
+    let want = |s: &str| scenes.is_empty() || scenes.iter().any(|x| x == s);
     let mut rows = Vec::new();
     for &t in &threads {
         if want("heap_hm") {
@@ -143,4 +189,79 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+/// Time each funnel scene at each thread count (seed 1) and print the runs
+/// with their end states, and whether the thread count changed the end
+/// state (it must not: the trajectory is the same for any thread count).
+fn run_funnels(funnels: &[(&str, &str)], threads: &[usize], json: bool) -> anyhow::Result<()> {
+    let dir = crate::study::embedded::materialise()
+        .context("writing the embedded scene presets to the temporary folder")?;
+    let mut out = Vec::new();
+    for (name, preset) in funnels {
+        let settings = SceneSettings::from_toml_file(&dir.join(preset))
+            .map_err(|e| anyhow::anyhow!("{preset}: {e}"))?;
+        let mut runs: Vec<FunnelTiming> = Vec::new();
+        for &t in threads {
+            let r = time_funnel(&settings, t, 1).with_context(|| format!("{name}, {t} threads"))?;
+            eprintln!(
+                "done: {name} threads {t} ({:.1} s, {:.3e} particle-steps/s)",
+                r.seconds, r.particle_steps_per_s
+            );
+            runs.push(r);
+        }
+        let same = runs.windows(2).all(|w| same_end_state(&w[0], &w[1]));
+        out.push(serde_json::json!({
+            "scene": name,
+            "preset": preset,
+            "runs": runs,
+            "same_end_state_for_every_thread_count": same,
+        }));
+        if !json {
+            print_funnel(name, preset, &runs, same);
+        }
+    }
+    if json {
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    }
+    Ok(())
+}
+
+fn print_funnel(name: &str, preset: &str, runs: &[FunnelTiming], same: bool) {
+    let one = runs.iter().find(|r| r.threads == 1).map(|r| r.seconds);
+    println!("{name} ({preset}, centre point, seed 1)");
+    println!(
+        "{:>7} {:>7} {:>11} {:>9} {:>12} {:>7}  {:<36} end state",
+        "threads", "grains", "p-steps", "seconds", "p-steps/s", "speedup", "stages (s)"
+    );
+    for r in runs {
+        let stages: Vec<String> = r
+            .stage_seconds
+            .iter()
+            .map(|(s, t)| format!("{s} {t:.1}"))
+            .collect();
+        let end: Vec<String> = ["aor_deg", "aor_cone_deg", "porosity_pct", "mdot_g_per_25ms"]
+            .iter()
+            .filter_map(|k| r.end_state.get(*k).map(|v| format!("{k} {v:.3}")))
+            .collect();
+        let speedup = one.map_or("–".to_string(), |s| format!("{:.2}", s / r.seconds));
+        println!(
+            "{:>7} {:>7} {:>11.4e} {:>9.1} {:>12.4e} {:>7}  {:<36} {}{}",
+            r.threads,
+            r.grains,
+            r.particle_steps as f64,
+            r.seconds,
+            r.particle_steps_per_s,
+            speedup,
+            stages.join(", "),
+            end.join(", "),
+            r.blocked
+                .as_ref()
+                .map_or(String::new(), |b| format!(" (blocked: {b})"))
+        );
+    }
+    println!(
+        "same end state, bit for bit, at every thread count: {}",
+        if same { "yes" } else { "NO" }
+    );
 }

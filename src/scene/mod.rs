@@ -33,6 +33,7 @@
 //! `settings.output.time_series_csv` when set, or is written by the caller
 //! with [`SceneOutcome::write_time_series_csv`].
 
+pub mod bench;
 pub mod cost;
 pub mod dump;
 pub mod end_state;

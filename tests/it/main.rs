@@ -4,6 +4,7 @@
 
 mod common;
 
+mod bench_cli;
 mod book;
 mod calibrate_refine;
 mod calibrate_spherolac;
