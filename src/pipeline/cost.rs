@@ -4,11 +4,11 @@
 //! turned into CPU-hours and wall time on this machine at the rate the
 //! finished runs ran.
 
-use crate::sim::{RunRequest, Simulator, Status};
+use crate::sim::{Simulator, Status};
 use crate::store::RunRecord;
 use crate::study::Study;
 
-use super::{Point, run_seed};
+use super::Point;
 
 /// Particle-steps a second on one core before any run is measured: the
 /// 5 g reference ran at 6.5e6 alone on a core of the development machine,
@@ -47,21 +47,9 @@ pub fn estimate(
     points: &[Point],
     records: &[Option<RunRecord>],
 ) -> Option<CampaignCost> {
-    let names = study.factor_names();
-    let responses: Vec<String> = Vec::new();
+    let requests = super::PointRequests::new(study);
     let work = std::path::PathBuf::new();
-    let prior = |i: usize| -> Option<f64> {
-        let (run, x) = &points[i];
-        sim.expected_particle_steps(&RunRequest {
-            index: i,
-            run,
-            values: x,
-            factor_names: &names,
-            seed: run_seed(study.seed, i),
-            work_dir: &work,
-            responses: &responses,
-        })
-    };
+    let prior = |i: usize| sim.expected_particle_steps(&requests.request(i, &points[i], &work));
     prior(0)?;
     let mut ratios = Vec::new();
     let mut rates = Vec::new();

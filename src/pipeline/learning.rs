@@ -237,21 +237,13 @@ pub fn learning_curve(study: &Study, spec: &CurveSpec, scratch: &Path) -> Result
         .iter()
         .map(|t| t.response.clone())
         .collect();
-    let responses: Vec<String> = study.responses.iter().map(|r| r.name.clone()).collect();
+    let requests = super::PointRequests::new(study);
     let values: Vec<Vec<Result<f64, String>>> = points
         .iter()
         .enumerate()
-        .map(|(i, (run, x))| {
+        .map(|(i, point)| {
             let work = scratch.join(format!("run-{i}"));
-            let req = crate::sim::RunRequest {
-                index: i,
-                run,
-                values: x,
-                factor_names: &names,
-                seed: super::run_seed(study.seed, i),
-                work_dir: &work,
-                responses: &responses,
-            };
+            let req = requests.request(i, point, &work);
             let rec = crate::store::run_point(sim.as_ref(), &req);
             targets.iter().map(|t| rec.result.value(t)).collect()
         })

@@ -57,6 +57,44 @@ pub fn run_seed(study_seed: u64, index: usize) -> u64 {
     crate::util::seed::derive(study_seed, index as u64)
 }
 
+/// What every run of a study's design shares (its factor names, the
+/// responses it asks for, its seed), so that each stage that runs or costs
+/// a design point asks the simulator in the same words.
+pub struct PointRequests {
+    seed: u64,
+    names: Vec<String>,
+    responses: Vec<String>,
+}
+
+impl PointRequests {
+    pub fn new(study: &Study) -> Self {
+        Self {
+            seed: study.seed,
+            names: study.factor_names(),
+            responses: study.responses.iter().map(|r| r.name.clone()).collect(),
+        }
+    }
+
+    /// The request for design point `index` (`point` is its label and
+    /// values), working in `work_dir`.
+    pub fn request<'a>(
+        &'a self,
+        index: usize,
+        point: &'a Point,
+        work_dir: &'a Path,
+    ) -> crate::sim::RunRequest<'a> {
+        crate::sim::RunRequest {
+            index,
+            run: &point.0,
+            values: &point.1,
+            factor_names: &self.names,
+            seed: run_seed(self.seed, index),
+            work_dir,
+            responses: &self.responses,
+        }
+    }
+}
+
 /// Calibrate a study against its `[calibration]` with the fitted models
 /// (the calibration stage given what it needs of the study).
 pub fn calibrate(

@@ -7,9 +7,9 @@ use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 
 use anyhow::{Result, bail};
 
-use super::{Point, SimulateOptions, run_seed};
+use super::{Point, PointRequests, SimulateOptions};
 use crate::observe::{Event, Observer};
-use crate::sim::{RunRequest, Simulator};
+use crate::sim::Simulator;
 use crate::store::claim::{self, Taken};
 use crate::store::{RunRecord, Store};
 use crate::study::Study;
@@ -78,7 +78,7 @@ pub fn simulate(
         return Ok(records);
     }
     let names = study.factor_names();
-    let responses: Vec<String> = study.responses.iter().map(|r| r.name.clone()).collect();
+    let requests = PointRequests::new(study);
     obs.event(Event::StageStarted {
         stage: "simulate".into(),
         total: Some(pending.len() as u64),
@@ -117,15 +117,7 @@ pub fn simulate(
             }
             _ => {
                 let work = store.work_dir(i);
-                let req = RunRequest {
-                    index: i,
-                    run,
-                    values: x,
-                    factor_names: &names,
-                    seed: run_seed(study.seed, i),
-                    work_dir: &work,
-                    responses: &responses,
-                };
+                let req = requests.request(i, &points[i], &work);
                 let rec = crate::store::run_point(sim, &req);
                 if let Err(e) = store.save(&rec) {
                     error(format!("point {}: cannot save: {e}", i + 1));

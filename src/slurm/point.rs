@@ -5,7 +5,7 @@
 use anyhow::{Result, bail};
 
 use crate::pipeline::{self, Point};
-use crate::sim::{RunRequest, Simulator, Status};
+use crate::sim::{Simulator, Status};
 use crate::store::{RunRecord, Store};
 use crate::study::Study;
 
@@ -32,7 +32,7 @@ pub fn run_point(
     retry_failed: bool,
 ) -> Result<Outcome> {
     let names = study.factor_names();
-    let Some((run, x)) = points.get(index) else {
+    let Some((_, x)) = points.get(index) else {
         bail!(
             "--index {} is outside the design: it has points 1 to {}",
             index + 1,
@@ -76,18 +76,9 @@ pub fn run_point(
     {
         return Ok(Outcome::AlreadyDone);
     }
-    let responses: Vec<String> = study.responses.iter().map(|r| r.name.clone()).collect();
     let work = store.work_dir(index);
-    let seed = pipeline::run_seed(study.seed, index);
-    let req = RunRequest {
-        index,
-        run,
-        values: x,
-        factor_names: &names,
-        seed,
-        work_dir: &work,
-        responses: &responses,
-    };
+    let requests = pipeline::PointRequests::new(study);
+    let req = requests.request(index, &points[index], &work);
     let mut rec = crate::store::run_point(sim, &req);
     if attempt > 1 {
         rec.result.notes.push(format!("attempt {attempt}"));
