@@ -19,7 +19,23 @@ where
         draw(&root)?;
         root.present()?;
     }
-    Ok(out)
+    Ok(xml_safe(out))
+}
+
+/// The SVG with every character XML 1.0 forbids (control characters other
+/// than tab, line feed and carriage return) replaced by U+FFFD. The backend
+/// escapes `<`, `&` and quotes but passes these through, and one of them in
+/// a label (say, from a hand-edited model file) makes the whole chart
+/// unreadable to every viewer. Study labels are refused at entry; this
+/// keeps a chart valid whatever reaches it.
+fn xml_safe(svg: String) -> String {
+    let bad = |c: char| c.is_control() && !matches!(c, '\t' | '\n' | '\r');
+    if !svg.contains(bad) {
+        return svg;
+    }
+    svg.chars()
+        .map(|c| if bad(c) { '\u{fffd}' } else { c })
+        .collect()
 }
 
 /// Writes `svg` to `path` atomically: into a temporary file beside it, then
@@ -69,5 +85,26 @@ mod tests {
         let svg = render(300, 200, |_| Ok(())).unwrap();
         assert!(svg.starts_with("<svg"));
         assert!(svg.contains("width=\"300\"") && svg.contains("height=\"200\""));
+    }
+
+    #[test]
+    fn control_characters_in_text_leave_valid_xml() {
+        let svg = render(200, 100, |root| {
+            root.draw(&Text::new(
+                "a\u{1}b <c> & \"d\"\tline",
+                (10, 50),
+                ("sans-serif", 12),
+            ))?;
+            Ok(())
+        })
+        .unwrap();
+        assert!(!svg.contains('\u{1}'));
+        assert!(
+            svg.contains("a\u{fffd}b &lt;c&gt; &amp; &quot;d&quot;"),
+            "{svg}"
+        );
+        // resvg's XML parser reads it.
+        let tree = resvg::usvg::Tree::from_str(&svg, &resvg::usvg::Options::default());
+        assert!(tree.is_ok(), "{:?}", tree.err());
     }
 }
