@@ -16,6 +16,7 @@
 //!                                      confirm/run-K.json (the final answer when refined)
 //!   refine/                            points.csv (added runs), round-K.json, refine.json,
 //!                                      regions.svg, round-K/ (that round's models and calibration)
+//!   runs/claims/point-NNNN             the claim of a point being run (store/claim.rs)
 //!   uncertainty/                       propagation and Sobol indices
 //!   slurm/                             array scripts, logs, running markers
 //!   report.md
@@ -55,6 +56,10 @@ impl OutputLayout {
     pub fn point_dir(&self, index: usize) -> PathBuf {
         self.runs_dir().join(format!("point-{:04}", index + 1))
     }
+    /// The claims of points being run.
+    pub fn claims_dir(&self) -> PathBuf {
+        self.runs_dir().join("claims")
+    }
     /// A run's discharge series (written by the DEM simulator).
     pub fn point_series(&self, index: usize) -> PathBuf {
         self.point_dir(index).join("series.csv")
@@ -75,6 +80,7 @@ impl OutputLayout {
     pub fn table(&self, response: &str, kind: &str, ext: &str) -> PathBuf {
         self.tables_dir().join(format!("{response}_{kind}.{ext}"))
     }
+    /// `fits.EXT` (csv or json): one row per response.
     pub fn fits(&self, ext: &str) -> PathBuf {
         self.root.join(format!("fits.{ext}"))
     }
@@ -90,22 +96,25 @@ impl OutputLayout {
     pub fn calibration_file(&self, file: &str) -> PathBuf {
         self.calibration_dir().join(file)
     }
-    /// Confirming run `k` (0-based): its record and its folder.
-    pub fn confirm_record(&self, k: usize) -> PathBuf {
-        self.calibration_dir()
-            .join("confirm")
-            .join(format!("run-{}.json", k + 1))
+    /// The confirming runs' records and folders.
+    pub fn confirm_dir(&self) -> PathBuf {
+        self.calibration_dir().join("confirm")
     }
-    pub fn confirm_dir(&self, k: usize) -> PathBuf {
-        self.calibration_dir()
-            .join("confirm")
-            .join(format!("run-{}", k + 1))
+    /// Confirming run `k` (0-based): its record.
+    pub fn confirm_record(&self, k: usize) -> PathBuf {
+        self.confirm_dir().join(format!("run-{}.json", k + 1))
+    }
+    /// Confirming run `k`'s own files.
+    pub fn confirm_work_dir(&self, k: usize) -> PathBuf {
+        self.confirm_dir().join(format!("run-{}", k + 1))
+    }
+    /// The adaptive refinement's rounds.
+    pub fn refine_dir(&self) -> PathBuf {
+        self.root.join("refine")
     }
     /// The record of refinement round `k`.
     pub fn refine_round(&self, k: usize) -> PathBuf {
-        self.calibration_dir()
-            .join("refine")
-            .join(format!("round-{k}.json"))
+        self.refine_dir().join(format!("round-{k}.json"))
     }
     pub fn uncertainty_dir(&self) -> PathBuf {
         self.root.join("uncertainty")
@@ -147,7 +156,7 @@ mod tests {
         );
         assert_eq!(
             l.refine_round(1),
-            PathBuf::from("out/q/calibration/refine/round-1.json")
+            PathBuf::from("out/q/refine/round-1.json")
         );
     }
 }

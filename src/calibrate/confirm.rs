@@ -125,12 +125,12 @@ pub fn confirm(
         .max(1);
     let names = input.factor_names();
     let responses = input.responses;
-    let dir = out.join("calibration").join("confirm");
+    let layout = crate::layout::OutputLayout::new(out);
     let mut runs = Vec::new();
     for k in 0..n_runs {
         let index = CONFIRM_INDEX + k;
         let seed = crate::util::seed::derive(input.seed, index as u64);
-        let path = dir.join(format!("run-{}.json", k + 1));
+        let path = layout.confirm_record(k);
         if let Some(rec) = stored(&path)
             && rec.seed == seed
             && Store::matches(&rec, &names, point)
@@ -139,7 +139,7 @@ pub fn confirm(
             runs.push(rec);
             continue;
         }
-        let work = dir.join(format!("run-{}", k + 1));
+        let work = layout.confirm_work_dir(k);
         let label = format!("confirm-{}", k + 1);
         let req = RunRequest {
             index,

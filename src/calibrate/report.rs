@@ -162,7 +162,7 @@ impl CalibrationReport {
     /// Write `calibration.json`, `solutions.csv` and `confirmation.csv`
     /// under `out/calibration/`.
     pub fn write(&self, out: &Path) -> std::io::Result<Vec<PathBuf>> {
-        let dir = out.join("calibration");
+        let dir = crate::layout::OutputLayout::new(out).calibration_dir();
         let json = dir.join("calibration.json");
         let text = serde_json::to_string_pretty(self).map_err(std::io::Error::other)?;
         write_atomic(&json, text.as_bytes())?;

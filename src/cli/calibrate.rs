@@ -50,7 +50,9 @@ pub fn run(args: CalibrateArgs) -> Result<()> {
     print!("{}", report.summary());
     println!(
         "calibration written under {} ({:.2} s)",
-        out.join("calibration").display(),
+        crate::layout::OutputLayout::new(out)
+            .calibration_dir()
+            .display(),
         report.wall_s
     );
     Ok(())

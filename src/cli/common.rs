@@ -26,7 +26,7 @@ pub fn out_dir(study: &Study, out: Option<&Path>) -> PathBuf {
 pub fn load_models(study: &Study, out: &Path) -> Result<Vec<crate::fit::FittedModel>> {
     let mut models = Vec::new();
     for r in &study.responses {
-        let path = out.join("models").join(format!("{}.json", r.name));
+        let path = crate::layout::OutputLayout::new(out).model(&r.name);
         if path.exists() {
             models.push(crate::fit::FittedModel::load(&path).map_err(anyhow::Error::msg)?);
         }

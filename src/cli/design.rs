@@ -30,8 +30,12 @@ pub fn run(args: DesignArgs) -> Result<()> {
     println!("{}", summary(&report));
     println!(
         "wrote {} and {} ({:.2} s)",
-        out.join("design.csv").display(),
-        out.join("design_report.json").display(),
+        crate::layout::OutputLayout::new(&out)
+            .design_csv()
+            .display(),
+        crate::layout::OutputLayout::new(&out)
+            .design_report()
+            .display(),
         t0.elapsed().as_secs_f64()
     );
     Ok(())

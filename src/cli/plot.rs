@@ -23,7 +23,7 @@ pub fn run(args: PlotArgs) -> Result<()> {
     let labels: Vec<String> = study.factors.iter().map(|f| f.axis_label()).collect();
     let mut n = 0;
     for r in &study.responses {
-        let path = out.join("models").join(format!("{}.json", r.name));
+        let path = crate::layout::OutputLayout::new(&out).model(&r.name);
         if !path.exists() {
             println!(
                 "{}: no model at {} (run `repose fit` first)",
@@ -52,6 +52,11 @@ pub fn run(args: PlotArgs) -> Result<()> {
     {
         n += 1;
     }
-    println!("{n} charts written under {}", out.join("charts").display());
+    println!(
+        "{n} charts written under {}",
+        crate::layout::OutputLayout::new(&out)
+            .charts_dir()
+            .display()
+    );
     Ok(())
 }

@@ -31,7 +31,9 @@ pub fn run(args: UncertaintyArgs) -> Result<()> {
     }
     println!(
         "uncertainty written under {} ({:.1} s)",
-        out.join("uncertainty").display(),
+        crate::layout::OutputLayout::new(&out)
+            .uncertainty_dir()
+            .display(),
         t0.elapsed().as_secs_f64()
     );
     Ok(())

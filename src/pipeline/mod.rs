@@ -322,7 +322,7 @@ pub fn fit_all(
         let opts = fit_options(study, &name, overrides)?;
         match fit_response(&data, &opts) {
             Ok(m) => {
-                m.save(&out.join("models").join(format!("{name}.json")))
+                m.save(&crate::layout::OutputLayout::new(out).model(&name))
                     .with_context(|| format!("saving the model of {name}"))?;
                 write_model_tables(out, &m)?;
                 let spec = study.response(&name).expect("response checked above");

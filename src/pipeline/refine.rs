@@ -66,7 +66,7 @@ pub struct Refinement {
 }
 
 fn dir(out: &Path) -> PathBuf {
-    out.join("refine")
+    crate::layout::OutputLayout::new(out).refine_dir()
 }
 
 /// Points added by earlier runs of the chain, in order.

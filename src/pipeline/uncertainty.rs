@@ -17,6 +17,7 @@ use anyhow::{Context, Result};
 use serde::Deserialize;
 
 use crate::fit::FittedModel;
+use crate::layout::OutputLayout;
 use crate::report::markdown::Section;
 use crate::study::Study;
 use crate::uncertainty::{self, Distribution, UncertaintyReport, UncertaintySettings};
@@ -35,7 +36,8 @@ struct UncertaintySection {
 
 /// The calibrated point of a finished calibration, if there is one.
 fn calibrated_point(study: &Study, out: &Path) -> Option<Vec<f64>> {
-    let text = std::fs::read_to_string(out.join("calibration").join("calibration.json")).ok()?;
+    let text = std::fs::read_to_string(OutputLayout::new(out).calibration_file("calibration.json"))
+        .ok()?;
     let c: crate::calibrate::CalibrationReport = serde_json::from_str(&text).ok()?;
     let chosen = c.chosen();
     study
@@ -153,7 +155,7 @@ pub fn run(
         study.seed,
     )
     .context("uncertainty stage")?;
-    let dir = out.join("uncertainty");
+    let dir = OutputLayout::new(out).uncertainty_dir();
     report.write(&dir)?;
     let md = report.markdown("uncertainty/");
     let body = md

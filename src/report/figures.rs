@@ -215,7 +215,7 @@ pub fn write_model_charts(
     design: &[(String, Vec<f64>)],
     alpha: f64,
 ) -> Result<ModelCharts, ChartError> {
-    let c = dir.join("charts");
+    let c = crate::layout::OutputLayout::new(dir).charts_dir();
     std::fs::create_dir_all(&c).map_err(|e| ChartError::Draw(format!("{}: {e}", c.display())))?;
     let r = &m.response;
     let mut out = ModelCharts::default();
@@ -309,10 +309,7 @@ pub fn write_time_series_chart(
         if runs.len() >= max_runs {
             break;
         }
-        let path = dir
-            .join("runs")
-            .join(format!("point-{:04}", i + 1))
-            .join("series.csv");
+        let path = crate::layout::OutputLayout::new(dir).point_series(i);
         let at: Vec<String> = names
             .iter()
             .zip(x)
@@ -330,7 +327,7 @@ pub fn write_time_series_chart(
         runs,
         flow_window_s: 0.025,
     })?;
-    let p = dir.join("charts").join("time_series.svg");
+    let p = crate::layout::OutputLayout::new(dir).chart("time_series.svg");
     std::fs::create_dir_all(p.parent().expect("has a parent"))
         .map_err(|e| ChartError::Draw(e.to_string()))?;
     charts::write_svg(&p, &svg).map_err(|e| ChartError::Draw(format!("{}: {e}", p.display())))?;

@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 
 use crate::factor::{Factor, Scale};
 use crate::fit::FittedModel;
+use crate::layout::OutputLayout;
 use crate::store::RunRecord;
 
 /// A section a later stage adds (charts, calibration, uncertainty).
@@ -97,7 +98,7 @@ pub fn write_report(
             .collect::<Vec<_>>()
             .join(", ")
     );
-    if out.join("charts").join("time_series.svg").exists() {
+    if OutputLayout::new(out).chart("time_series.svg").exists() {
         let _ = writeln!(
             s,
             "![Discharged mass, mass flow and kinetic energy of the runs](charts/time_series.svg)\n"
@@ -159,7 +160,7 @@ pub fn write_report(
         // Only the charts this run drew (pipeline/mod.rs says why one is
         // missing, e.g. no Pareto bars for an intercept-only model).
         let file = |chart: &str| crate::report::figures::model_chart_file(name, chart);
-        let drawn = |chart: &str| out.join("charts").join(file(chart)).exists();
+        let drawn = |chart: &str| OutputLayout::new(out).chart(&file(chart)).exists();
         for (chart, title, image) in [
             ("pareto", "Pareto graph of effects", true),
             ("adjusted", "Adjusted response graph", true),
@@ -277,7 +278,7 @@ pub fn write_report(
     for sec in sections {
         let _ = writeln!(s, "## {}\n\n{}\n", sec.title, sec.body.trim_end());
     }
-    let path = out.join("report.md");
+    let path = OutputLayout::new(out).report();
     crate::util::atomic::write_atomic(&path, s.as_bytes())?;
     Ok(path)
 }

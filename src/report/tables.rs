@@ -41,9 +41,9 @@ fn write_json<T: Serialize>(path: &Path, value: &T) -> std::io::Result<()> {
 
 /// Write the per-response tables; returns the files written.
 pub fn write_model_tables(dir: &Path, m: &FittedModel) -> std::io::Result<Vec<PathBuf>> {
-    let t = dir.join("tables");
+    let layout = crate::layout::OutputLayout::new(dir);
     let r = &m.response;
-    let coef = t.join(format!("{r}_coefficients.csv"));
+    let coef = layout.table(r, "coefficients", "csv");
     write_csv(
         &coef,
         &[
@@ -74,8 +74,8 @@ pub fn write_model_tables(dir: &Path, m: &FittedModel) -> std::io::Result<Vec<Pa
             })
             .collect(),
     )?;
-    write_json(&t.join(format!("{r}_coefficients.json")), &m.terms)?;
-    let nat = t.join(format!("{r}_natural.csv"));
+    write_json(&layout.table(r, "coefficients", "json"), &m.terms)?;
+    let nat = layout.table(r, "natural", "csv");
     write_csv(
         &nat,
         &["term", "estimate", "se", "t", "p"],
@@ -92,8 +92,8 @@ pub fn write_model_tables(dir: &Path, m: &FittedModel) -> std::io::Result<Vec<Pa
             })
             .collect(),
     )?;
-    write_json(&t.join(format!("{r}_natural.json")), &m.natural)?;
-    let anova = t.join(format!("{r}_anova.csv"));
+    write_json(&layout.table(r, "natural", "json"), &m.natural)?;
+    let anova = layout.table(r, "anova", "csv");
     write_csv(
         &anova,
         &["source", "df", "ss", "ms", "f", "p"],
@@ -111,8 +111,8 @@ pub fn write_model_tables(dir: &Path, m: &FittedModel) -> std::io::Result<Vec<Pa
             })
             .collect(),
     )?;
-    write_json(&t.join(format!("{r}_anova.json")), &m.anova)?;
-    let diag = t.join(format!("{r}_diagnostics.csv"));
+    write_json(&layout.table(r, "anova", "json"), &m.anova)?;
+    let diag = layout.table(r, "diagnostics", "csv");
     write_csv(
         &diag,
         &[
@@ -141,7 +141,7 @@ pub fn write_model_tables(dir: &Path, m: &FittedModel) -> std::io::Result<Vec<Pa
             })
             .collect(),
     )?;
-    write_json(&t.join(format!("{r}_diagnostics.json")), &m.diagnostics)?;
+    write_json(&layout.table(r, "diagnostics", "json"), &m.diagnostics)?;
     Ok(vec![coef, nat, anova, diag])
 }
 
@@ -211,9 +211,10 @@ impl FitSummaryRow {
 }
 
 pub fn write_fit_summary(dir: &Path, rows: &[FitSummaryRow]) -> std::io::Result<()> {
-    write_json(&dir.join("fits.json"), &rows)?;
+    let layout = crate::layout::OutputLayout::new(dir);
+    write_json(&layout.fits("json"), &rows)?;
     write_csv(
-        &dir.join("fits.csv"),
+        &layout.fits("csv"),
         &[
             "response",
             "status",

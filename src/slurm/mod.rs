@@ -20,7 +20,7 @@ use std::path::{Path, PathBuf};
 
 /// The folder of the Slurm files of an output folder.
 pub fn slurm_dir(out: &Path) -> PathBuf {
-    out.join("slurm")
+    crate::layout::OutputLayout::new(out).slurm_dir()
 }
 
 /// Job ids submitted for this output folder, one per line.

@@ -87,7 +87,7 @@ impl Marker {
 
 /// Where the markers of a store live.
 pub fn claims_dir(store_dir: &Path) -> PathBuf {
-    store_dir.join("runs").join("claims")
+    crate::layout::OutputLayout::new(store_dir).claims_dir()
 }
 
 /// The marker of a point (0-based index).

@@ -61,7 +61,7 @@ impl Store {
     /// Open (or create) the store in `out`, sweeping the temporary files a
     /// killed writer left there.
     pub fn open(out: &Path) -> std::io::Result<Store> {
-        let runs = out.join("runs");
+        let runs = crate::layout::OutputLayout::new(out).runs_dir();
         std::fs::create_dir_all(&runs)
             .map_err(|e| std::io::Error::new(e.kind(), format!("{}: {e}", runs.display())))?;
         crate::util::atomic::sweep_stale(out);
@@ -81,16 +81,12 @@ impl Store {
     }
 
     pub fn point_path(&self, index: usize) -> PathBuf {
-        self.dir
-            .join("runs")
-            .join(format!("point-{:04}.json", index + 1))
+        crate::layout::OutputLayout::new(&self.dir).point_record(index)
     }
 
     /// A folder for a run's own files (time series, snapshots, logs).
     pub fn work_dir(&self, index: usize) -> PathBuf {
-        self.dir
-            .join("runs")
-            .join(format!("point-{:04}", index + 1))
+        crate::layout::OutputLayout::new(&self.dir).point_dir(index)
     }
 
     /// Save a finished point, atomically.
@@ -194,7 +190,7 @@ impl Store {
         let bytes = w
             .into_inner()
             .map_err(|e| std::io::Error::other(e.to_string()))?;
-        let path = self.dir.join("results.csv");
+        let path = crate::layout::OutputLayout::new(&self.dir).results_csv();
         crate::util::atomic::write_atomic(&path, &bytes)?;
         Ok(path)
     }
