@@ -7,6 +7,7 @@
 use crate::dem::bench::{bed_scene, heap_scene};
 use crate::scene::SceneSettings;
 use crate::scene::bench::{FunnelTiming, same_end_state, time_funnel};
+use crate::scene::settings::FunnelWalls;
 use anyhow::Context;
 use std::time::Instant;
 
@@ -35,6 +36,8 @@ pub struct BenchArgs {
     /// published centre point: funnel_quick (quickstart-scene.toml),
     /// funnel_5g_fast (scene-5g-fast.toml), funnel_5g (scene-5g.toml, about
     /// 13 minutes on one core); `funnel` is funnel_quick and funnel_5g_fast.
+    /// A `_mesh` scene (funnel_quick_mesh, funnel_5g_fast_mesh) builds the
+    /// same funnel from the triangle mesh LIGGGHTS gets (`walls = "mesh"`).
     #[arg(long = "scene")]
     pub scenes: Vec<String>,
 }
@@ -87,9 +90,11 @@ fn timed(
 }
 
 /// The funnel scenes, by bench name: the embedded preset each runs.
-const FUNNEL_SCENES: [(&str, &str); 3] = [
+const FUNNEL_SCENES: [(&str, &str); 5] = [
     ("funnel_quick", "quickstart-scene.toml"),
+    ("funnel_quick_mesh", "quickstart-scene.toml"),
     ("funnel_5g_fast", "scene-5g-fast.toml"),
+    ("funnel_5g_fast_mesh", "scene-5g-fast.toml"),
     ("funnel_5g", "scene-5g.toml"),
 ];
 const SOLVER_SCENES: [&str; 3] = ["heap_hm", "heap_sjkr", "bed"];
@@ -199,8 +204,11 @@ fn run_funnels(funnels: &[(&str, &str)], threads: &[usize], json: bool) -> anyho
         .context("writing the embedded scene presets to the temporary folder")?;
     let mut out = Vec::new();
     for (name, preset) in funnels {
-        let settings = SceneSettings::from_toml_file(&dir.join(preset))
+        let mut settings = SceneSettings::from_toml_file(&dir.join(preset))
             .map_err(|e| anyhow::anyhow!("{preset}: {e}"))?;
+        if name.ends_with("_mesh") {
+            settings.funnel.walls = FunnelWalls::Mesh;
+        }
         let mut runs: Vec<FunnelTiming> = Vec::new();
         for &t in threads {
             let r = time_funnel(&settings, t, 1).with_context(|| format!("{name}, {t} threads"))?;
@@ -229,7 +237,12 @@ fn run_funnels(funnels: &[(&str, &str)], threads: &[usize], json: bool) -> anyho
 
 fn print_funnel(name: &str, preset: &str, runs: &[FunnelTiming], same: bool) {
     let one = runs.iter().find(|r| r.threads == 1).map(|r| r.seconds);
-    println!("{name} ({preset}, centre point, seed 1)");
+    let walls = if name.ends_with("_mesh") {
+        ", funnel as a triangle mesh"
+    } else {
+        ""
+    };
+    println!("{name} ({preset}{walls}, centre point, seed 1)");
     println!(
         "{:>7} {:>7} {:>11} {:>9} {:>12} {:>7}  {:<36} end state",
         "threads", "grains", "p-steps", "seconds", "p-steps/s", "speedup", "stages (s)"

@@ -107,6 +107,20 @@ pub struct FunnelSettings {
     pub young_pa: f64,
     /// Poisson's ratio of the funnel.
     pub poisson: f64,
+    /// How the solver builds the funnel's walls.
+    pub walls: FunnelWalls,
+}
+
+/// The funnel's walls in repose's solver.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FunnelWalls {
+    /// An exact cone frustum and cylinder.
+    Primitive,
+    /// The triangle mesh LIGGGHTS gets ([`Geometry::funnel_triangles`],
+    /// 64 facets around), as a funnel read from a drawing would be: the
+    /// same scene both ways, to measure what a mesh wall costs.
+    Mesh,
 }
 
 impl Default for FunnelSettings {
@@ -119,6 +133,7 @@ impl Default for FunnelSettings {
             outlet_height_mm: 30.0,
             young_pa: 200e9,
             poisson: 0.28,
+            walls: FunnelWalls::Primitive,
         }
     }
 }
@@ -447,6 +462,38 @@ impl Geometry {
         let f = (z - self.z_cone_bottom) / (self.z_cone_top - self.z_cone_bottom);
         self.r_outlet + (self.r_top - self.r_outlet) * f
     }
+    /// The funnel (outlet pipe and cone) as triangles, `facets` around
+    /// (vertices on the true surface, in metres): the mesh LIGGGHTS is given
+    /// and the solver's `walls = "mesh"`.
+    pub fn funnel_triangles(&self, facets: usize) -> Vec<[[f64; 3]; 3]> {
+        let rings: Vec<(f64, f64)> = if self.z_cone_bottom > self.z_outlet {
+            vec![
+                (self.z_outlet, self.r_outlet),
+                (self.z_cone_bottom, self.r_outlet),
+                (self.z_cone_top, self.r_top),
+            ]
+        } else {
+            vec![
+                (self.z_cone_bottom, self.r_outlet),
+                (self.z_cone_top, self.r_top),
+            ]
+        };
+        let pt = |z: f64, r: f64, k: usize| {
+            let a = std::f64::consts::TAU * k as f64 / facets as f64;
+            [r * a.cos(), r * a.sin(), z]
+        };
+        let mut out = Vec::with_capacity(2 * facets * (rings.len() - 1));
+        for w in rings.windows(2) {
+            let ((z0, r0), (z1, r1)) = (w[0], w[1]);
+            for k in 0..facets {
+                let (a, b) = (pt(z0, r0, k), pt(z0, r0, k + 1));
+                let (c, d) = (pt(z1, r1, k + 1), pt(z1, r1, k));
+                out.push([a, b, c]);
+                out.push([a, c, d]);
+            }
+        }
+        out
+    }
     /// Inner volume of pipe and cone, m³.
     pub fn funnel_volume(&self) -> f64 {
         use std::f64::consts::PI;
@@ -459,6 +506,11 @@ impl Geometry {
 /// A bulk solid fraction to size the fill (random loose packing of spheres,
 /// about 0.55–0.60; the loose end is the safe one for capacity).
 const LOOSE_SOLID_FRACTION: f64 = 0.55;
+
+/// Facets around the funnel's triangle mesh (LIGGGHTS' STL and
+/// `walls = "mesh"`): the polygon's flats sit 0.12 % of the radius inside
+/// the circle, under a tenth of a grain at the quick scene's funnel top.
+pub const FUNNEL_FACETS: usize = 64;
 
 impl Default for SceneSettings {
     fn default() -> Self {
@@ -947,6 +999,41 @@ fn merge(into: &mut toml::Table, over: toml::Table) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn funnel_mesh_lies_on_the_pipe_and_cone_and_faces_one_way() {
+        let mut s = SceneSettings::default();
+        let g = s.geometry();
+        let tris = g.funnel_triangles(FUNNEL_FACETS);
+        // Two triangles per facet, for the pipe and for the cone.
+        assert_eq!(tris.len(), 2 * FUNNEL_FACETS * 2);
+        for t in &tris {
+            for v in t {
+                let (r, z) = ((v[0] * v[0] + v[1] * v[1]).sqrt(), v[2]);
+                let want = if z <= g.z_cone_bottom + 1e-12 {
+                    g.r_outlet
+                } else {
+                    g.cone_radius_at(z)
+                };
+                assert!(
+                    (r - want).abs() < 1e-12,
+                    "vertex off the surface: r {r} at z {z}"
+                );
+                assert!(z >= g.z_outlet - 1e-12 && z <= g.z_cone_top + 1e-12);
+            }
+            // Every normal points the same way across the axis (outwards,
+            // by the right-hand rule), so no facet is flipped.
+            let [a, b, c] = *t;
+            let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+            let w = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
+            let n = [u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2]];
+            let m = [(a[0] + b[0] + c[0]) / 3.0, (a[1] + b[1] + c[1]) / 3.0];
+            assert!(n[0] * m[0] + n[1] * m[1] > 0.0, "a facet is flipped");
+        }
+        // Without a pipe, the cone alone.
+        s.funnel.pipe_length_mm = 0.0;
+        assert_eq!(s.geometry().funnel_triangles(8).len(), 16);
+    }
 
     #[test]
     fn defaults_are_valid_and_hold_5_g() {

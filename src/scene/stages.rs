@@ -7,11 +7,13 @@
 
 use crate::dem::{
     Guards, InsertTarget, Insertion, Material, PairCoeffs, RadiusDist, Region, SimConfig,
-    Simulation, Vec3, Wall, WallId,
+    Simulation, TriMesh, Vec3, Wall, WallId,
 };
 use crate::scene::end_state::{self, PorosityRecord};
 use crate::scene::measure::AorMeasurement;
-use crate::scene::settings::{FillMethod, Geometry, PairSettings, SceneSettings};
+use crate::scene::settings::{
+    FUNNEL_FACETS, FillMethod, FunnelWalls, Geometry, PairSettings, SceneSettings,
+};
 use crate::scene::{SceneError, SeriesRow, StageRecord};
 use std::path::PathBuf;
 
@@ -105,32 +107,46 @@ impl<'a> SceneRun<'a> {
         };
         let mut sim = Simulation::new(cfg).map_err(SceneError::Dem)?;
         let z = Vec3::z();
-        let cone_h = g.z_cone_top - g.z_cone_bottom;
-        sim.add_wall(
-            Wall::cone_frustum(
-                Vec3::new(0.0, 0.0, g.z_cone_bottom),
-                z,
-                0.0,
-                g.r_outlet,
-                cone_h,
-                g.r_top,
-            )
-            .map_err(|e| SceneError::Dem(e.into()))?,
-            FUNNEL,
-        )
-        .map_err(SceneError::Dem)?;
-        if g.z_cone_bottom > g.z_outlet {
-            sim.add_wall(
-                Wall::cylinder(
-                    Vec3::new(0.0, 0.0, g.z_outlet),
-                    z,
-                    g.r_outlet,
-                    Some((0.0, g.z_cone_bottom - g.z_outlet)),
+        match s.funnel.walls {
+            FunnelWalls::Primitive => {
+                let cone_h = g.z_cone_top - g.z_cone_bottom;
+                sim.add_wall(
+                    Wall::cone_frustum(
+                        Vec3::new(0.0, 0.0, g.z_cone_bottom),
+                        z,
+                        0.0,
+                        g.r_outlet,
+                        cone_h,
+                        g.r_top,
+                    )
+                    .map_err(|e| SceneError::Dem(e.into()))?,
+                    FUNNEL,
                 )
-                .map_err(|e| SceneError::Dem(e.into()))?,
-                FUNNEL,
-            )
-            .map_err(SceneError::Dem)?;
+                .map_err(SceneError::Dem)?;
+                if g.z_cone_bottom > g.z_outlet {
+                    sim.add_wall(
+                        Wall::cylinder(
+                            Vec3::new(0.0, 0.0, g.z_outlet),
+                            z,
+                            g.r_outlet,
+                            Some((0.0, g.z_cone_bottom - g.z_outlet)),
+                        )
+                        .map_err(|e| SceneError::Dem(e.into()))?,
+                        FUNNEL,
+                    )
+                    .map_err(SceneError::Dem)?;
+                }
+            }
+            FunnelWalls::Mesh => {
+                let tris: Vec<[Vec3; 3]> = g
+                    .funnel_triangles(FUNNEL_FACETS)
+                    .iter()
+                    .map(|t| t.map(|v| Vec3::new(v[0], v[1], v[2])))
+                    .collect();
+                let mesh = TriMesh::new(&tris, 1.0).map_err(|e| SceneError::Dem(e.into()))?;
+                sim.add_wall(Wall::mesh(mesh), FUNNEL)
+                    .map_err(SceneError::Dem)?;
+            }
         }
         // The stopper overlaps the pipe wall by a grain so no grain slips
         // through the rim.

@@ -69,6 +69,8 @@ pub const RESPONSES: &[&str] = &[
 
 /// The funnel mesh repose writes into each run folder.
 pub const FUNNEL_STL: &str = "funnel.stl";
+/// Facets around the funnel's mesh.
+pub const FUNNEL_FACETS: usize = crate::scene::settings::FUNNEL_FACETS;
 
 /// `[simulator.output] kind = "liggghts_dump"`: the files the template writes.
 #[derive(Debug, Deserialize)]
@@ -303,25 +305,12 @@ impl SceneContext {
 
 /// The funnel (outlet pipe and cone) as an ASCII STL surface, 64 facets
 /// around: LIGGGHTS' `primitive` walls have no cone, so repose writes the
-/// mesh from the same geometry its own solver uses.
+/// mesh from the same geometry its own solver uses
+/// ([`Geometry::funnel_triangles`](crate::scene::settings::Geometry::funnel_triangles),
+/// also the solver's `walls = "mesh"`).
 pub fn write_funnel_stl(s: &SceneSettings, path: &Path) -> Result<(), String> {
-    let g = s.geometry();
-    const N: usize = 64;
-    let rings: Vec<(f64, f64)> = if g.z_cone_bottom > g.z_outlet {
-        vec![
-            (g.z_outlet, g.r_outlet),
-            (g.z_cone_bottom, g.r_outlet),
-            (g.z_cone_top, g.r_top),
-        ]
-    } else {
-        vec![(g.z_cone_bottom, g.r_outlet), (g.z_cone_top, g.r_top)]
-    };
-    let pt = |z: f64, r: f64, k: usize| {
-        let a = std::f64::consts::TAU * k as f64 / N as f64;
-        [r * a.cos(), r * a.sin(), z]
-    };
     let mut out = String::from("solid funnel\n");
-    let mut facet = |a: [f64; 3], b: [f64; 3], c: [f64; 3]| {
+    for [a, b, c] in s.geometry().funnel_triangles(FUNNEL_FACETS) {
         let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
         let w = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
         let n = [
@@ -341,15 +330,6 @@ pub fn write_funnel_stl(s: &SceneSettings, path: &Path) -> Result<(), String> {
             let _ = writeln!(out, "vertex {:.9e} {:.9e} {:.9e}", p[0], p[1], p[2]);
         }
         out.push_str("endloop\nendfacet\n");
-    };
-    for w in rings.windows(2) {
-        let ((z0, r0), (z1, r1)) = (w[0], w[1]);
-        for k in 0..N {
-            let (a, b) = (pt(z0, r0, k), pt(z0, r0, k + 1));
-            let (c, d) = (pt(z1, r1, k + 1), pt(z1, r1, k));
-            facet(a, b, c);
-            facet(a, c, d);
-        }
     }
     out.push_str("endsolid funnel\n");
     std::fs::write(path, out).map_err(|e| format!("cannot write {}: {e}", path.display()))
