@@ -18,40 +18,64 @@ use crate::dem::world::{WallContact, World};
 use std::marker::PhantomData;
 use std::sync::atomic::{AtomicBool, Ordering};
 
+/// Particles per unit of the wall-candidate search.
+const WALL_RUN: usize = 512;
+
 impl World {
     /// Rebuild neighbour pairs and wall candidate lists, carrying history.
     pub fn rebuild(&mut self) {
         let reach = self.skin;
         let perm = self.nl.rebuild(&mut self.p, self.skin);
         let n = self.p.len();
+        // Each particle's wall candidates, with the history of the contacts
+        // it had: found in runs of particles (in parallel when the pool has
+        // threads) and joined in particle order, the same lists either way.
+        let (walls, wc, wc_start, px, pr) =
+            (&self.walls, &self.wc, &self.wc_start, &self.p.x, &self.p.r);
+        let search = |run: usize| -> (Vec<WallContact>, Vec<u32>) {
+            let mut found = Vec::new();
+            let mut ends = Vec::new();
+            for a in run * WALL_RUN..((run + 1) * WALL_RUN).min(n) {
+                let old = perm[a] as usize;
+                let olds = &wc[wc_start[old] as usize..wc_start[old + 1] as usize];
+                let (x, r) = (px[a], pr[a]);
+                for (wi, slot) in walls.iter().enumerate() {
+                    if !slot.enabled {
+                        continue;
+                    }
+                    slot.wall.candidates(&x, r + reach, &mut |sub| {
+                        let prev = olds
+                            .iter()
+                            .find(|c| c.wall == wi as u32 && c.sub == sub && c.touch);
+                        found.push(WallContact {
+                            wall: wi as u32,
+                            sub,
+                            particle: a as u32,
+                            hist: prev.map(|c| c.hist).unwrap_or_default(),
+                            touch: prev.is_some(),
+                            hit: None,
+                        });
+                    });
+                }
+                ends.push(found.len() as u32);
+            }
+            (found, ends)
+        };
+        let runs = n.div_ceil(WALL_RUN);
+        let parts: Vec<(Vec<WallContact>, Vec<u32>)> =
+            if rayon::current_num_threads() > 1 && runs > 1 {
+                use rayon::prelude::*;
+                (0..runs).into_par_iter().map(search).collect()
+            } else {
+                (0..runs).map(search).collect()
+            };
         self.wc_spare_start.clear();
         self.wc_spare.clear();
         self.wc_spare_start.push(0);
-        for (a, &old) in perm.iter().enumerate() {
-            let old = old as usize;
-            let olds = &self.wc[self.wc_start[old] as usize..self.wc_start[old + 1] as usize];
-            let x = self.p.x[a];
-            let r = self.p.r[a];
-            for (wi, slot) in self.walls.iter().enumerate() {
-                if !slot.enabled {
-                    continue;
-                }
-                let spare = &mut self.wc_spare;
-                slot.wall.candidates(&x, r + reach, &mut |sub| {
-                    let prev = olds
-                        .iter()
-                        .find(|c| c.wall == wi as u32 && c.sub == sub && c.touch);
-                    spare.push(WallContact {
-                        wall: wi as u32,
-                        sub,
-                        particle: a as u32,
-                        hist: prev.map(|c| c.hist).unwrap_or_default(),
-                        touch: prev.is_some(),
-                        hit: None,
-                    });
-                });
-            }
-            self.wc_spare_start.push(self.wc_spare.len() as u32);
+        for (found, ends) in parts {
+            let base = self.wc_spare.len() as u32;
+            self.wc_spare_start.extend(ends.iter().map(|&e| e + base));
+            self.wc_spare.extend_from_slice(&found);
         }
         debug_assert_eq!(self.wc_spare_start.len(), n + 1);
         std::mem::swap(&mut self.wc, &mut self.wc_spare);
