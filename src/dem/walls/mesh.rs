@@ -8,9 +8,17 @@ use std::collections::HashMap;
 
 #[derive(Clone, Debug)]
 pub struct TriMesh {
-    verts: Vec<Vec3>,
+    /// Each triangle's welded vertex indices (shared edges and vertices are
+    /// recognised by them).
     tris: Vec<[u32; 3]>,
+    /// Each triangle's corners, contiguous (the contact test reads them
+    /// every step; through `verts` it would chase three indices).
+    corners: Vec<[Vec3; 3]>,
+    /// Each triangle's unit normal: a sphere farther than its radius from
+    /// the plane cannot touch the triangle, a test of one dot product.
+    normals: Vec<Vec3>,
     lo: Vec3,
+    hi: Vec3,
     cell: f64,
     dims: [usize; 3],
     cell_start: Vec<u32>,
@@ -60,20 +68,37 @@ impl TriMesh {
         let cell = mean_edge.max(diag / 128.0);
         let dims = [0, 1, 2].map(|k| ((ext[k] / cell).floor() as usize + 1).max(1));
         let ncell = dims[0] * dims[1] * dims[2];
+        let corners: Vec<[Vec3; 3]> = tris.iter().map(|t| t.map(|v| verts[v as usize])).collect();
+        let normals: Vec<Vec3> = corners
+            .iter()
+            .map(|[a, b, c]| (b - a).cross(&(c - a)).normalize())
+            .collect();
+        // A triangle goes into the cells it passes through (within half a
+        // cell diagonal of the cell's centre), not every cell of its
+        // bounding box: a long slanted facet (a funnel's cone) has a box
+        // far larger than itself, and every cell of it would hand the
+        // triangle to every grain there.
+        let half_diag = 0.5 * cell * 3f64.sqrt();
         let mut lists: Vec<Vec<u32>> = vec![Vec::new(); ncell];
-        for (k, t) in tris.iter().enumerate() {
-            let a = verts[t[0] as usize];
-            let (mut tl, mut th) = (a, a);
-            for &v in &t[1..] {
-                tl = tl.inf(&verts[v as usize]);
-                th = th.sup(&verts[v as usize]);
+        for (k, t) in corners.iter().enumerate() {
+            let (mut tl, mut th) = (t[0], t[0]);
+            for v in &t[1..] {
+                tl = tl.inf(v);
+                th = th.sup(v);
             }
             let c0 = cell_of(&lo, cell, &dims, &tl);
             let c1 = cell_of(&lo, cell, &dims, &th);
             for ix in c0[0]..=c1[0] {
                 for iy in c0[1]..=c1[1] {
                     for iz in c0[2]..=c1[2] {
-                        lists[(iz * dims[1] + iy) * dims[0] + ix].push(k as u32);
+                        let centre = lo
+                            + Vec3::new(ix as f64 + 0.5, iy as f64 + 0.5, iz as f64 + 0.5) * cell;
+                        let (p, _) = closest_on_triangle(&centre, t);
+                        // (a hair over the diagonal: a facet that only
+                        // grazes a corner must not be lost to rounding)
+                        if (centre - p).norm() <= half_diag * (1.0 + 1e-9) {
+                            lists[(iz * dims[1] + iy) * dims[0] + ix].push(k as u32);
+                        }
                     }
                 }
             }
@@ -86,9 +111,11 @@ impl TriMesh {
             cell_start.push(cell_tris.len() as u32);
         }
         Ok(Self {
-            verts,
             tris,
+            corners,
+            normals,
             lo,
+            hi,
             cell,
             dims,
             cell_start,
@@ -107,7 +134,7 @@ impl TriMesh {
     }
 
     fn corners(&self, k: u32) -> [Vec3; 3] {
-        self.tris[k as usize].map(|v| self.verts[v as usize])
+        self.corners[k as usize]
     }
 
     pub fn triangles(&self) -> Vec<[Vec3; 3]> {
@@ -119,6 +146,12 @@ impl TriMesh {
     /// Triangles closer than `reach` to `x`, in increasing index.
     pub(crate) fn candidates(&self, x: &Vec3, reach: f64, out: &mut impl FnMut(u32)) {
         let r = Vec3::repeat(reach);
+        // A grain whose reach misses the mesh's box has no candidate (the
+        // cell lookup would clamp it onto the grid's edge cells: every grain
+        // of a heap under a funnel would test the funnel's lowest facets).
+        if (0..3).any(|k| x[k] + reach < self.lo[k] || x[k] - reach > self.hi[k]) {
+            return;
+        }
         let c0 = cell_of(&self.lo, self.cell, &self.dims, &(x - r));
         let c1 = cell_of(&self.lo, self.cell, &self.dims, &(x + r));
         let mut found: Vec<u32> = Vec::new();
@@ -136,7 +169,11 @@ impl TriMesh {
         found.sort_unstable();
         found.dedup();
         for k in found {
-            let (p, _) = closest_on_triangle(x, &self.corners(k));
+            let corners = &self.corners[k as usize];
+            if self.normals[k as usize].dot(&(x - corners[0])).abs() >= reach {
+                continue;
+            }
+            let (p, _) = closest_on_triangle(x, corners);
             if (x - p).norm_squared() < reach * reach {
                 out(k);
             }
@@ -146,8 +183,12 @@ impl TriMesh {
     // Large; kept out of the pass (meshes are rare in the inner loop).
     #[inline(never)]
     pub(crate) fn hit(&self, k: u32, x: &Vec3, r: f64) -> Option<Hit> {
+        let corners = &self.corners[k as usize];
+        if self.normals[k as usize].dot(&(x - corners[0])).abs() >= r {
+            return None;
+        }
         let t = self.tris[k as usize];
-        let (p, region) = closest_on_triangle(x, &self.corners(k));
+        let (p, region) = closest_on_triangle(x, corners);
         let o = x - p;
         if o.norm_squared() >= r * r {
             return None;
@@ -246,5 +287,50 @@ mod tests {
         let (p, r) = closest_on_triangle(&Vec3::new(1.0, 1.0, 0.0), &t);
         assert_eq!(r, Region::Edge(1, 2));
         assert!((p - Vec3::new(0.5, 0.5, 0.0)).norm() < 1e-15);
+    }
+
+    /// The cell lists hold a triangle only where it passes, so they must
+    /// still find every triangle a brute-force search finds: long slanted
+    /// facets (a funnel's cone, 64 around) and grains inside, outside and
+    /// beyond the mesh's box.
+    #[test]
+    fn candidates_equal_brute_force_on_a_cone_of_slivers() {
+        let n = 64;
+        let ring = |z: f64, r: f64, k: usize| {
+            let a = std::f64::consts::TAU * k as f64 / n as f64;
+            Vec3::new(r * a.cos(), r * a.sin(), z)
+        };
+        let mut tris = Vec::new();
+        for k in 0..n {
+            let (a, b) = (ring(0.0, 0.005, k), ring(0.0, 0.005, k + 1));
+            let (c, d) = (ring(0.026, 0.02, k + 1), ring(0.026, 0.02, k));
+            tris.push([a, b, c]);
+            tris.push([a, c, d]);
+        }
+        let mesh = TriMesh::new(&tris, 1.0).unwrap();
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut uniform = |lo: f64, hi: f64| {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            lo + (hi - lo) * ((state >> 11) as f64 / (1u64 << 53) as f64)
+        };
+        let reach = 0.001;
+        for _ in 0..20_000 {
+            let x = Vec3::new(
+                uniform(-0.025, 0.025),
+                uniform(-0.025, 0.025),
+                uniform(-0.005, 0.031),
+            );
+            let mut fast = Vec::new();
+            mesh.candidates(&x, reach, &mut |k| fast.push(k));
+            let brute: Vec<u32> = (0..mesh.n_triangles() as u32)
+                .filter(|&k| {
+                    let (p, _) = closest_on_triangle(&x, &mesh.corners(k));
+                    (x - p).norm_squared() < reach * reach
+                })
+                .collect();
+            assert_eq!(fast, brute, "at {x:?}");
+        }
     }
 }
