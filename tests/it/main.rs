@@ -11,6 +11,7 @@ mod calibrate_spherolac;
 mod calibrate_synthetic;
 mod charts_render;
 mod cost_model;
+mod dem_campaign_kill;
 mod dem_cohesion;
 mod dem_digest;
 mod dem_energy;

@@ -1,0 +1,138 @@
+//! A DEM campaign killed with SIGKILL mid-way loses no finished record,
+//! and the run that takes over ends with the same results table as an
+//! uninterrupted campaign, apart from wall time (the solver is
+//! deterministic, so a point run again gives the same numbers).
+
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+
+/// Nine fill-only points (porosity alone stops the scene after the fill) of
+/// 500 grains: about a second each.
+fn write_study(dir: &Path) -> String {
+    let preset = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/quickstart-scene.toml");
+    let text = format!(
+        r#"[study]
+name = "kill-dem"
+seed = 5
+[simulator]
+kind = "dem"
+threads = 1
+[scene]
+preset = "{}"
+[scene.powder]
+grains = 500
+[[factors]]
+name = "mu_r"
+low = 0.1
+high = 0.5
+[[factors]]
+name = "e"
+low = 0.2
+high = 0.6
+[design]
+kind = "full_factorial"
+[[responses]]
+name = "porosity_pct"
+"#,
+        preset.display()
+    );
+    let p = dir.join("study.toml");
+    std::fs::write(&p, text).unwrap();
+    p.display().to_string()
+}
+
+fn start(study: &str, out: &Path) -> Child {
+    Command::new(env!("CARGO_BIN_EXE_repose"))
+        .args(["run", study, "--out", &out.display().to_string()])
+        .arg("--simulate-only")
+        .env("RAYON_NUM_THREADS", "2")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+fn finish(c: Child) -> String {
+    let o = c.wait_with_output().unwrap();
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(o.status.success(), "{text}");
+    text
+}
+
+fn records(out: &Path) -> Vec<(std::path::PathBuf, String)> {
+    let Ok(dir) = std::fs::read_dir(out.join("runs")) else {
+        return Vec::new();
+    };
+    let mut v: Vec<_> = dir
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .map(|p| {
+            let t = std::fs::read_to_string(&p).unwrap();
+            (p, t)
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+/// results.csv without its wall-time column.
+fn table_without_wall(out: &Path) -> Vec<String> {
+    let text = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let wall = header.iter().position(|h| *h == "wall_s").unwrap();
+    std::iter::once(header.join(","))
+        .chain(lines.map(|l| {
+            let mut cells: Vec<&str> = l.split(',').collect();
+            cells.remove(wall);
+            cells.join(",")
+        }))
+        .collect()
+}
+
+#[test]
+fn a_killed_dem_campaign_loses_nothing_and_ends_as_an_uninterrupted_one() {
+    let d = tempfile::tempdir().unwrap();
+    let study = write_study(d.path());
+    let out = d.path().join("out");
+    let mut c = start(&study, &out);
+    // Kill as soon as the first point is recorded (others are in flight).
+    let t0 = std::time::Instant::now();
+    while records(&out).is_empty() && t0.elapsed().as_secs() < 120 {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    c.kill().unwrap(); // SIGKILL
+    c.wait().unwrap();
+    let finished = records(&out);
+    assert!(
+        !finished.is_empty() && finished.len() < 9,
+        "the kill came mid-campaign: {} records",
+        finished.len()
+    );
+
+    finish(start(&study, &out));
+    for (p, text) in &finished {
+        assert_eq!(
+            &std::fs::read_to_string(p).unwrap(),
+            text,
+            "{} changed",
+            p.display()
+        );
+    }
+    assert_eq!(records(&out).len(), 9);
+    let claims = std::fs::read_dir(out.join("runs/claims")).unwrap().count();
+    assert_eq!(claims, 0, "every claim is let go");
+
+    let d2 = tempfile::tempdir().unwrap();
+    let study2 = write_study(d2.path());
+    let out2 = d2.path().join("out");
+    finish(start(&study2, &out2));
+    let (a, b) = (table_without_wall(&out), table_without_wall(&out2));
+    assert_eq!(a.len(), 10);
+    assert_eq!(a, b);
+}
