@@ -76,3 +76,62 @@ pub fn coeffs(restitution: f64, sliding: f64, rolling: f64, cohesion: f64) -> Pa
         cohesion,
     }
 }
+
+/// `repose run STUDY --out OUT --simulate-only` started in the background on
+/// two threads, its output captured.
+pub fn start_campaign(study: &str, out: &std::path::Path) -> std::process::Child {
+    use std::process::{Command, Stdio};
+    Command::new(env!("CARGO_BIN_EXE_repose"))
+        .args(["run", study, "--out", &out.display().to_string()])
+        .arg("--simulate-only")
+        .env("RAYON_NUM_THREADS", "2")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+/// Wait for a campaign: whether it succeeded, and its stdout and stderr.
+pub fn finish_campaign(c: std::process::Child) -> (bool, String) {
+    let o = c.wait_with_output().unwrap();
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    (o.status.success(), text)
+}
+
+/// The stored records under `OUT/runs/` (path and text), in path order.
+pub fn stored_records(out: &std::path::Path) -> Vec<(std::path::PathBuf, String)> {
+    let Ok(dir) = std::fs::read_dir(out.join("runs")) else {
+        return Vec::new();
+    };
+    let mut v: Vec<_> = dir
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .map(|p| {
+            let t = std::fs::read_to_string(&p).unwrap();
+            (p, t)
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+/// `OUT/results.csv` without its wall-time column: what two runs of the
+/// same campaign must agree on.
+pub fn table_without_wall(out: &std::path::Path) -> Vec<String> {
+    let text = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let wall = header.iter().position(|h| *h == "wall_s").unwrap();
+    std::iter::once(header.join(","))
+        .chain(lines.map(|l| {
+            let mut cells: Vec<&str> = l.split(',').collect();
+            cells.remove(wall);
+            cells.join(",")
+        }))
+        .collect()
+}

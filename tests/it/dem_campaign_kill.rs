@@ -3,8 +3,10 @@
 //! uninterrupted campaign, apart from wall time (the solver is
 //! deterministic, so a point run again gives the same numbers).
 
+use crate::common::{
+    finish_campaign, start_campaign as start, stored_records as records, table_without_wall,
+};
 use std::path::Path;
-use std::process::{Child, Command, Stdio};
 
 /// Nine fill-only points (porosity alone stops the scene after the fill) of
 /// 500 grains: about a second each.
@@ -41,60 +43,6 @@ name = "porosity_pct"
     p.display().to_string()
 }
 
-fn start(study: &str, out: &Path) -> Child {
-    Command::new(env!("CARGO_BIN_EXE_repose"))
-        .args(["run", study, "--out", &out.display().to_string()])
-        .arg("--simulate-only")
-        .env("RAYON_NUM_THREADS", "2")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap()
-}
-
-fn finish(c: Child) -> String {
-    let o = c.wait_with_output().unwrap();
-    let text = format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
-    assert!(o.status.success(), "{text}");
-    text
-}
-
-fn records(out: &Path) -> Vec<(std::path::PathBuf, String)> {
-    let Ok(dir) = std::fs::read_dir(out.join("runs")) else {
-        return Vec::new();
-    };
-    let mut v: Vec<_> = dir
-        .flatten()
-        .map(|e| e.path())
-        .filter(|p| p.extension().is_some_and(|x| x == "json"))
-        .map(|p| {
-            let t = std::fs::read_to_string(&p).unwrap();
-            (p, t)
-        })
-        .collect();
-    v.sort();
-    v
-}
-
-/// results.csv without its wall-time column.
-fn table_without_wall(out: &Path) -> Vec<String> {
-    let text = std::fs::read_to_string(out.join("results.csv")).unwrap();
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let wall = header.iter().position(|h| *h == "wall_s").unwrap();
-    std::iter::once(header.join(","))
-        .chain(lines.map(|l| {
-            let mut cells: Vec<&str> = l.split(',').collect();
-            cells.remove(wall);
-            cells.join(",")
-        }))
-        .collect()
-}
-
 #[test]
 fn a_killed_dem_campaign_loses_nothing_and_ends_as_an_uninterrupted_one() {
     let d = tempfile::tempdir().unwrap();
@@ -115,7 +63,8 @@ fn a_killed_dem_campaign_loses_nothing_and_ends_as_an_uninterrupted_one() {
         finished.len()
     );
 
-    finish(start(&study, &out));
+    let (ok, t) = finish_campaign(start(&study, &out));
+    assert!(ok, "{t}");
     for (p, text) in &finished {
         assert_eq!(
             &std::fs::read_to_string(p).unwrap(),
@@ -131,7 +80,8 @@ fn a_killed_dem_campaign_loses_nothing_and_ends_as_an_uninterrupted_one() {
     let d2 = tempfile::tempdir().unwrap();
     let study2 = write_study(d2.path());
     let out2 = d2.path().join("out");
-    finish(start(&study2, &out2));
+    let (ok, t) = finish_campaign(start(&study2, &out2));
+    assert!(ok, "{t}");
     let (a, b) = (table_without_wall(&out), table_without_wall(&out2));
     assert_eq!(a.len(), 10);
     assert_eq!(a, b);

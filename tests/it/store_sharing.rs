@@ -4,8 +4,10 @@
 //! the next run sweeps its temporary files and finishes the table an
 //! uninterrupted run would have written.
 
+use crate::common::{
+    finish_campaign as finish, start_campaign as start, stored_records, table_without_wall,
+};
 use std::path::Path;
-use std::process::{Child, Command, Stdio};
 
 /// A slow external program: logs its point index to `calls.log`, sleeps,
 /// answers y = 10 * mu_s.
@@ -52,32 +54,6 @@ name = "y"
     p.display().to_string()
 }
 
-fn start(study: &str, out: &Path) -> Child {
-    Command::new(env!("CARGO_BIN_EXE_repose"))
-        .args([
-            "run",
-            study,
-            "--out",
-            &out.display().to_string(),
-            "--simulate-only",
-        ])
-        .env("RAYON_NUM_THREADS", "2")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap()
-}
-
-fn finish(c: Child) -> (bool, String) {
-    let o = c.wait_with_output().unwrap();
-    let text = format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
-    (o.status.success(), text)
-}
-
 /// The program's calls, as sorted point indices.
 fn calls(dir: &Path) -> Vec<usize> {
     let mut v: Vec<usize> = std::fs::read_to_string(dir.join("calls.log"))
@@ -87,21 +63,6 @@ fn calls(dir: &Path) -> Vec<usize> {
         .collect();
     v.sort();
     v
-}
-
-/// results.csv without its wall-time column.
-fn table_without_wall(out: &Path) -> Vec<String> {
-    let text = std::fs::read_to_string(out.join("results.csv")).unwrap();
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let wall = header.iter().position(|h| *h == "wall_s").unwrap();
-    std::iter::once(header.join(","))
-        .chain(lines.map(|l| {
-            let mut cells: Vec<&str> = l.split(',').collect();
-            cells.remove(wall);
-            cells.join(",")
-        }))
-        .collect()
 }
 
 #[test]
@@ -136,16 +97,7 @@ fn a_killed_campaign_loses_nothing_and_the_next_run_takes_over() {
     std::thread::sleep(std::time::Duration::from_millis(1100));
     c.kill().unwrap(); // SIGKILL
     c.wait().unwrap();
-    let finished: Vec<(std::path::PathBuf, String)> = std::fs::read_dir(out.join("runs"))
-        .unwrap()
-        .flatten()
-        .map(|e| e.path())
-        .filter(|p| p.extension().is_some_and(|x| x == "json"))
-        .map(|p| {
-            let t = std::fs::read_to_string(&p).unwrap();
-            (p, t)
-        })
-        .collect();
+    let finished = stored_records(&out);
     assert!(
         !finished.is_empty() && finished.len() < 6,
         "the kill came mid-campaign: {} records",
