@@ -115,6 +115,68 @@ struct Found {
     touch: Vec<bool>,
 }
 
+/// The uniform grid of a rebuild, its cells at least a pair's reach wide.
+/// Cell axes run from fastest to slowest varying: the slowest is the one
+/// with most cells, so the blocks (runs of cells) are cut across the
+/// longest extent and few pairs cross between them (a flat heap cut by
+/// height would have most of its grains next to a cut).
+struct CellGrid {
+    lo: Vec3,
+    inv_cell: f64,
+    /// The particles' axes, fastest varying first.
+    axes: [usize; 3],
+    /// Cells along each of `axes`.
+    dims: [usize; 3],
+}
+
+impl CellGrid {
+    fn fit(p: &Particles, skin: f64) -> Self {
+        let n = p.len();
+        let mut lo = Vec3::repeat(f64::INFINITY);
+        let mut hi = Vec3::repeat(f64::NEG_INFINITY);
+        let mut rmax: f64 = 0.0;
+        for (x, &r) in p.x.iter().zip(&p.r) {
+            lo = lo.inf(x);
+            hi = hi.sup(x);
+            rmax = rmax.max(r);
+        }
+        if n == 0 {
+            lo = Vec3::zeros();
+            hi = Vec3::zeros();
+        }
+        // Cells a pair's reach wide, coarser when there would be more than
+        // eight per particle (a sparse cloud).
+        let mut cell = 2.0 * rmax + skin;
+        let ext = hi - lo;
+        let max_cells = (8 * n).max(4096) as f64;
+        let count = |c: f64| (0..3).map(|k| (ext[k] / c).floor() + 1.0).product::<f64>();
+        while count(cell) > max_cells {
+            cell *= 1.26;
+        }
+        let span = [0, 1, 2].map(|k| (ext[k] / cell).floor() as usize + 1);
+        let mut axes = [0, 1, 2];
+        axes.sort_by_key(|&k| (span[k], std::cmp::Reverse(k)));
+        CellGrid {
+            lo,
+            inv_cell: 1.0 / cell,
+            axes,
+            dims: axes.map(|k| span[k]),
+        }
+    }
+
+    fn cells(&self) -> usize {
+        self.dims[0] * self.dims[1] * self.dims[2]
+    }
+
+    /// The cell of position `x`, fastest axis varying fastest.
+    fn cell(&self, x: &Vec3) -> u32 {
+        let (axes, dims) = (self.axes, self.dims);
+        let c = [0, 1, 2]
+            .map(|k| (((x[axes[k]] - self.lo[axes[k]]) * self.inv_cell) as usize).min(dims[k] - 1));
+        ((c[2] * dims[1] + c[1]) * dims[0] + c[0]) as u32
+    }
+}
+
 /// Particles per block: small enough that a block's particles stay in a
 /// core's cache from its pairs to its pass, large enough that few pairs
 /// cross between blocks (each crossing pair is evaluated twice).
@@ -170,8 +232,23 @@ impl Neighbors {
     /// permutation applied (new index -> old index). The blocks must be cut
     /// ([`Neighbors::cut_blocks`]) before the next force evaluation.
     pub fn rebuild(&mut self, p: &mut Particles, skin: f64) -> &[u32] {
-        let n = p.len();
-        // Old contacts with history, by old index.
+        self.keep_touching_history();
+        let grid = CellGrid::fit(p, skin);
+        let cell_new = self.sort_by_cell(&grid, p);
+        self.carry_history();
+        self.find_pairs(&grid, &cell_new, p, skin);
+        self.reduced.clear();
+        self.reduced.extend(self.pairs.iter().map(|&[i, j]| {
+            let (i, j) = (i as usize, j as usize);
+            reduced(p.r[i], p.r[j], p.m[i], p.m[j])
+        }));
+        self.x_ref.clear();
+        self.x_ref.extend_from_slice(&p.x);
+        &self.perm
+    }
+
+    /// The old contacts with history, by old index.
+    fn keep_touching_history(&mut self) {
         self.old.clear();
         for k in 0..self.pairs.len() {
             if self.touch[k] {
@@ -179,49 +256,21 @@ impl Neighbors {
                 self.old.push((a, b, self.hist[k]));
             }
         }
-        // Grid.
-        let mut lo = Vec3::repeat(f64::INFINITY);
-        let mut hi = Vec3::repeat(f64::NEG_INFINITY);
-        let mut rmax: f64 = 0.0;
-        for (x, &r) in p.x.iter().zip(&p.r) {
-            lo = lo.inf(x);
-            hi = hi.sup(x);
-            rmax = rmax.max(r);
-        }
-        if n == 0 {
-            lo = Vec3::zeros();
-            hi = Vec3::zeros();
-        }
-        let mut cell = 2.0 * rmax + skin;
-        let ext = hi - lo;
-        let max_cells = (8 * n).max(4096) as f64;
-        let count = |c: f64| (0..3).map(|k| (ext[k] / c).floor() + 1.0).product::<f64>();
-        while count(cell) > max_cells {
-            cell *= 1.26;
-        }
-        // Cell axes from fastest to slowest varying: the slowest is the one
-        // with most cells, so the blocks (runs of cells) are cut across the
-        // longest extent and few pairs cross between them (a flat heap cut
-        // by height would have most of its grains next to a cut).
-        let span = [0, 1, 2].map(|k| (ext[k] / cell).floor() as usize + 1);
-        let mut axes = [0, 1, 2];
-        axes.sort_by_key(|&k| (span[k], std::cmp::Reverse(k)));
-        let dims = axes.map(|k| span[k]);
-        let ncell = dims[0] * dims[1] * dims[2];
-        let inv = 1.0 / cell;
+    }
+
+    /// Sort the particles by cell (a stable counting sort, `perm[new] =
+    /// old`), permute them, and return each particle's cell in the new
+    /// order.
+    fn sort_by_cell(&mut self, grid: &CellGrid, p: &mut Particles) -> Vec<u32> {
+        let n = p.len();
         self.cell_of.clear();
-        self.cell_of.extend(p.x.iter().map(|x| {
-            let c =
-                [0, 1, 2].map(|k| (((x[axes[k]] - lo[axes[k]]) * inv) as usize).min(dims[k] - 1));
-            ((c[2] * dims[1] + c[1]) * dims[0] + c[0]) as u32
-        }));
-        // Counting sort (stable): perm[new] = old.
+        self.cell_of.extend(p.x.iter().map(|x| grid.cell(x)));
         self.cell_start.clear();
-        self.cell_start.resize(ncell + 1, 0);
+        self.cell_start.resize(grid.cells() + 1, 0);
         for &c in &self.cell_of {
             self.cell_start[c as usize + 1] += 1;
         }
-        for c in 0..ncell {
+        for c in 0..grid.cells() {
             self.cell_start[c + 1] += self.cell_start[c];
         }
         self.perm.clear();
@@ -239,7 +288,16 @@ impl Neighbors {
         for (new, &old) in self.perm.iter().enumerate() {
             self.new_of_old[old as usize] = new as u32;
         }
-        // Carried history, bucketed by the lower new index.
+        self.perm
+            .iter()
+            .map(|&o| self.cell_of[o as usize])
+            .collect()
+    }
+
+    /// The kept history in new indices, bucketed by the lower one (its pair
+    /// partner and history, flipped when the order of the two changed).
+    fn carry_history(&mut self) {
+        let n = self.new_of_old.len();
         self.carry_start.clear();
         self.carry_start.resize(n + 1, 0);
         for &(a, b, _) in &self.old {
@@ -252,27 +310,25 @@ impl Neighbors {
         self.carry.clear();
         self.carry
             .resize(self.old.len(), (0, ContactHistory::default()));
-        {
-            let mut fill = self.carry_start.clone();
-            for &(a, b, h) in &self.old {
-                let (a, b) = (self.new_of_old[a as usize], self.new_of_old[b as usize]);
-                let (lo_i, hi_i, h) = if a < b {
-                    (a, b, h)
-                } else {
-                    (b, a, h.flipped())
-                };
-                self.carry[fill[lo_i as usize] as usize] = (hi_i, h);
-                fill[lo_i as usize] += 1;
-            }
+        let mut fill = self.carry_start.clone();
+        for &(a, b, h) in &self.old {
+            let (a, b) = (self.new_of_old[a as usize], self.new_of_old[b as usize]);
+            let (lo_i, hi_i, h) = if a < b {
+                (a, b, h)
+            } else {
+                (b, a, h.flipped())
+            };
+            self.carry[fill[lo_i as usize] as usize] = (hi_i, h);
+            fill[lo_i as usize] += 1;
         }
-        // Cell of each particle in the new order.
-        let cell_new: Vec<u32> = self
-            .perm
-            .iter()
-            .map(|&o| self.cell_of[o as usize])
-            .collect();
-        // Pairs, found in runs of particles (in parallel when the pool has
-        // threads) and joined in particle order: the same list either way.
+    }
+
+    /// The half list of pairs, found in runs of particles (in parallel when
+    /// the pool has threads) and joined in particle order: the same list
+    /// either way. Each pair takes its carried history, if it had one.
+    fn find_pairs(&mut self, grid: &CellGrid, cell_new: &[u32], p: &Particles, skin: f64) {
+        let n = p.len();
+        let dims = grid.dims;
         let found: Vec<Found> = {
             let (cell_start, carry, carry_start) =
                 (&self.cell_start[..], &self.carry[..], &self.carry_start[..]);
@@ -337,14 +393,6 @@ impl Neighbors {
             self.touch.extend_from_slice(&f.touch);
         }
         self.first_start.push(self.pairs.len() as u32);
-        self.reduced.clear();
-        self.reduced.extend(self.pairs.iter().map(|&[i, j]| {
-            let (i, j) = (i as usize, j as usize);
-            reduced(p.r[i], p.r[j], p.m[i], p.m[j])
-        }));
-        self.x_ref.clear();
-        self.x_ref.extend_from_slice(&p.x);
-        &self.perm
     }
 
     /// Cut the particles into `nb` blocks whose work (their pairs and their
