@@ -133,6 +133,12 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
         .filter(|f| scenes.iter().any(|s| s == f.0))
         .collect();
     if !funnels.is_empty() {
+        if scenes.iter().any(|s| SOLVER_SCENES.contains(&s.as_str())) {
+            anyhow::bail!(
+                "--scene: the solver scenes ({}) and the funnel scenes time different things and print different tables; run them in two commands",
+                SOLVER_SCENES.join(", ")
+            );
+        }
         return run_funnels(&funnels, &threads, args.json);
     }
     let want = |s: &str| scenes.is_empty() || scenes.iter().any(|x| x == s);

@@ -21,6 +21,9 @@ fn unknown_scene_and_zero_threads_are_refused() {
         err.contains("unknown bench scene") && err.contains("funnel_quick"),
         "{err}"
     );
+    let o = bench(&["--scene", "funnel_quick", "--scene", "heap_hm"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("two commands"));
     let o = bench(&["--scene", "funnel_quick", "--threads", "0"]);
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("--threads 0"));
