@@ -23,25 +23,34 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     let named = |p: &Path, e: std::io::Error| {
         std::io::Error::new(e.kind(), format!("{}: {e}", p.display()))
     };
+    let Some(name) = path.file_name() else {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            format!("{} does not name a file", path.display()),
+        ));
+    };
     if let Some(dir) = path.parent()
         && !dir.as_os_str().is_empty()
     {
         fs::create_dir_all(dir).map_err(|e| named(dir, e))?;
     }
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "out".into());
-    let tmp = path.with_file_name(format!(".{name}.tmp-{}-{}", hostname(), std::process::id()));
-    {
+    let tmp = path.with_file_name(format!(
+        ".{}.tmp-{}-{}",
+        name.to_string_lossy(),
+        hostname(),
+        std::process::id()
+    ));
+    let written = (|| {
         let mut f = File::create(&tmp).map_err(|e| named(&tmp, e))?;
         f.write_all(bytes).map_err(|e| named(&tmp, e))?;
         f.sync_all().map_err(|e| named(&tmp, e))?;
-    }
-    fs::rename(&tmp, path).map_err(|e| {
+        fs::rename(&tmp, path).map_err(|e| named(path, e))
+    })();
+    if written.is_err() {
+        // Best effort: the error worth reporting is the write's.
         let _ = fs::remove_file(&tmp);
-        named(path, e)
-    })
+    }
+    written
 }
 
 /// Remove the temporary files a killed writer left in `dir` (not its
@@ -87,6 +96,21 @@ fn temp_tail(name: &str) -> Option<&str> {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn a_path_without_a_file_name_or_a_failed_rename_leaves_nothing() {
+        let dir = tempfile::tempdir().unwrap();
+        let e = super::write_atomic(&dir.path().join(".."), b"x").unwrap_err();
+        assert!(e.to_string().contains("does not name a file"), "{e}");
+        // The target is a folder: the rename fails, and its temporary file
+        // is removed.
+        let target = dir.path().join("taken");
+        std::fs::create_dir(&target).unwrap();
+        let e = super::write_atomic(&target, b"x").unwrap_err();
+        assert!(e.to_string().contains("taken"), "{e}");
+        let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().flatten().collect();
+        assert_eq!(left.len(), 1, "only the folder is left: {left:?}");
+    }
+
     #[test]
     fn replaces_the_whole_file() {
         let dir = tempfile::tempdir().unwrap();

@@ -42,12 +42,6 @@ fn xml_safe(svg: String) -> String {
 /// renamed over the target, so a reader never sees half a chart and an
 /// interrupted run leaves the previous chart intact.
 pub fn write_svg(path: &Path, svg: &str) -> std::io::Result<()> {
-    if path.file_name().is_none() {
-        return Err(std::io::Error::new(
-            std::io::ErrorKind::InvalidInput,
-            format!("{} does not name a file", path.display()),
-        ));
-    }
     // The shared atomic write: its temporary file names the host and pid,
     // so two writers of the same chart never share one, and a killed
     // writer's is swept.
