@@ -24,9 +24,10 @@ pub fn out_dir(study: &Study, out: Option<&Path>) -> PathBuf {
 /// The saved models of the study's responses (`DIR/models/<response>.json`);
 /// an error when there are none.
 pub fn load_models(study: &Study, out: &Path) -> Result<Vec<crate::fit::FittedModel>> {
+    let layout = crate::layout::OutputLayout::new(out);
     let mut models = Vec::new();
     for r in &study.responses {
-        let path = crate::layout::OutputLayout::new(out).model(&r.name);
+        let path = layout.model(&r.name);
         if path.exists() {
             models.push(crate::fit::FittedModel::load(&path).map_err(anyhow::Error::msg)?);
         }

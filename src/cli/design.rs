@@ -28,14 +28,11 @@ pub fn run(args: DesignArgs) -> Result<()> {
     let points = pipeline::design_points(&study)?;
     let report = pipeline::write_design_files(&study, &out, &points)?;
     println!("{}", summary(&report));
+    let layout = crate::layout::OutputLayout::new(&out);
     println!(
         "wrote {} and {} ({:.2} s)",
-        crate::layout::OutputLayout::new(&out)
-            .design_csv()
-            .display(),
-        crate::layout::OutputLayout::new(&out)
-            .design_report()
-            .display(),
+        layout.design_csv().display(),
+        layout.design_report().display(),
         t0.elapsed().as_secs_f64()
     );
     Ok(())

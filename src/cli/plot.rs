@@ -21,9 +21,10 @@ pub fn run(args: PlotArgs) -> Result<()> {
     let out = super::common::out_dir(&study, args.out.as_deref());
     let points = pipeline::design_points(&study)?;
     let labels: Vec<String> = study.factors.iter().map(|f| f.axis_label()).collect();
+    let layout = crate::layout::OutputLayout::new(&out);
     let mut n = 0;
     for r in &study.responses {
-        let path = crate::layout::OutputLayout::new(&out).model(&r.name);
+        let path = layout.model(&r.name);
         if !path.exists() {
             println!(
                 "{}: no model at {} (run `repose fit` first)",
@@ -52,11 +53,6 @@ pub fn run(args: PlotArgs) -> Result<()> {
     {
         n += 1;
     }
-    println!(
-        "{n} charts written under {}",
-        crate::layout::OutputLayout::new(&out)
-            .charts_dir()
-            .display()
-    );
+    println!("{n} charts written under {}", layout.charts_dir().display());
     Ok(())
 }

@@ -25,7 +25,8 @@ pub fn write_design(
     };
     std::fs::create_dir_all(dir).map_err(|e| io(dir, &e))?;
 
-    let csv_path = crate::layout::OutputLayout::new(dir).design_csv();
+    let layout = crate::layout::OutputLayout::new(dir);
+    let csv_path = layout.design_csv();
     let mut w = csv::Writer::from_writer(Vec::new());
     let mut header = vec!["run".to_string()];
     header.extend(factors.iter().map(|f| f.name.clone()));
@@ -41,7 +42,7 @@ pub fn write_design(
     let bytes = w.into_inner().map_err(|e| io(&csv_path, &e))?;
     write_atomic(&csv_path, &bytes).map_err(|e| io(&csv_path, &e))?;
 
-    let json_path = crate::layout::OutputLayout::new(dir).design_report();
+    let json_path = layout.design_report();
     let names: Vec<String> = factors.iter().map(|f| f.name.clone()).collect();
     let mut value = serde_json::to_value(report).map_err(|e| io(&json_path, &e))?;
     if let serde_json::Value::Object(map) = &mut value {

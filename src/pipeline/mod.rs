@@ -315,6 +315,7 @@ pub fn fit_all(
         }
         None => study.responses.iter().map(|r| r.name.clone()).collect(),
     };
+    let layout = crate::layout::OutputLayout::new(out);
     let mut out_rows = Vec::new();
     let mut results = Vec::new();
     for name in names {
@@ -322,7 +323,7 @@ pub fn fit_all(
         let opts = fit_options(study, &name, overrides)?;
         match fit_response(&data, &opts) {
             Ok(m) => {
-                m.save(&crate::layout::OutputLayout::new(out).model(&name))
+                m.save(&layout.model(&name))
                     .with_context(|| format!("saving the model of {name}"))?;
                 write_model_tables(out, &m)?;
                 let spec = study.response(&name).expect("response checked above");

@@ -304,12 +304,13 @@ pub fn write_time_series_chart(
     names: &[String],
     max_runs: usize,
 ) -> Result<Option<PathBuf>, ChartError> {
+    let layout = crate::layout::OutputLayout::new(dir);
     let mut runs = Vec::new();
     for (i, (run, x)) in points.iter().enumerate() {
         if runs.len() >= max_runs {
             break;
         }
-        let path = crate::layout::OutputLayout::new(dir).point_series(i);
+        let path = layout.point_series(i);
         let at: Vec<String> = names
             .iter()
             .zip(x)
@@ -327,7 +328,7 @@ pub fn write_time_series_chart(
         runs,
         flow_window_s: 0.025,
     })?;
-    let p = crate::layout::OutputLayout::new(dir).chart("time_series.svg");
+    let p = layout.chart("time_series.svg");
     std::fs::create_dir_all(p.parent().expect("has a parent"))
         .map_err(|e| ChartError::Draw(e.to_string()))?;
     charts::write_svg(&p, &svg).map_err(|e| ChartError::Draw(format!("{}: {e}", p.display())))?;

@@ -98,7 +98,8 @@ pub fn write_report(
             .collect::<Vec<_>>()
             .join(", ")
     );
-    if OutputLayout::new(out).chart("time_series.svg").exists() {
+    let layout = OutputLayout::new(out);
+    if layout.chart("time_series.svg").exists() {
         let _ = writeln!(
             s,
             "![Discharged mass, mass flow and kinetic energy of the runs](charts/time_series.svg)\n"
@@ -160,7 +161,7 @@ pub fn write_report(
         // Only the charts this run drew (pipeline/mod.rs says why one is
         // missing, e.g. no Pareto bars for an intercept-only model).
         let file = |chart: &str| crate::report::figures::model_chart_file(name, chart);
-        let drawn = |chart: &str| OutputLayout::new(out).chart(&file(chart)).exists();
+        let drawn = |chart: &str| layout.chart(&file(chart)).exists();
         for (chart, title, image) in [
             ("pareto", "Pareto graph of effects", true),
             ("adjusted", "Adjusted response graph", true),
@@ -278,7 +279,7 @@ pub fn write_report(
     for sec in sections {
         let _ = writeln!(s, "## {}\n\n{}\n", sec.title, sec.body.trim_end());
     }
-    let path = OutputLayout::new(out).report();
+    let path = layout.report();
     crate::util::atomic::write_atomic(&path, s.as_bytes())?;
     Ok(path)
 }

@@ -11,6 +11,7 @@
 
 pub mod claim;
 
+use crate::layout::OutputLayout;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -54,39 +55,38 @@ pub fn run_point(sim: &dyn crate::sim::Simulator, req: &crate::sim::RunRequest<'
 
 /// The store of one study's output folder.
 pub struct Store {
-    dir: PathBuf,
+    layout: OutputLayout,
 }
 
 impl Store {
     /// Open (or create) the store in `out`, sweeping the temporary files a
     /// killed writer left there.
     pub fn open(out: &Path) -> std::io::Result<Store> {
-        let runs = crate::layout::OutputLayout::new(out).runs_dir();
+        let layout = OutputLayout::new(out);
+        let runs = layout.runs_dir();
         std::fs::create_dir_all(&runs)
             .map_err(|e| std::io::Error::new(e.kind(), format!("{}: {e}", runs.display())))?;
         crate::util::atomic::sweep_stale(out);
         crate::util::atomic::sweep_stale(&runs);
-        Ok(Store {
-            dir: out.to_path_buf(),
-        })
+        Ok(Store { layout })
     }
 
     /// The claim marker of a point.
     pub fn claim_path(&self, index: usize) -> PathBuf {
-        claim::marker_path(&self.dir, index)
+        claim::marker_path(self.dir(), index)
     }
 
     pub fn dir(&self) -> &Path {
-        &self.dir
+        self.layout.root()
     }
 
     pub fn point_path(&self, index: usize) -> PathBuf {
-        crate::layout::OutputLayout::new(&self.dir).point_record(index)
+        self.layout.point_record(index)
     }
 
     /// A folder for a run's own files (time series, snapshots, logs).
     pub fn work_dir(&self, index: usize) -> PathBuf {
-        crate::layout::OutputLayout::new(&self.dir).point_dir(index)
+        self.layout.point_dir(index)
     }
 
     /// Save a finished point, atomically.
@@ -190,7 +190,7 @@ impl Store {
         let bytes = w
             .into_inner()
             .map_err(|e| std::io::Error::other(e.to_string()))?;
-        let path = crate::layout::OutputLayout::new(&self.dir).results_csv();
+        let path = self.layout.results_csv();
         crate::util::atomic::write_atomic(&path, &bytes)?;
         Ok(path)
     }
