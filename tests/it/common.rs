@@ -135,3 +135,33 @@ pub fn table_without_wall(out: &std::path::Path) -> Vec<String> {
         }))
         .collect()
 }
+
+/// SIGKILL a campaign, and return the records it had finished, which must
+/// be some but not all of its `points` (the kill came mid-campaign).
+pub fn kill_mid_campaign(
+    mut c: std::process::Child,
+    out: &std::path::Path,
+    points: usize,
+) -> Vec<(std::path::PathBuf, String)> {
+    c.kill().unwrap(); // SIGKILL
+    c.wait().unwrap();
+    let finished = stored_records(out);
+    assert!(
+        !finished.is_empty() && finished.len() < points,
+        "the kill came mid-campaign: {} records",
+        finished.len()
+    );
+    finished
+}
+
+/// Every record is still as it was.
+pub fn assert_unchanged(records: &[(std::path::PathBuf, String)]) {
+    for (p, text) in records {
+        assert_eq!(
+            &std::fs::read_to_string(p).unwrap(),
+            text,
+            "{} changed",
+            p.display()
+        );
+    }
+}

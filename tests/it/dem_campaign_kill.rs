@@ -4,7 +4,8 @@
 //! deterministic, so a point run again gives the same numbers).
 
 use crate::common::{
-    finish_campaign, start_campaign as start, stored_records as records, table_without_wall,
+    assert_unchanged, finish_campaign, kill_mid_campaign, start_campaign as start,
+    stored_records as records, table_without_wall,
 };
 use std::path::Path;
 
@@ -48,31 +49,17 @@ fn a_killed_dem_campaign_loses_nothing_and_ends_as_an_uninterrupted_one() {
     let d = tempfile::tempdir().unwrap();
     let study = write_study(d.path());
     let out = d.path().join("out");
-    let mut c = start(&study, &out);
+    let c = start(&study, &out);
     // Kill as soon as the first point is recorded (others are in flight).
     let t0 = std::time::Instant::now();
     while records(&out).is_empty() && t0.elapsed().as_secs() < 120 {
         std::thread::sleep(std::time::Duration::from_millis(20));
     }
-    c.kill().unwrap(); // SIGKILL
-    c.wait().unwrap();
-    let finished = records(&out);
-    assert!(
-        !finished.is_empty() && finished.len() < 9,
-        "the kill came mid-campaign: {} records",
-        finished.len()
-    );
+    let finished = kill_mid_campaign(c, &out, 9);
 
     let (ok, t) = finish_campaign(start(&study, &out));
     assert!(ok, "{t}");
-    for (p, text) in &finished {
-        assert_eq!(
-            &std::fs::read_to_string(p).unwrap(),
-            text,
-            "{} changed",
-            p.display()
-        );
-    }
+    assert_unchanged(&finished);
     assert_eq!(records(&out).len(), 9);
     let claims = std::fs::read_dir(out.join("runs/claims")).unwrap().count();
     assert_eq!(claims, 0, "every claim is let go");

@@ -5,7 +5,8 @@
 //! uninterrupted run would have written.
 
 use crate::common::{
-    finish_campaign as finish, start_campaign as start, stored_records, table_without_wall,
+    assert_unchanged, finish_campaign as finish, kill_mid_campaign, start_campaign as start,
+    table_without_wall,
 };
 use std::path::Path;
 
@@ -92,17 +93,10 @@ fn a_killed_campaign_loses_nothing_and_the_next_run_takes_over() {
     let d = tempfile::tempdir().unwrap();
     let study = write_study(d.path(), 6, 0.4);
     let out = d.path().join("out");
-    let mut c = start(&study, &out);
+    let c = start(&study, &out);
     // Two workers at 0.4 s a point: a few points are done after 1.1 s.
     std::thread::sleep(std::time::Duration::from_millis(1100));
-    c.kill().unwrap(); // SIGKILL
-    c.wait().unwrap();
-    let finished = stored_records(&out);
-    assert!(
-        !finished.is_empty() && finished.len() < 6,
-        "the kill came mid-campaign: {} records",
-        finished.len()
-    );
+    let finished = kill_mid_campaign(c, &out, 6);
     // What a writer killed mid-write leaves: a temporary file of a dead pid.
     let host = std::fs::read_to_string("/proc/sys/kernel/hostname").unwrap();
     let tmp = out
@@ -112,14 +106,7 @@ fn a_killed_campaign_loses_nothing_and_the_next_run_takes_over() {
 
     let (ok, t) = finish(start(&study, &out));
     assert!(ok, "{t}");
-    for (p, text) in &finished {
-        assert_eq!(
-            &std::fs::read_to_string(p).unwrap(),
-            text,
-            "{} changed",
-            p.display()
-        );
-    }
+    assert_unchanged(&finished);
     assert!(!tmp.exists(), "the stale temporary file is swept");
     // Each point called once, but those in flight at the kill (their
     // program kept going, orphaned) at most twice.
