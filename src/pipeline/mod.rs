@@ -75,6 +75,12 @@ impl PointRequests {
         }
     }
 
+    /// The study's factor names, in its order (what a stored record's values
+    /// are matched against).
+    pub fn factor_names(&self) -> &[String] {
+        &self.names
+    }
+
     /// The request for design point `index` (`point` is its label and
     /// values), working in `work_dir`.
     pub fn request<'a>(

@@ -77,8 +77,8 @@ pub fn simulate(
     if pending.is_empty() {
         return Ok(records);
     }
-    let names = study.factor_names();
     let requests = PointRequests::new(study);
+    let names = requests.factor_names();
     obs.event(Event::StageStarted {
         stage: "simulate".into(),
         total: Some(pending.len() as u64),
@@ -112,7 +112,7 @@ pub fn simulate(
             }
         };
         let (rec, by) = match now {
-            Some(r) if !same_record(&r, at_start[i].as_ref()) && Store::matches(&r, &names, x) => {
+            Some(r) if !same_record(&r, at_start[i].as_ref()) && Store::matches(&r, names, x) => {
                 (r, " by another process")
             }
             _ => {

@@ -31,7 +31,8 @@ pub fn run_point(
     attempt: u32,
     retry_failed: bool,
 ) -> Result<Outcome> {
-    let names = study.factor_names();
+    let requests = pipeline::PointRequests::new(study);
+    let names = requests.factor_names();
     let Some((_, x)) = points.get(index) else {
         bail!(
             "--index {} is outside the design: it has points 1 to {}",
@@ -41,7 +42,7 @@ pub fn run_point(
     };
     let check = |rec: Option<RunRecord>| -> Result<Option<RunRecord>> {
         if let Some(r) = &rec
-            && !Store::matches(r, &names, x)
+            && !Store::matches(r, names, x)
         {
             bail!(
                 "{} holds a run at other factor values than design point {}: the design has changed; use another --out folder",
@@ -77,7 +78,6 @@ pub fn run_point(
         return Ok(Outcome::AlreadyDone);
     }
     let work = store.work_dir(index);
-    let requests = pipeline::PointRequests::new(study);
     let req = requests.request(index, &points[index], &work);
     let mut rec = crate::store::run_point(sim, &req);
     if attempt > 1 {
