@@ -90,12 +90,45 @@ fn timed(
 }
 
 /// The funnel scenes, by bench name: the embedded preset each runs.
-const FUNNEL_SCENES: [(&str, &str); 5] = [
-    ("funnel_quick", "quickstart-scene.toml"),
-    ("funnel_quick_mesh", "quickstart-scene.toml"),
-    ("funnel_5g_fast", "scene-5g-fast.toml"),
-    ("funnel_5g_fast_mesh", "scene-5g-fast.toml"),
-    ("funnel_5g", "scene-5g.toml"),
+/// A funnel scene of the bench: its name, the embedded preset it runs and
+/// how the funnel's walls are built.
+#[derive(Clone, Copy)]
+struct FunnelScene {
+    name: &'static str,
+    preset: &'static str,
+    walls: FunnelWalls,
+}
+
+const fn funnel(name: &'static str, preset: &'static str, walls: FunnelWalls) -> FunnelScene {
+    FunnelScene {
+        name,
+        preset,
+        walls,
+    }
+}
+
+const FUNNEL_SCENES: [FunnelScene; 5] = [
+    funnel(
+        "funnel_quick",
+        "quickstart-scene.toml",
+        FunnelWalls::Primitive,
+    ),
+    funnel(
+        "funnel_quick_mesh",
+        "quickstart-scene.toml",
+        FunnelWalls::Mesh,
+    ),
+    funnel(
+        "funnel_5g_fast",
+        "scene-5g-fast.toml",
+        FunnelWalls::Primitive,
+    ),
+    funnel(
+        "funnel_5g_fast_mesh",
+        "scene-5g-fast.toml",
+        FunnelWalls::Mesh,
+    ),
+    funnel("funnel_5g", "scene-5g.toml", FunnelWalls::Primitive),
 ];
 const SOLVER_SCENES: [&str; 3] = ["heap_hm", "heap_sjkr", "bed"];
 
@@ -118,19 +151,19 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     for s in &args.scenes {
         match s.as_str() {
             "funnel" => scenes.extend(["funnel_quick", "funnel_5g_fast"].map(String::from)),
-            s if SOLVER_SCENES.contains(&s) || FUNNEL_SCENES.iter().any(|f| f.0 == s) => {
+            s if SOLVER_SCENES.contains(&s) || FUNNEL_SCENES.iter().any(|f| f.name == s) => {
                 scenes.push(s.to_string())
             }
             other => anyhow::bail!(
                 "--scene {other}: unknown bench scene; the scenes are {}, {} and funnel",
                 SOLVER_SCENES.join(", "),
-                FUNNEL_SCENES.map(|f| f.0).join(", ")
+                FUNNEL_SCENES.map(|f| f.name).join(", ")
             ),
         }
     }
-    let funnels: Vec<(&str, &str)> = FUNNEL_SCENES
+    let funnels: Vec<FunnelScene> = FUNNEL_SCENES
         .into_iter()
-        .filter(|f| scenes.iter().any(|s| s == f.0))
+        .filter(|f| scenes.iter().any(|s| s == f.name))
         .collect();
     if !funnels.is_empty() {
         if scenes.iter().any(|s| SOLVER_SCENES.contains(&s.as_str())) {
@@ -205,16 +238,15 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
 /// Time each funnel scene at each thread count (seed 1) and print the runs
 /// with their end states, and whether the thread count changed the end
 /// state (it must not: the trajectory is the same for any thread count).
-fn run_funnels(funnels: &[(&str, &str)], threads: &[usize], json: bool) -> anyhow::Result<()> {
+fn run_funnels(funnels: &[FunnelScene], threads: &[usize], json: bool) -> anyhow::Result<()> {
     let dir = crate::study::embedded::materialise()
         .context("writing the embedded scene presets to the temporary folder")?;
     let mut out = Vec::new();
-    for (name, preset) in funnels {
+    for scene in funnels {
+        let (name, preset) = (scene.name, scene.preset);
         let mut settings = SceneSettings::from_toml_file(&dir.join(preset))
             .map_err(|e| anyhow::anyhow!("{preset}: {e}"))?;
-        if name.ends_with("_mesh") {
-            settings.funnel.walls = FunnelWalls::Mesh;
-        }
+        settings.funnel.walls = scene.walls;
         let mut runs: Vec<FunnelTiming> = Vec::new();
         for &t in threads {
             let r = time_funnel(&settings, t, 1).with_context(|| format!("{name}, {t} threads"))?;
@@ -232,7 +264,7 @@ fn run_funnels(funnels: &[(&str, &str)], threads: &[usize], json: bool) -> anyho
             "same_end_state_for_every_thread_count": same,
         }));
         if !json {
-            print_funnel(name, preset, &runs, same);
+            print_funnel(scene, &runs, same);
         }
     }
     if json {
@@ -241,14 +273,16 @@ fn run_funnels(funnels: &[(&str, &str)], threads: &[usize], json: bool) -> anyho
     Ok(())
 }
 
-fn print_funnel(name: &str, preset: &str, runs: &[FunnelTiming], same: bool) {
+fn print_funnel(scene: &FunnelScene, runs: &[FunnelTiming], same: bool) {
     let one = runs.iter().find(|r| r.threads == 1).map(|r| r.seconds);
-    let walls = if name.ends_with("_mesh") {
-        ", funnel as a triangle mesh"
-    } else {
-        ""
+    let walls = match scene.walls {
+        FunnelWalls::Mesh => ", funnel as a triangle mesh",
+        FunnelWalls::Primitive => "",
     };
-    println!("{name} ({preset}{walls}, centre point, seed 1)");
+    println!(
+        "{} ({}{walls}, centre point, seed 1)",
+        scene.name, scene.preset
+    );
     println!(
         "{:>7} {:>7} {:>11} {:>9} {:>12} {:>7}  {:<36} end state",
         "threads", "grains", "p-steps", "seconds", "p-steps/s", "speedup", "stages (s)"

@@ -143,6 +143,15 @@ impl TriMesh {
             .collect()
     }
 
+    /// Whether `x` lies `d` or farther from triangle `k`'s plane, so no
+    /// closer than `d` to the triangle: one dot product before the
+    /// closest-point test, which would give the same answer.
+    #[inline]
+    fn plane_beyond(&self, k: u32, x: &Vec3, d: f64) -> bool {
+        let k = k as usize;
+        self.normals[k].dot(&(x - self.corners[k][0])).abs() >= d
+    }
+
     /// Triangles closer than `reach` to `x`, in increasing index.
     pub(crate) fn candidates(&self, x: &Vec3, reach: f64, out: &mut impl FnMut(u32)) {
         let r = Vec3::repeat(reach);
@@ -169,11 +178,10 @@ impl TriMesh {
         found.sort_unstable();
         found.dedup();
         for k in found {
-            let corners = &self.corners[k as usize];
-            if self.normals[k as usize].dot(&(x - corners[0])).abs() >= reach {
+            if self.plane_beyond(k, x, reach) {
                 continue;
             }
-            let (p, _) = closest_on_triangle(x, corners);
+            let (p, _) = closest_on_triangle(x, &self.corners[k as usize]);
             if (x - p).norm_squared() < reach * reach {
                 out(k);
             }
@@ -183,12 +191,11 @@ impl TriMesh {
     // Large; kept out of the pass (meshes are rare in the inner loop).
     #[inline(never)]
     pub(crate) fn hit(&self, k: u32, x: &Vec3, r: f64) -> Option<Hit> {
-        let corners = &self.corners[k as usize];
-        if self.normals[k as usize].dot(&(x - corners[0])).abs() >= r {
+        if self.plane_beyond(k, x, r) {
             return None;
         }
         let t = self.tris[k as usize];
-        let (p, region) = closest_on_triangle(x, corners);
+        let (p, region) = closest_on_triangle(x, &self.corners[k as usize]);
         let o = x - p;
         if o.norm_squared() >= r * r {
             return None;

@@ -69,8 +69,6 @@ pub const RESPONSES: &[&str] = &[
 
 /// The funnel mesh repose writes into each run folder.
 pub const FUNNEL_STL: &str = "funnel.stl";
-/// Facets around the funnel's mesh.
-pub const FUNNEL_FACETS: usize = crate::scene::settings::FUNNEL_FACETS;
 
 /// `[simulator.output] kind = "liggghts_dump"`: the files the template writes.
 #[derive(Debug, Deserialize)]
@@ -310,7 +308,10 @@ impl SceneContext {
 /// also the solver's `walls = "mesh"`).
 pub fn write_funnel_stl(s: &SceneSettings, path: &Path) -> Result<(), String> {
     let mut out = String::from("solid funnel\n");
-    for [a, b, c] in s.geometry().funnel_triangles(FUNNEL_FACETS) {
+    for [a, b, c] in s
+        .geometry()
+        .funnel_triangles(crate::scene::settings::FUNNEL_FACETS)
+    {
         let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
         let w = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
         let n = [
