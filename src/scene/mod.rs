@@ -34,6 +34,7 @@
 //! with [`SceneOutcome::write_time_series_csv`].
 
 pub mod bench;
+pub mod cohesion;
 pub mod cost;
 pub mod dump;
 pub mod end_state;

@@ -186,6 +186,12 @@ pub struct PowderSettings {
     pub young_pa: f64,
     /// Poisson's ratio of the grains.
     pub poisson: f64,
+    /// The Young's modulus (Pa) at which the cohesion energy densities are
+    /// stated. When set, each pair's SJKR cohesion is scaled to this scene's
+    /// stiffness so that a softened scene keeps the stiff grains' cohesive
+    /// forces (`scene::cohesion`); left out, cohesion applies as written.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cohesion_reference_young_pa: Option<f64>,
 }
 
 impl Default for PowderSettings {
@@ -198,6 +204,7 @@ impl Default for PowderSettings {
             density_kg_m3: 1536.1,
             young_pa: 2.6e7,
             poisson: 0.3,
+            cohesion_reference_young_pa: None,
         }
     }
 }
@@ -706,6 +713,9 @@ impl SceneSettings {
         pos("powder.diameter_um", p.diameter_um);
         pos("powder.density_kg_m3", p.density_kg_m3);
         pos("powder.young_pa", p.young_pa);
+        if let Some(y) = p.cohesion_reference_young_pa {
+            pos("powder.cohesion_reference_young_pa", y);
+        }
         let t = &self.time;
         pos("time.skin_diameters", t.skin_diameters);
         pos("time.max_overlap_ratio", t.max_overlap_ratio);

@@ -79,12 +79,12 @@ impl<'a> SceneRun<'a> {
                 density: 2500.0,
             },
         ];
-        let floor = s.particle_floor.resolve(&s.particle_particle);
+        let [pp, funnel, floor, wall] = s.contact_pairs();
         let pairs = vec![
-            (POWDER, POWDER, coeffs(&s.particle_particle)),
-            (POWDER, FUNNEL, coeffs(&s.particle_funnel)),
+            (POWDER, POWDER, coeffs(&pp)),
+            (POWDER, FUNNEL, coeffs(&funnel)),
             (POWDER, FLOOR, coeffs(&floor)),
-            (POWDER, WALL, coeffs(&s.particle_wall)),
+            (POWDER, WALL, coeffs(&wall)),
         ];
         let (dt, steps_per_ms) = s.time_step();
         let d = 2.0 * s.grain_radius();

@@ -100,6 +100,13 @@ pub struct SceneContext {
     base: SceneSettings,
 }
 
+impl SceneContext {
+    /// The study's scene, before any factor is laid over it.
+    pub fn base(&self) -> &SceneSettings {
+        &self.base
+    }
+}
+
 /// One run's scene: its settings, placeholder values and cost.
 #[derive(Clone, Debug)]
 pub struct SceneRun {
@@ -211,9 +218,8 @@ impl SceneContext {
                 r * 1e3
             ));
         }
-        let pp = &s.particle_particle;
-        let floor = s.particle_floor.resolve(pp);
-        let pairs: [&PairSettings; 4] = [pp, &s.particle_funnel, &floor, &s.particle_wall];
+        let in_force = s.contact_pairs();
+        let pairs: [&PairSettings; 4] = in_force.each_ref();
         let matrix = |f: &dyn Fn(&PairSettings) -> f64| -> String {
             let mut out = String::new();
             for i in 0..4 {
@@ -531,5 +537,22 @@ mod tests {
                    junk\nLoop time of 2 on 1 procs for 50 steps with 40 atoms\n";
         assert_eq!(log_particle_steps(log), Some(4000.0));
         assert_eq!(log_particle_steps("nothing"), None);
+    }
+
+    #[test]
+    fn the_cohesion_matrix_is_the_scaled_cohesion_in_force() {
+        let mut base = SceneSettings::default();
+        base.powder.grains = Some(100);
+        base.powder.mass_g = None;
+        base.powder.cohesion_reference_young_pa = Some(base.powder.young_pa * 5.0);
+        base.particle_particle.cohesion_j_per_m3 = 5e4;
+        let ctx = SceneContext { base };
+        let dir = tempfile::tempdir().unwrap();
+        let run = ctx.prepare(&[], &[], dir.path()).unwrap();
+        let c = &run.values["scene.c_matrix"];
+        let first: f64 = c.split_whitespace().next().unwrap().parse().unwrap();
+        let expect = run.settings.contact_pairs()[0].cohesion_j_per_m3;
+        assert!((first / expect - 1.0).abs() < 1e-9, "{c}");
+        assert!((expect / (5e4 * 0.2f64.powf(2.0 / 3.0)) - 1.0).abs() < 1e-12);
     }
 }
