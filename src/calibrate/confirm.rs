@@ -134,6 +134,7 @@ pub fn confirm(
         if let Some(rec) = stored(&path)
             && rec.seed == seed
             && Store::matches(&rec, &names, point)
+            && Store::same_setup(&rec, sim.setup_fingerprint().as_deref())
             && rec.result.status == Status::Done
         {
             runs.push(rec);

@@ -25,7 +25,12 @@ pub fn run(args: StatusArgs) -> Result<()> {
     let out = super::common::out_dir(&study, args.out.as_deref());
     let points = pipeline::design_points(&study)?;
     let store = Store::open(&out)?;
-    let records = pipeline::load_records(&study, &points, &store)?;
+    let records = pipeline::load_records(
+        &study,
+        &points,
+        &store,
+        pipeline::setup_fingerprint(&study).as_deref(),
+    )?;
     let st = states(&out, &records);
     let count = |f: fn(&PointState) -> bool| st.iter().filter(|s| f(s)).count();
     println!(

@@ -50,7 +50,12 @@ pub fn run(args: SubmitArgs) -> Result<()> {
     pipeline::build_simulator(&study)?;
     let store = Store::open(&out)?;
     pipeline::write_design_files(&study, &out, &points)?;
-    let records = pipeline::load_records(&study, &points, &store)?;
+    let records = pipeline::load_records(
+        &study,
+        &points,
+        &store,
+        pipeline::setup_fingerprint(&study).as_deref(),
+    )?;
     let st = states(&out, &records);
     let todo: Vec<usize> = st
         .iter()
@@ -138,7 +143,12 @@ pub fn run(args: SubmitArgs) -> Result<()> {
     if args.wait {
         // `scontrol wait_job`-like: poll squeue until the job leaves it.
         crate::slurm::status::wait_for(&id);
-        let records = pipeline::load_records(&study, &points, &store)?;
+        let records = pipeline::load_records(
+            &study,
+            &points,
+            &store,
+            pipeline::setup_fingerprint(&study).as_deref(),
+        )?;
         let st = states(&out, &records);
         let done = st.iter().filter(|s| **s == PointState::Done).count();
         println!("job {id} ended: {done} of {} points done", points.len());

@@ -202,6 +202,13 @@ pub fn write_design_files(
     Ok(report)
 }
 
+/// The set-up fingerprint of the simulator a study names, for the commands
+/// that read a store without running anything; `None` when the simulator
+/// cannot be built here (its records are then taken as they are).
+pub fn setup_fingerprint(study: &Study) -> Option<String> {
+    build_simulator(study).ok()?.setup_fingerprint()
+}
+
 /// The simulator a study names.
 pub fn build_simulator(study: &Study) -> Result<Box<dyn Simulator>> {
     let responses: Vec<String> = study.responses.iter().map(|r| r.name.clone()).collect();

@@ -16,11 +16,13 @@ use crate::study::Study;
 
 /// Stored records of the points, in design order (None: not run yet).
 /// A stored record for a different point is an error: the design changed
-/// under a half-finished campaign.
+/// under a half-finished campaign. So is one made under another simulator
+/// set-up than `setup` (the scene or the program changed).
 pub fn load_records(
     study: &Study,
     points: &[Point],
     store: &Store,
+    setup: Option<&str>,
 ) -> Result<Vec<Option<RunRecord>>> {
     let names = study.factor_names();
     points
@@ -37,6 +39,11 @@ pub fn load_records(
                     i + 1,
                     x
                 );
+            }
+            if let (Some(r), Some(s)) = (&rec, setup)
+                && !Store::same_setup(r, Some(s))
+            {
+                bail!(store.other_setup_error(i, r, s));
             }
             Ok(rec)
         })
@@ -67,7 +74,8 @@ pub fn simulate(
     opts: &SimulateOptions,
     obs: &dyn Observer,
 ) -> Result<Vec<Option<RunRecord>>> {
-    let mut records = load_records(study, points, store)?;
+    let setup = sim.setup_fingerprint();
+    let mut records = load_records(study, points, store, setup.as_deref())?;
     let pending: Vec<usize> = (0..points.len())
         .filter(|&i| match &records[i] {
             None => true,
@@ -112,7 +120,11 @@ pub fn simulate(
             }
         };
         let (rec, by) = match now {
-            Some(r) if !same_record(&r, at_start[i].as_ref()) && Store::matches(&r, names, x) => {
+            Some(r)
+                if !same_record(&r, at_start[i].as_ref())
+                    && Store::matches(&r, names, x)
+                    && Store::same_setup(&r, setup.as_deref()) =>
+            {
                 (r, " by another process")
             }
             _ => {

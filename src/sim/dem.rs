@@ -148,6 +148,13 @@ impl Simulator for DemSimulator {
         self.describe.clone()
     }
 
+    /// The scene in force, presets resolved (the thread count and the
+    /// output switches do not change a run's numbers).
+    fn setup_fingerprint(&self) -> Option<String> {
+        let scene = serde_json::to_string(&self.settings).ok()?;
+        Some(crate::util::digest::fingerprint(&scene))
+    }
+
     fn stochastic(&self) -> bool {
         true
     }

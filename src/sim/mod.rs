@@ -132,5 +132,12 @@ pub trait Simulator: Send + Sync {
     fn threads_per_run(&self) -> Option<usize> {
         Some(1)
     }
+    /// A fingerprint of everything besides the factor values and the seed
+    /// that decides a run's result (the scene in force, the program and its
+    /// input template, the recorded table). A stored run made under another
+    /// fingerprint is not this set-up's. `None`: the simulator cannot say.
+    fn setup_fingerprint(&self) -> Option<String> {
+        None
+    }
     fn run(&self, req: &RunRequest<'_>) -> RunResult;
 }

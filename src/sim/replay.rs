@@ -98,6 +98,15 @@ impl Simulator for Replay {
         false
     }
 
+    /// The recorded table's points and values.
+    fn setup_fingerprint(&self) -> Option<String> {
+        let text = format!(
+            "{:?}|{:?}|{:?}|{:?}|{}",
+            self.factor_names, self.runs, self.points, self.values, self.tolerance
+        );
+        Some(crate::util::digest::fingerprint(&text))
+    }
+
     fn describe(&self) -> String {
         format!(
             "replay of {} recorded runs from {}",

@@ -40,6 +40,7 @@ pub fn run_point(
             points.len()
         );
     };
+    let setup = sim.setup_fingerprint();
     let check = |rec: Option<RunRecord>| -> Result<Option<RunRecord>> {
         if let Some(r) = &rec
             && !Store::matches(r, names, x)
@@ -49,6 +50,11 @@ pub fn run_point(
                 store.point_path(index).display(),
                 index + 1
             );
+        }
+        if let (Some(r), Some(s)) = (&rec, setup.as_deref())
+            && !Store::same_setup(r, Some(s))
+        {
+            bail!(store.other_setup_error(index, r, s));
         }
         Ok(rec)
     };

@@ -31,6 +31,10 @@ pub struct RunRecord {
     pub values: BTreeMap<String, f64>,
     pub seed: u64,
     pub simulator: String,
+    /// The simulator's set-up fingerprint ([`crate::sim::Simulator::setup_fingerprint`]);
+    /// absent in records made before repose kept one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub setup: Option<String>,
     pub result: RunResult,
 }
 
@@ -49,6 +53,7 @@ pub fn run_point(sim: &dyn crate::sim::Simulator, req: &crate::sim::RunRequest<'
             .collect(),
         seed: req.seed,
         simulator: sim.describe(),
+        setup: sim.setup_fingerprint(),
         result: sim.run(req),
     }
 }
@@ -133,6 +138,24 @@ impl Store {
                     (s - v).abs() <= 1e-12 * scale
                 })
             })
+    }
+
+    /// Was the stored record made under this set-up? A record or a
+    /// simulator without a fingerprint cannot tell, and counts as the same.
+    pub fn same_setup(rec: &RunRecord, setup: Option<&str>) -> bool {
+        match (rec.setup.as_deref(), setup) {
+            (Some(a), Some(b)) => a == b,
+            _ => true,
+        }
+    }
+
+    /// The error for a record made under another set-up.
+    pub fn other_setup_error(&self, index: usize, rec: &RunRecord, setup: &str) -> String {
+        format!(
+            "{} was made with another simulator set-up (fingerprint {}, this study's is {setup}): the scene, the program or its input changed since it ran; use another --out folder, or move the old runs aside to run them again",
+            self.point_path(index).display(),
+            rec.setup.as_deref().unwrap_or("none"),
+        )
     }
 
     /// Write `results.csv`: every design point, finished or not.

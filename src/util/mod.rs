@@ -1,8 +1,9 @@
 //! Small things every layer uses, at the bottom of the layers: atomic
-//! writes, who this process is, the one seeding function, small statistics, NaN in JSON, and
+//! writes, a stable fingerprint, who this process is, the one seeding function, small statistics, NaN in JSON, and
 //! the located-error interface a configuration file offers its stages.
 
 pub mod atomic;
+pub mod digest;
 pub mod process;
 pub mod seed;
 pub mod serde_nan;

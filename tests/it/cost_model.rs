@@ -14,7 +14,7 @@ fn the_prior_predicts_the_committed_runs_particle_steps() {
     let study = Study::load(Path::new("studies/tradeoff-5g.toml")).unwrap();
     let points = pipeline::design_points(&study).unwrap();
     let store = Store::open(Path::new("figures/tradeoff-5g")).unwrap();
-    let records = pipeline::load_records(&study, &points, &store).unwrap();
+    let records = pipeline::load_records(&study, &points, &store, None).unwrap();
     let sim = pipeline::build_simulator(&study).unwrap();
     let c = pipeline::cost::estimate(&study, sim.as_ref(), &points, &records).unwrap();
     assert!(c.done_runs >= 40, "{} runs measured", c.done_runs);

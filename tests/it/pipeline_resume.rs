@@ -13,11 +13,15 @@ use repose::study::{Origin, Study};
 struct Counting {
     calls: AtomicUsize,
     fail_at: usize,
+    setup: Option<&'static str>,
 }
 
 impl Simulator for Counting {
     fn describe(&self) -> String {
         "counting test simulator".into()
+    }
+    fn setup_fingerprint(&self) -> Option<String> {
+        self.setup.map(String::from)
     }
     fn stochastic(&self) -> bool {
         false
@@ -84,6 +88,7 @@ fn a_second_run_redoes_nothing_and_keeps_failures() {
     let sim = Counting {
         calls: AtomicUsize::new(0),
         fail_at: 2,
+        setup: Some("scene-a"),
     };
     let opts = SimulateOptions {
         retry_failed: false,
@@ -159,6 +164,7 @@ fn a_changed_design_under_stored_results_is_an_error() {
     let sim = Counting {
         calls: AtomicUsize::new(0),
         fail_at: 99,
+        setup: None,
     };
     let opts = SimulateOptions {
         retry_failed: false,
@@ -176,4 +182,90 @@ fn a_changed_design_under_stored_results_is_an_error() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("point-0004.json"), "{e}");
+}
+
+#[test]
+fn runs_made_under_another_set_up_are_refused_not_reused() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = study();
+    let points = pipeline::design_points(&s).unwrap();
+    let store = Store::open(dir.path()).unwrap();
+    let opts = SimulateOptions {
+        retry_failed: false,
+    };
+    let quiet = &repose::observe::Silent;
+    let sim = |setup| Counting {
+        calls: AtomicUsize::new(0),
+        fail_at: usize::MAX,
+        setup,
+    };
+    // Two points made before repose kept fingerprints: taken as they are.
+    let legacy = sim(None);
+    pipeline::simulate(&s, &legacy, &points[..2], &store, &opts, quiet).unwrap();
+    assert!(store.load(0).unwrap().unwrap().setup.is_none());
+    let a = sim(Some("scene-a"));
+    pipeline::simulate(&s, &a, &points, &store, &opts, quiet).unwrap();
+    assert_eq!(a.calls.load(Ordering::SeqCst), 3);
+    assert_eq!(
+        store.load(4).unwrap().unwrap().setup.as_deref(),
+        Some("scene-a")
+    );
+    let before: Vec<String> = (0..5)
+        .map(|i| std::fs::read_to_string(store.point_path(i)).unwrap())
+        .collect();
+
+    // The scene changed: the campaign stops before running anything, names
+    // the first record it cannot use and says what to do.
+    let b = sim(Some("scene-b"));
+    let err = pipeline::simulate(&s, &b, &points, &store, &opts, quiet)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("point-0003.json"), "{err}");
+    assert!(err.contains("another simulator set-up"), "{err}");
+    assert!(err.contains("scene-a") && err.contains("scene-b"), "{err}");
+    assert!(err.contains("another --out folder"), "{err}");
+    assert_eq!(b.calls.load(Ordering::SeqCst), 0);
+    let after: Vec<String> = (0..5)
+        .map(|i| std::fs::read_to_string(store.point_path(i)).unwrap())
+        .collect();
+    assert_eq!(before, after, "no record may change");
+    // The reading commands refuse the same way.
+    let read = pipeline::load_records(&s, &points, &store, Some("scene-b"));
+    assert!(read.unwrap_err().to_string().contains("point-0003.json"));
+}
+
+#[test]
+fn the_dem_fingerprint_follows_the_scene_not_the_threads() {
+    let dem = |extra: &str| {
+        let text = format!(
+            r#"
+[study]
+name = "fp"
+[simulator]
+kind = "dem"
+{extra}
+[scene.powder]
+grains = 200
+[[factors]]
+name = "mu_r"
+low = 0.1
+high = 0.5
+[design]
+kind = "table"
+points = [[0.1], [0.5]]
+[[responses]]
+name = "porosity_pct"
+[fit]
+model = "linear"
+bootstrap = false
+"#
+        );
+        let s = Study::from_text(&text, Origin::File(PathBuf::from("fp.toml"))).unwrap();
+        pipeline::setup_fingerprint(&s).unwrap()
+    };
+    let base = dem("");
+    assert_eq!(base, dem("threads = 2"), "threads do not change a run");
+    let scene = |t: &str| dem(&format!("[scene.time]\n{t}"));
+    assert_ne!(base, scene("step_fraction = 0.1"));
+    assert_ne!(scene("step_fraction = 0.1"), scene("step_fraction = 0.11"));
 }

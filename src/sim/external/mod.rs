@@ -445,6 +445,26 @@ impl Simulator for External {
     fn describe(&self) -> String {
         self.describe.clone()
     }
+    /// The program, its arguments, the template's text, the variables and
+    /// constants, how the output is read, and the scene it is given (the
+    /// time limit and the parallelism do not change a result).
+    fn setup_fingerprint(&self) -> Option<String> {
+        let scene = match &self.scene {
+            Some(s) => serde_json::to_string(s.base()).ok()?,
+            None => String::new(),
+        };
+        let text = format!(
+            "{:?}|{:?}|{:?}|{}|{:?}|{:?}|{:?}|{scene}",
+            self.program,
+            self.args,
+            self.template,
+            self.var_args,
+            self.env,
+            self.constants,
+            self.output,
+        );
+        Some(crate::util::digest::fingerprint(&text))
+    }
     fn stochastic(&self) -> bool {
         self.stochastic
     }
