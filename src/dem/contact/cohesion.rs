@@ -8,12 +8,13 @@
 
 use super::lanes::Real;
 
+/// The cohesive part of the law: its force from the pair's cohesion
+/// energy density and the contact's area (the geometry's: [`pair_area`],
+/// [`wall_area`], computed only when the part is active).
 pub trait Cohesion: Copy + Send + Sync + 'static {
     const ACTIVE: bool;
-    /// Magnitude of the cohesive force of two spheres at centre distance `l`.
-    fn pair<S: Real>(c: S, l: S, ri: S, rj: S) -> S;
-    /// Magnitude against a wall at centre-to-wall distance `h`.
-    fn wall(c: f64, r: f64, h: f64) -> f64;
+    /// Magnitude of the attraction, along -n on i.
+    fn force<S: Real>(c: S, area: S) -> S;
 }
 
 #[derive(Clone, Copy, Debug, Default)]
@@ -22,12 +23,8 @@ pub struct NoCohesion;
 impl Cohesion for NoCohesion {
     const ACTIVE: bool = false;
     #[inline(always)]
-    fn pair<S: Real>(_: S, _: S, _: S, _: S) -> S {
+    fn force<S: Real>(_: S, _: S) -> S {
         S::splat(0.0)
-    }
-    #[inline(always)]
-    fn wall(_: f64, _: f64, _: f64) -> f64 {
-        0.0
     }
 }
 
@@ -51,12 +48,8 @@ pub fn wall_area(r: f64, h: f64) -> f64 {
 impl Cohesion for Sjkr {
     const ACTIVE: bool = true;
     #[inline(always)]
-    fn pair<S: Real>(c: S, l: S, ri: S, rj: S) -> S {
-        c * pair_area(l, ri, rj)
-    }
-    #[inline(always)]
-    fn wall(c: f64, r: f64, h: f64) -> f64 {
-        c * wall_area(r, h)
+    fn force<S: Real>(c: S, area: S) -> S {
+        c * area
     }
 }
 

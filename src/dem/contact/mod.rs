@@ -1,9 +1,13 @@
-//! The contact model, composed from independent parts: normal (Hertz with
-//! damping), tangential (Mindlin history + Coulomb, or absent), rolling
-//! (EPSD2, or absent) and cohesion (SJKR, or absent). The parts are type
-//! parameters, so an absent part is a zero-sized type whose code vanishes.
-//! The law is also generic over its numbers (lanes.rs): one contact in
-//! `f64`, or two at once in the lanes of an [`F2`], with the same bits.
+//! The contact model, composed from independent parts as LIGGGHTS composes
+//! its pair styles: [`Law`]`<Normal, Tangential, Rolling, Cohesion>` with
+//! normal (Hertz with damping), tangential (Mindlin history + Coulomb, or
+//! absent), rolling (EPSD2, or absent) and cohesion (SJKR, or absent). The
+//! parts are type parameters, so an absent part is a zero-sized type whose
+//! code vanishes. Each part reads what it needs of one contact from
+//! [`ContactGeom`], [`Coefs`] and, once the normal force is known,
+//! [`Loaded`]. The law is also generic over its numbers (lanes.rs): one
+//! contact in `f64`, or two at once in the lanes of an [`F2`], with the
+//! same bits.
 
 pub mod cohesion;
 pub mod lanes;
@@ -15,6 +19,7 @@ use crate::dem::material::PairProps;
 use crate::dem::particles::Vec3;
 pub use cohesion::{Cohesion, NoCohesion, Sjkr};
 pub use lanes::{F2, Real, V3};
+pub use normal::{Hertz, Normal};
 pub use rolling::{Epsd2, NoRolling, Rolling};
 pub use tangential::{Mindlin, NoFriction, Tangential};
 
@@ -47,6 +52,8 @@ pub struct Coefs<S> {
     pub t_over_n: S,
     pub mu_s: S,
     pub mu_r: S,
+    /// Cohesion energy density (J/m³).
+    pub cohesion: S,
 }
 
 impl<S: Real> Coefs<S> {
@@ -61,6 +68,7 @@ impl<S: Real> Coefs<S> {
             t_over_n: S::gather(|l| f(l).t_over_n),
             mu_s: S::gather(|l| f(l).mu_s),
             mu_r: S::gather(|l| f(l).mu_r),
+            cohesion: S::gather(|l| f(l).cohesion),
         }
     }
 }
@@ -108,6 +116,25 @@ pub struct ContactGeom<S> {
     /// Levers R - delta/2.
     pub cri: S,
     pub crj: S,
+    /// The area cohesion acts on (0 when the law has no cohesion).
+    pub area: S,
+}
+
+/// What the tangential and rolling parts read of a contact once its normal
+/// force is known.
+#[derive(Clone, Copy, Debug)]
+pub struct Loaded<S> {
+    /// Unit normal from j to i.
+    pub en: V3<S>,
+    /// |F^n|, the Coulomb limits' load.
+    pub fn_abs: S,
+    /// Tangential stiffness 8 G* sqrt(R* delta).
+    pub kt: S,
+    /// Tangential damping coefficient.
+    pub gt: S,
+    pub reff: S,
+    /// Step of the spring histories.
+    pub dt: S,
 }
 
 /// Force on i and torques on i and j.
@@ -126,41 +153,58 @@ impl<S: Real> ContactOut<S> {
     }
 }
 
-/// The composed law. `fcoh` is the cohesive force magnitude (0 when absent).
-#[inline(always)]
-pub fn contact_force<T: Tangential, R: Rolling, S: Real>(
-    g: &ContactGeom<S>,
-    pp: &Coefs<S>,
-    hist: &mut Springs<S>,
-    fcoh: S,
-    dt: S,
-) -> ContactOut<S> {
-    let en = g.en;
-    let sqrt_rd = (g.reff * g.delta).sqrt();
-    let vn_p = g.vr_p.dot(&en);
-    let n = normal::hertz(pp, sqrt_rd, g.delta, vn_p, g.meff);
-    let fn_abs = n.fn_.abs();
-    let mut out = ContactOut {
-        f: en * (n.fn_ - fcoh),
-        ti: V3::zeros(),
-        tj: V3::zeros(),
-    };
-    let kt = pp.st_coef * sqrt_rd;
-    if T::ACTIVE {
-        let wr = g.wi * g.cri + g.wj * g.crj;
-        let vt = g.vr - en * g.vr.dot(&en) + en.cross(&wr);
-        let gt = n.gn * pp.t_over_n;
-        let ft = T::force(&mut hist.xi, &vt, &en, kt, gt, pp.mu_s, fn_abs, dt);
-        out.f += ft;
-        let ec = en.cross(&ft);
-        out.ti = -ec * g.cri;
-        out.tj = -ec * g.crj;
+/// The contact law composed of its parts (zero-sized: the composition is
+/// the type).
+pub struct Law<N, T, R, C>(std::marker::PhantomData<Parts<N, T, R, C>>);
+
+/// The parts as a marker (Send and Sync whatever they are).
+type Parts<N, T, R, C> = fn() -> (N, T, R, C);
+
+/// The law of the scene's model: Hertz normal force with the parts present.
+pub type HertzLaw<T, R, C> = Law<Hertz, T, R, C>;
+
+impl<N: Normal, T: Tangential, R: Rolling, C: Cohesion> Law<N, T, R, C> {
+    /// Force on i and torques on i and j of one contact (or one per lane),
+    /// its spring histories advanced by `dt`.
+    #[inline(always)]
+    pub fn force<S: Real>(
+        g: &ContactGeom<S>,
+        pp: &Coefs<S>,
+        hist: &mut Springs<S>,
+        dt: S,
+    ) -> ContactOut<S> {
+        let en = g.en;
+        let sqrt_rd = (g.reff * g.delta).sqrt();
+        let n = N::force(pp, sqrt_rd, g.delta, g.vr_p.dot(&en), g.meff);
+        let fcoh = C::force(pp.cohesion, g.area);
+        let mut out = ContactOut {
+            f: en * (n.fn_ - fcoh),
+            ti: V3::zeros(),
+            tj: V3::zeros(),
+        };
+        let loaded = Loaded {
+            en,
+            fn_abs: n.fn_.abs(),
+            kt: pp.st_coef * sqrt_rd,
+            gt: n.gn * pp.t_over_n,
+            reff: g.reff,
+            dt,
+        };
+        if T::ACTIVE {
+            let wr = g.wi * g.cri + g.wj * g.crj;
+            let vt = g.vr - en * g.vr.dot(&en) + en.cross(&wr);
+            let ft = T::force(&mut hist.xi, &vt, &loaded, pp.mu_s);
+            out.f += ft;
+            let ec = en.cross(&ft);
+            out.ti = -ec * g.cri;
+            out.tj = -ec * g.crj;
+        }
+        if R::ACTIVE {
+            let wrel = g.wi - g.wj;
+            let m = R::moment(&mut hist.mr, &wrel, &loaded, pp.mu_r);
+            out.ti -= m;
+            out.tj += m;
+        }
+        out
     }
-    if R::ACTIVE {
-        let wrel = g.wi - g.wj;
-        let m = R::moment(&mut hist.mr, &wrel, &en, kt, g.reff, pp.mu_r, fn_abs, dt);
-        out.ti -= m;
-        out.tj += m;
-    }
-    out
 }

@@ -18,14 +18,27 @@ pub struct NormalOut<S> {
     pub gn: S,
 }
 
-/// `sqrt_rd` = sqrt(R* delta); `vn` = (v_i - v_j) . n (negative approaching).
-#[inline(always)]
-pub fn hertz<S: Real>(pp: &Coefs<S>, sqrt_rd: S, delta: S, vn: S, meff: S) -> NormalOut<S> {
-    let kn = pp.kn_coef * sqrt_rd;
-    let sn = pp.sn_coef * sqrt_rd;
-    let gn = pp.damp * (sn * meff).sqrt();
-    NormalOut {
-        fn_: kn * delta - gn * vn,
-        gn,
+/// The normal part of the law: always present (a contact is one because
+/// the grains overlap).
+pub trait Normal: Copy + Send + Sync + 'static {
+    /// `sqrt_rd` = sqrt(R* delta); `vn` = (v_i - v_j) . n (negative
+    /// approaching).
+    fn force<S: Real>(pp: &Coefs<S>, sqrt_rd: S, delta: S, vn: S, meff: S) -> NormalOut<S>;
+}
+
+/// Hertz spring with viscoelastic damping.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Hertz;
+
+impl Normal for Hertz {
+    #[inline(always)]
+    fn force<S: Real>(pp: &Coefs<S>, sqrt_rd: S, delta: S, vn: S, meff: S) -> NormalOut<S> {
+        let kn = pp.kn_coef * sqrt_rd;
+        let sn = pp.sn_coef * sqrt_rd;
+        let gn = pp.damp * (sn * meff).sqrt();
+        NormalOut {
+            fn_: kn * delta - gn * vn,
+            gn,
+        }
     }
 }

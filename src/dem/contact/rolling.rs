@@ -6,25 +6,14 @@
 //! |M^r| <= mu_r R* |F^n|;  torque -M^r on i, +M^r on j.
 //! ```
 
-// The laws take their inputs as scalars so the absent parts inline to nothing.
-#![allow(clippy::too_many_arguments)]
-
+use super::Loaded;
 use super::lanes::{Real, V3};
 
 pub trait Rolling: Copy + Send + Sync + 'static {
     const ACTIVE: bool;
     /// Update the rolling moment history `mr` and return it (the torque on i
     /// is minus the result).
-    fn moment<S: Real>(
-        mr: &mut V3<S>,
-        wrel: &V3<S>,
-        en: &V3<S>,
-        kt: S,
-        reff: S,
-        mu_r: S,
-        fn_abs: S,
-        dt: S,
-    ) -> V3<S>;
+    fn moment<S: Real>(mr: &mut V3<S>, wrel: &V3<S>, c: &Loaded<S>, mu_r: S) -> V3<S>;
 }
 
 #[derive(Clone, Copy, Debug, Default)]
@@ -33,7 +22,7 @@ pub struct NoRolling;
 impl Rolling for NoRolling {
     const ACTIVE: bool = false;
     #[inline(always)]
-    fn moment<S: Real>(_: &mut V3<S>, _: &V3<S>, _: &V3<S>, _: S, _: S, _: S, _: S, _: S) -> V3<S> {
+    fn moment<S: Real>(_: &mut V3<S>, _: &V3<S>, _: &Loaded<S>, _: S) -> V3<S> {
         V3::zeros()
     }
 }
@@ -44,16 +33,8 @@ pub struct Epsd2;
 impl Rolling for Epsd2 {
     const ACTIVE: bool = true;
     #[inline(always)]
-    fn moment<S: Real>(
-        mr: &mut V3<S>,
-        wrel: &V3<S>,
-        en: &V3<S>,
-        kt: S,
-        reff: S,
-        mu_r: S,
-        fn_abs: S,
-        dt: S,
-    ) -> V3<S> {
+    fn moment<S: Real>(mr: &mut V3<S>, wrel: &V3<S>, c: &Loaded<S>, mu_r: S) -> V3<S> {
+        let (en, kt, reff, fn_abs, dt) = (&c.en, c.kt, c.reff, c.fn_abs, c.dt);
         let wr = *wrel - *en * wrel.dot(en);
         let kr = kt * reff * reff;
         let mut m = *mr + wr * (kr * dt);

@@ -7,9 +7,7 @@
 //! mu_s |F^n|, xi = -F^t / k_t, no damping in that step.
 //! ```
 
-// The laws take their inputs as scalars so the absent parts inline to nothing.
-#![allow(clippy::too_many_arguments)]
-
+use super::Loaded;
 use super::lanes::{Real, V3};
 
 pub trait Tangential: Copy + Send + Sync + 'static {
@@ -18,16 +16,7 @@ pub trait Tangential: Copy + Send + Sync + 'static {
     /// Update `xi` with the mid-step velocity `vt` and return F^t on i,
     /// damped with the same velocity (see `first_half` in step.rs on why not the
     /// predicted one).
-    fn force<S: Real>(
-        xi: &mut V3<S>,
-        vt: &V3<S>,
-        en: &V3<S>,
-        kt: S,
-        gt: S,
-        mu: S,
-        fn_abs: S,
-        dt: S,
-    ) -> V3<S>;
+    fn force<S: Real>(xi: &mut V3<S>, vt: &V3<S>, c: &Loaded<S>, mu: S) -> V3<S>;
 }
 
 /// No tangential force (all sliding frictions zero).
@@ -37,7 +26,7 @@ pub struct NoFriction;
 impl Tangential for NoFriction {
     const ACTIVE: bool = false;
     #[inline(always)]
-    fn force<S: Real>(_: &mut V3<S>, _: &V3<S>, _: &V3<S>, _: S, _: S, _: S, _: S, _: S) -> V3<S> {
+    fn force<S: Real>(_: &mut V3<S>, _: &V3<S>, _: &Loaded<S>, _: S) -> V3<S> {
         V3::zeros()
     }
 }
@@ -49,22 +38,14 @@ pub struct Mindlin;
 impl Tangential for Mindlin {
     const ACTIVE: bool = true;
     #[inline(always)]
-    fn force<S: Real>(
-        xi: &mut V3<S>,
-        vt: &V3<S>,
-        en: &V3<S>,
-        kt: S,
-        gt: S,
-        mu: S,
-        fn_abs: S,
-        dt: S,
-    ) -> V3<S> {
-        let mut s = *xi + *vt * dt;
+    fn force<S: Real>(xi: &mut V3<S>, vt: &V3<S>, c: &Loaded<S>, mu: S) -> V3<S> {
+        let (en, kt, gt) = (&c.en, c.kt, c.gt);
+        let mut s = *xi + *vt * c.dt;
         let rsht = s.dot(en);
         s -= *en * rsht;
         let ft = -s * kt;
         let ft_sq = ft.norm_squared();
-        let fmax = mu * fn_abs;
+        let fmax = mu * c.fn_abs;
         let damped = ft - *vt * gt;
         // Sliding: F^t scaled onto the cone, the spring stretched to match,
         // no damping. (ft_sq > fmax^2 >= 0 there, so the root is not 0; a
