@@ -13,13 +13,24 @@ use crate::dem::contact::{Cohesion, Rolling, Tangential};
 use crate::dem::crew;
 use crate::dem::guard::{FailureCause, SimFailure};
 use crate::dem::neighbor::block_count;
-use crate::dem::step::{Energy, Step, StepArrays, Worst, first_half};
+use crate::dem::step::{Energy, PassOut, Step, StepArrays, Worst, first_half};
 use crate::dem::world::{WallContact, World};
 use std::marker::PhantomData;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Particles per unit of the wall-candidate search.
 const WALL_RUN: usize = 512;
+
+/// Where a batch of steps stands, between the steps of its segments.
+struct Batch {
+    steps: u64,
+    done: u64,
+    /// (rebuild needed, non-finite) of the next step's first half, when the
+    /// last step's fused pass has done it.
+    fused_first_half: Option<(bool, bool)>,
+    /// Drift bound since the near lists were last filtered (m).
+    moved: f64,
+}
 
 impl World {
     /// Rebuild neighbour pairs and wall candidate lists, carrying history.
@@ -177,34 +188,29 @@ impl World {
         }
     }
 
-    /// Advance `n` steps with the model (T, R, C).
+    /// Advance `n` steps with the model (T, R, C). Velocity Verlet:
+    /// first half kick and drift, neighbour rebuild when due, pair forces,
+    /// wall forces, second half kick. The steps between two rebuilds form
+    /// a segment the crew runs in parallel, each step's second half kick
+    /// fused with the next step's first (step/integrate.rs).
     pub fn run<T: Tangential, R: Rolling, C: Cohesion>(
         &mut self,
         n: u64,
     ) -> Result<(), SimFailure> {
         if !self.forces_valid {
-            if self.need_rebuild {
-                self.rebuild();
-            }
-            // Set-up evaluation: forces of the current state, history not
-            // advanced (as LIGGGHTS' setup does).
-            self.p.vp.clone_from(&self.p.v);
-            let units = self.step_units::<T, R, C>(false, 0.0);
-            crew::run_segment(&units, units.a.blocks(), 1, |_, _, _| {
-                self.kin_spare.swap_with(&mut self.p);
-                false
-            });
-            self.forces_valid = true;
+            self.set_up_forces::<T, R, C>();
         }
         if self.energy_ref.is_none() && self.guards.energy_check_every > 0 {
             self.energy_ref = Some(self.mechanical());
         }
-        let mut done = 0u64;
-        // (rebuild needed, non-finite) of a first half step already done by
-        // the previous step's fused pass.
-        let mut pending: Option<(bool, bool)> = None;
-        while done < n {
-            let (need, bad) = match pending.take() {
+        let mut batch = Batch {
+            steps: n,
+            done: 0,
+            fused_first_half: None,
+            moved: 0.0,
+        };
+        while batch.done < n {
+            let (need, bad) = match batch.fused_first_half.take() {
                 Some(x) => x,
                 None => self.initial_integrate(),
             };
@@ -214,81 +220,106 @@ impl World {
             if need || self.need_rebuild {
                 self.rebuild();
             }
-            // A segment: steps up to the next rebuild, failure or the end of
-            // the batch; each fuses its second half kick with the next
-            // step's first, except the batch's last (it leaves full-step
-            // velocities).
             let units = self.step_units::<T, R, C>(true, self.dt);
-            let np = self.p.len() as u64;
+            let done_before = batch.done;
             let mut outcome = Ok(());
-            let done_before = done;
-            // A bound on how far any particle moved since the near lists
-            // were last filtered (step.rs).
-            let mut moved = 0.0;
-            let half_near = 0.45 * units.near_skin;
             let busy = crew::run_segment(
                 &units,
                 units.a.blocks(),
-                (n - done) as usize,
-                |s, pairs, passes| {
-                    // The step wrote the spare set: it becomes the state
-                    // (the units' views follow the step's parity).
-                    self.kin_spare.swap_with(&mut self.p);
-                    let worst = pairs
-                        .iter()
-                        .chain(passes.iter().map(|q| &q.worst))
-                        .fold(Worst::NONE, |a, &b| a.max(b));
-                    let need = passes.iter().any(|q| q.need_rebuild);
-                    // The step filtered at its positions: measure from
-                    // there. Its drift moved no particle further than the
-                    // largest drift speed times dt. Once the sum may reach
-                    // half the near skin, a pair left out could have closed
-                    // its gap (at least the near skin): the next step
-                    // filters again. The 0.45 leaves a tenth of the near skin
-                    // (two grains approaching) for rounding.
-                    if units.refilter.swap(false, Ordering::Relaxed) {
-                        moved = 0.0;
+                (n - batch.done) as usize,
+                |s, pairs, passes| match self.end_step(&units, &mut batch, s, pairs, passes) {
+                    Ok(go_on) => go_on,
+                    Err(f) => {
+                        outcome = Err(f);
+                        false
                     }
-                    let v2 = passes.iter().fold(0.0, |m: f64, q| m.max(q.drift_v2));
-                    moved += v2.sqrt() * self.dt;
-                    if moved >= half_near {
-                        units.refilter.store(true, Ordering::Relaxed);
-                    }
-                    let bad = passes.iter().any(|q| q.bad);
-                    self.time += self.dt;
-                    self.step += 1;
-                    self.particle_steps += np;
-                    done += 1;
-                    let fused = done < n;
-                    if fused {
-                        pending = Some((need, bad));
-                    }
-                    if worst.ratio > 0.0 {
-                        // The ratio and particle of the evaluation itself
-                        // (the fused drift has moved the particles since).
-                        outcome = Err(self.fail(
-                            FailureCause::Overlap {
-                                ratio: worst.ratio,
-                                limit: self.guards.max_overlap_ratio,
-                            },
-                            Some(worst.particle as usize),
-                        ));
-                        return false;
-                    }
-                    if units.energy_step(s) {
-                        let e = Energy::sum(passes.iter().map(|q| q.energy));
-                        if let Err(f) = self.check_energy(e) {
-                            outcome = Err(f);
-                            return false;
-                        }
-                    }
-                    fused && !need && !bad
                 },
             );
-            self.learn_shares(&busy, done - done_before);
+            self.learn_shares(&busy, batch.done - done_before);
             outcome?;
         }
         Ok(())
+    }
+
+    /// The forces of the current state, histories not advanced (as
+    /// LIGGGHTS' setup does), before the first step.
+    fn set_up_forces<T: Tangential, R: Rolling, C: Cohesion>(&mut self) {
+        if self.need_rebuild {
+            self.rebuild();
+        }
+        self.p.vp.clone_from(&self.p.v);
+        let units = self.step_units::<T, R, C>(false, 0.0);
+        crew::run_segment(&units, units.a.blocks(), 1, |_, _, _| {
+            self.kin_spare.swap_with(&mut self.p);
+            false
+        });
+        self.forces_valid = true;
+    }
+
+    /// The leader's work between two steps of a segment: the written set
+    /// becomes the state, the guards read the step's results, and the near
+    /// lists' drift bound moves on. `Ok(true)`: the segment goes on;
+    /// `Ok(false)`: it ends here (a rebuild is due, or the batch is done).
+    fn end_step<T, R, C>(
+        &mut self,
+        units: &Step<T, R, C>,
+        batch: &mut Batch,
+        s: usize,
+        pairs: &[Worst],
+        passes: &[PassOut],
+    ) -> Result<bool, SimFailure> {
+        // The units' views follow the step's parity.
+        self.kin_spare.swap_with(&mut self.p);
+        let worst = pairs
+            .iter()
+            .chain(passes.iter().map(|q| &q.worst))
+            .fold(Worst::NONE, |a, &b| a.max(b));
+        let need = passes.iter().any(|q| q.need_rebuild);
+        let bad = passes.iter().any(|q| q.bad);
+        self.track_drift(units, batch, passes);
+        self.time += self.dt;
+        self.step += 1;
+        self.particle_steps += self.p.len() as u64;
+        batch.done += 1;
+        // Each step but the batch's last fuses the next step's first half;
+        // the last leaves full-step velocities.
+        let fused = batch.done < batch.steps;
+        if fused {
+            batch.fused_first_half = Some((need, bad));
+        }
+        if worst.ratio > 0.0 {
+            // The ratio and particle of the evaluation itself (the fused
+            // drift has moved the particles since).
+            return Err(self.fail(
+                FailureCause::Overlap {
+                    ratio: worst.ratio,
+                    limit: self.guards.max_overlap_ratio,
+                },
+                Some(worst.particle as usize),
+            ));
+        }
+        if units.energy_step(s) {
+            self.check_energy(Energy::sum(passes.iter().map(|q| q.energy)))?;
+        }
+        Ok(fused && !need && !bad)
+    }
+
+    /// A bound on how far any particle moved since the near lists were
+    /// last filtered. The step filtered at its positions, so the bound
+    /// restarts there; its drift moved no particle further than the largest
+    /// drift speed times dt. Once the sum may reach half the near skin, a
+    /// pair left out could have closed its gap (at least the near skin), and
+    /// the next step filters again. The 0.45 leaves a tenth of the near
+    /// skin (two grains approaching) for rounding.
+    fn track_drift<T, R, C>(&self, units: &Step<T, R, C>, batch: &mut Batch, passes: &[PassOut]) {
+        if units.refilter.swap(false, Ordering::Relaxed) {
+            batch.moved = 0.0;
+        }
+        let v2 = passes.iter().fold(0.0, |m: f64, q| m.max(q.drift_v2));
+        batch.moved += v2.sqrt() * self.dt;
+        if batch.moved >= 0.45 * units.near_skin {
+            units.refilter.store(true, Ordering::Relaxed);
+        }
     }
 
     /// Move the next cut towards equal busy times: a block's ideal share is
