@@ -31,11 +31,18 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
         builder = builder.num_threads(t);
     }
     let pool = builder.build().context("building the thread pool")?;
-    pool.install(|| simulate(&setup, &base, args.quiet))
+    pool.install(|| simulate(&setup, &args.scene, &base, args.quiet))
 }
 
-fn simulate(setup: &Setup, base: &std::path::Path, quiet: bool) -> anyhow::Result<()> {
-    let prep = setup.build(base)?;
+fn simulate(
+    setup: &Setup,
+    file: &std::path::Path,
+    base: &std::path::Path,
+    quiet: bool,
+) -> anyhow::Result<()> {
+    let prep = setup
+        .build(base)
+        .with_context(|| format!("{}", file.display()))?;
     let mut sim = prep.sim;
     let mut events = prep.events.into_iter().peekable();
     let dt = sim.dt();

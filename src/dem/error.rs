@@ -3,6 +3,7 @@
 
 use crate::dem::material::MaterialError;
 use crate::dem::walls::WallError;
+use crate::dem::walls::stl::StlError;
 
 /// Errors when building a simulation or adding to it.
 #[derive(Debug, thiserror::Error)]
@@ -11,6 +12,8 @@ pub enum DemError {
     Material(#[from] MaterialError),
     #[error(transparent)]
     Wall(#[from] WallError),
+    #[error(transparent)]
+    Stl(#[from] StlError),
     #[error("invalid setting: {0}")]
     Config(String),
     #[error("insertion: {0}")]

@@ -45,7 +45,32 @@
 //! ```
 
 use crate::dem::*;
-use anyhow::{Context, bail};
+
+/// What is wrong with a set-up file, or what building it ran into.
+#[derive(Debug, thiserror::Error)]
+pub enum SetupError {
+    #[error("reading {path}: {inner}")]
+    Read { path: String, inner: std::io::Error },
+    #[error("in {path}: {inner}")]
+    In {
+        path: String,
+        inner: Box<SetupError>,
+    },
+    #[error("{0}")]
+    Parse(String),
+    #[error("unknown material '{0}'")]
+    UnknownMaterial(String),
+    #[error("{0}")]
+    Setting(String),
+    #[error("wall {wall}: {inner}")]
+    Wall { wall: usize, inner: DemError },
+    #[error(transparent)]
+    Dem(#[from] DemError),
+}
+
+fn setting(why: &str) -> SetupError {
+    SetupError::Setting(why.to_string())
+}
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
@@ -197,25 +222,31 @@ fn v3(a: [f64; 3]) -> Vec3 {
 }
 
 impl Setup {
-    pub fn from_toml(text: &str) -> anyhow::Result<Self> {
-        toml::from_str(text).map_err(|e| anyhow::anyhow!("{e}"))
+    pub fn from_toml(text: &str) -> Result<Self, SetupError> {
+        toml::from_str(text).map_err(|e| SetupError::Parse(e.to_string()))
     }
 
-    pub fn load(path: &Path) -> anyhow::Result<Self> {
-        let text =
-            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-        Self::from_toml(&text).with_context(|| format!("in {}", path.display()))
+    pub fn load(path: &Path) -> Result<Self, SetupError> {
+        let at = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|inner| SetupError::Read {
+            path: at.clone(),
+            inner,
+        })?;
+        Self::from_toml(&text).map_err(|inner| SetupError::In {
+            path: at,
+            inner: Box::new(inner),
+        })
     }
 
-    fn material(&self, name: &str) -> anyhow::Result<MaterialId> {
+    fn material(&self, name: &str) -> Result<MaterialId, SetupError> {
         self.materials
             .iter()
             .position(|m| m.name == name)
-            .with_context(|| format!("unknown material '{name}'"))
+            .ok_or_else(|| SetupError::UnknownMaterial(name.to_string()))
     }
 
     /// Build the simulation; mesh files are read relative to `base`.
-    pub fn build(&self, base: &Path) -> anyhow::Result<Prepared> {
+    pub fn build(&self, base: &Path) -> Result<Prepared, SetupError> {
         let materials: Vec<Material> = self
             .materials
             .iter()
@@ -251,18 +282,22 @@ impl Setup {
             (Some(dt), None) => dt,
             (None, f) => {
                 if !tr.is_finite() {
-                    bail!("no insertion to take the Rayleigh time from: give simulation.dt");
+                    return Err(setting(
+                        "no insertion to take the Rayleigh time from: give simulation.dt",
+                    ));
                 }
                 f.unwrap_or(0.2) * tr
             }
             (Some(_), Some(_)) => {
-                bail!("give either simulation.dt or simulation.step_fraction, not both")
+                return Err(setting(
+                    "give either simulation.dt or simulation.step_fraction, not both",
+                ));
             }
         };
         let skin = match self.simulation.skin {
             Some(s) => s,
             None if rmin.is_finite() => rmin,
-            None => bail!("give simulation.skin"),
+            None => return Err(setting("give simulation.skin")),
         };
         let mut sim = Simulation::new(SimConfig {
             materials,
@@ -274,14 +309,18 @@ impl Setup {
         })?;
         let mut events = Vec::new();
         for (k, w) in self.walls.iter().enumerate() {
+            let at_wall = |inner: DemError| SetupError::Wall { wall: k, inner };
             let wall = match &w.shape {
-                WallShape::Plane { point, normal } => Wall::plane(v3(*point), v3(*normal))?,
+                WallShape::Plane { point, normal } => {
+                    Wall::plane(v3(*point), v3(*normal)).map_err(|e| at_wall(e.into()))?
+                }
                 WallShape::Cylinder {
                     point,
                     axis,
                     radius,
                     span,
-                } => Wall::cylinder(v3(*point), v3(*axis), *radius, span.map(|s| (s[0], s[1])))?,
+                } => Wall::cylinder(v3(*point), v3(*axis), *radius, span.map(|s| (s[0], s[1])))
+                    .map_err(|e| at_wall(e.into()))?,
                 WallShape::Cone {
                     point,
                     axis,
@@ -289,22 +328,23 @@ impl Setup {
                     r0,
                     s1,
                     r1,
-                } => Wall::cone_frustum(v3(*point), v3(*axis), *s0, *r0, *s1, *r1)?,
+                } => Wall::cone_frustum(v3(*point), v3(*axis), *s0, *r0, *s1, *r1)
+                    .map_err(|e| at_wall(e.into()))?,
                 WallShape::Disk {
                     centre,
                     normal,
                     radius,
-                } => Wall::disk(v3(*centre), v3(*normal), *radius)?,
+                } => {
+                    Wall::disk(v3(*centre), v3(*normal), *radius).map_err(|e| at_wall(e.into()))?
+                }
                 WallShape::Mesh { file, scale } => {
                     let path = base.join(file);
-                    Wall::mesh(
-                        TriMesh::from_stl(&path, *scale).with_context(|| format!("wall {k}"))?,
-                    )
+                    Wall::mesh(TriMesh::from_stl(&path, *scale).map_err(at_wall)?)
                 }
             };
             let id = sim
                 .add_wall(wall, self.material(&w.material)?)
-                .with_context(|| format!("wall {k}"))?;
+                .map_err(at_wall)?;
             if let Some(t) = w.disable_at {
                 events.push((t, Event::DisableWall(id)));
             }
@@ -313,7 +353,11 @@ impl Setup {
             let target = match (ins.count, ins.mass) {
                 (Some(c), None) => InsertTarget::Count(c),
                 (None, Some(m)) => InsertTarget::Mass(m),
-                _ => bail!("insert {k}: give exactly one of count and mass"),
+                _ => {
+                    return Err(SetupError::Setting(format!(
+                        "insert {k}: give exactly one of count and mass"
+                    )));
+                }
             };
             let mut i = Insertion::new(
                 ins.region,

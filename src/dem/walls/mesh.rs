@@ -124,7 +124,7 @@ impl TriMesh {
     }
 
     /// Read an STL file (ASCII or binary), coordinates times `scale`.
-    pub fn from_stl(path: &std::path::Path, scale: f64) -> anyhow::Result<Self> {
+    pub fn from_stl(path: &std::path::Path, scale: f64) -> Result<Self, crate::dem::DemError> {
         let t = super::stl::read(path)?;
         Ok(Self::new(&t, scale)?)
     }
