@@ -218,6 +218,14 @@ pub fn settings(base: &SceneSettings) -> Vec<Setting> {
         k.d_um = r.d_um * 1.25;
         k.step_fraction = 0.15;
     });
+    // The fast preset with twice the powder: is the 5 g heap converged in
+    // its size at the fast preset's grain count per heap diameter?
+    add("Y/5 d x1.25 step 0.15 mass x2", Combined, &|k| {
+        k.youngs_modulus = r.youngs_modulus / 5.0;
+        k.d_um = r.d_um * 1.25;
+        k.step_fraction = 0.15;
+        k.mass_g = r.mass_g * 2.0;
+    });
     out
 }
 
