@@ -4,7 +4,7 @@
 //! A step is one unit per block: the block's pair forces, then its particle
 //! pass (walls, kicks and the next drift). The units of a step do not depend
 //! on each other: a block's pairs read the kinematics the previous step
-//! wrote, and its pass writes the other of two buffers (step.rs), so only
+//! wrote, and its pass writes the other of two buffers (step/), so only
 //! the next step waits for this one (one synchronisation per step).
 //!
 //! Handing each step to rayon afresh costs a fork, a join and usually a

@@ -3,7 +3,7 @@
 //! check), neighbour rebuild when needed, then block by block the pair
 //! forces (the pairs earlier blocks share with the block, then its own) and
 //! per particle its wall contacts, gravity and the second half kick
-//! (step.rs). The steps between two rebuilds form a segment that the crew
+//! (step/). The steps between two rebuilds form a segment that the crew
 //! runs in parallel (crew.rs). Every particle sums its forces in an order
 //! that does not depend on the blocks, so the cut may follow the threads
 //! and their measured speed while the result stays identical for any

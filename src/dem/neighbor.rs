@@ -12,7 +12,7 @@
 //! again (same arguments, so the same bits, with its own copy of the
 //! history) and sums it into the second member before its own pairs, by
 //! increasing first member. Every particle thus sums its forces in one
-//! order wherever the cut falls (step.rs), and no block writes what another
+//! order wherever the cut falls (step/), and no block writes what another
 //! reads in the same step.
 
 use crate::dem::contact::ContactHistory;
@@ -50,7 +50,7 @@ pub struct Neighbors {
     pub mirror_touch: Vec<bool>,
     /// Positions at the last rebuild.
     pub x_ref: Vec<Vec3>,
-    /// The near lists (step.rs): block b's own pairs closer than the near
+    /// The near lists (step/): block b's own pairs closer than the near
     /// skin, as pair numbers from `pairs[first_start[first particle]]` on,
     /// and its mirrors likewise from `cross_start[first particle]` on;
     /// `near_len[b]` counts both. Each block writes only within its own
@@ -184,7 +184,7 @@ pub const BLOCK_PARTICLES: usize = 1000;
 
 /// Blocks for `n` particles on `threads` threads: n / BLOCK_PARTICLES
 /// rounded up, and then up to a multiple of the threads, so each gets an
-/// equal share. The sums do not depend on the cut (step.rs), so neither does
+/// equal share. The sums do not depend on the cut (step/), so neither does
 /// the trajectory.
 pub fn block_count(n: usize, threads: usize) -> usize {
     let nb = n.div_ceil(BLOCK_PARTICLES).max(1);

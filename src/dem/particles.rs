@@ -12,7 +12,7 @@ pub struct Particles {
     pub v: Vec<Vec3>,
     pub w: Vec<Vec3>,
     /// Velocities predicted at the end of the step (v_{n+1/2} + dt/2 a_n),
-    /// used by the normal dashpot; see `first_half` in step.rs.
+    /// used by the normal dashpot; see `first_half` in step/integrate.rs.
     pub vp: Vec<Vec3>,
     /// Force and torque of the last evaluation (gravity included).
     pub f: Vec<Vec3>,
@@ -103,7 +103,7 @@ impl Particles {
 }
 
 /// A second set of the kinematic arrays (x, v, w, vp): each step reads one
-/// set and writes the other (step.rs), so a block's pass never writes what
+/// set and writes the other (step/), so a block's pass never writes what
 /// another block's pairs read in the same step. Its contents between
 /// segments are scratch.
 #[derive(Clone, Debug, Default)]

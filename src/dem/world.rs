@@ -1,7 +1,7 @@
 //! The state of one simulation: particles and their two sets of
 //! kinematics, walls and their contact entries, the pair table, the
 //! neighbour lists, the clock and the guards. The engine (engine.rs) steps
-//! it; the step (step.rs) reads and writes it through views.
+//! it; the step (step/) reads and writes it through views.
 
 use crate::dem::contact::ContactHistory;
 use crate::dem::guard::Guards;
@@ -64,7 +64,7 @@ pub struct World {
     /// the cut, never the result: the sums do not depend on it.
     pub block_share: Vec<f64>,
     pub next_id: u64,
-    /// The near lists' skin as a fraction of the skin (step.rs; the book's
+    /// The near lists' skin as a fraction of the skin (step/pairs.rs; the book's
     /// speed section gives the measurements behind an eighth). Any value
     /// gives the same bits.
     pub near_fraction: f64,

@@ -14,7 +14,7 @@ pub trait Tangential: Copy + Send + Sync + 'static {
     /// Whether the model exists (false: no tangential force, history unused).
     const ACTIVE: bool;
     /// Update `xi` with the mid-step velocity `vt` and return F^t on i,
-    /// damped with the same velocity (see `first_half` in step.rs on why not the
+    /// damped with the same velocity (see `first_half` in step/integrate.rs on why not the
     /// predicted one).
     fn force<S: Real>(xi: &mut V3<S>, vt: &V3<S>, c: &Loaded<S>, mu: S) -> V3<S>;
 }
