@@ -126,19 +126,20 @@ pub fn confirm(
     let names = input.factor_names();
     let responses = input.responses;
     let layout = crate::layout::OutputLayout::new(out);
-    let mut runs = Vec::new();
-    for k in 0..n_runs {
+    let setup = sim.setup_fingerprint();
+    // One confirming run: its stored record when it finished at this
+    // point under this set-up, else run now and saved at once.
+    let run = |k: usize| -> std::io::Result<RunRecord> {
         let index = CONFIRM_INDEX + k;
         let seed = crate::util::seed::derive(input.seed, index as u64);
         let path = layout.confirm_record(k);
         if let Some(rec) = stored(&path)
             && rec.seed == seed
             && Store::matches(&rec, &names, point)
-            && Store::same_setup(&rec, sim.setup_fingerprint().as_deref())
+            && Store::same_setup(&rec, setup.as_deref())
             && rec.result.status == Status::Done
         {
-            runs.push(rec);
-            continue;
+            return Ok(rec);
         }
         let work = layout.confirm_work_dir(k);
         let label = format!("confirm-{}", k + 1);
@@ -154,8 +155,20 @@ pub fn confirm(
         let rec = crate::store::run_point(sim, &req);
         let text = serde_json::to_string_pretty(&rec).map_err(std::io::Error::other)?;
         crate::util::atomic::write_atomic(&path, text.as_bytes())?;
-        runs.push(rec);
-    }
+        Ok(rec)
+    };
+    // The runs are independent (each has its own seed), so a simulator
+    // that may run several at once runs them on the pool's threads, as the
+    // campaign does; the records are the same, in the same order.
+    let runs: Vec<RunRecord> = if sim.parallel_runs() {
+        use rayon::prelude::*;
+        (0..n_runs)
+            .into_par_iter()
+            .map(run)
+            .collect::<Result<_, _>>()?
+    } else {
+        (0..n_runs).map(run).collect::<Result<_, _>>()?
+    };
     let done: Vec<&RunRecord> = runs
         .iter()
         .filter(|r| r.result.status == Status::Done)

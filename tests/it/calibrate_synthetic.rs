@@ -395,3 +395,93 @@ targets = [ { response = "y", value = 12.6, tolerance = 0.05 } ]
     assert!(one.uncertainty.is_some());
     assert_eq!(one, two);
 }
+
+/// The exact functions plus noise drawn from the run's seed; counts how
+/// many of its runs were under way at once.
+#[derive(Default)]
+struct Noisy {
+    running: std::sync::atomic::AtomicUsize,
+    most: std::sync::atomic::AtomicUsize,
+}
+impl Simulator for Noisy {
+    fn describe(&self) -> String {
+        "exact test functions with seeded noise".into()
+    }
+    fn stochastic(&self) -> bool {
+        true
+    }
+    fn run(&self, req: &RunRequest<'_>) -> RunResult {
+        use std::sync::atomic::Ordering::SeqCst;
+        let now = self.running.fetch_add(1, SeqCst) + 1;
+        self.most.fetch_max(now, SeqCst);
+        std::thread::sleep(std::time::Duration::from_millis(50));
+        self.running.fetch_sub(1, SeqCst);
+        let mut r = Exact.run(req);
+        let mut rng = Pcg64::seed_from_u64(req.seed);
+        let noise = Normal::new(0.0, 0.01).unwrap();
+        for v in r.responses.values_mut() {
+            *v += noise.sample(&mut rng);
+        }
+        r
+    }
+}
+
+#[test]
+fn confirming_runs_go_side_by_side_and_give_the_same_records_in_order() {
+    let st = study(
+        r#"[calibration]
+fixed = { b = 0.5 }
+confirm_runs = 5
+targets = [ { response = "y", value = 12.6, tolerance = 0.05 } ]
+"#,
+    );
+    let models = two_root_models(&st);
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let sim = Noisy::default();
+        let r = pool.install(|| {
+            calibrate(
+                &st,
+                &models,
+                Some(&sim),
+                dir.path(),
+                &repose::observe::Silent,
+            )
+            .unwrap()
+        });
+        (r.confirmation.runs, sim.most.into_inner())
+    };
+    let (one, alone) = run(1);
+    let (three, together) = run(3);
+    assert_eq!(alone, 1);
+    assert!(
+        together >= 2,
+        "at most {together} confirming run(s) at once"
+    );
+    assert_eq!(one.len(), 5);
+    let labels: Vec<&str> = one.iter().map(|r| r.run.as_str()).collect();
+    assert_eq!(
+        labels,
+        [
+            "confirm-1",
+            "confirm-2",
+            "confirm-3",
+            "confirm-4",
+            "confirm-5"
+        ]
+    );
+    // Five seeds, five different draws; the same at any thread count.
+    let mut seeds: Vec<u64> = one.iter().map(|r| r.seed).collect();
+    seeds.dedup();
+    assert_eq!(seeds.len(), 5);
+    let strip = |rs: &[repose::store::RunRecord]| -> Vec<String> {
+        rs.iter()
+            .map(|r| format!("{} {} {:?}", r.run, r.seed, r.result.responses))
+            .collect()
+    };
+    assert_eq!(strip(&one), strip(&three));
+}
