@@ -624,7 +624,7 @@ fn carry_confirmations(
             .iter()
             .map(|n| rec.values.get(n).copied().unwrap_or(f64::NAN))
             .collect();
-        if store.load(index).map_err(anyhow::Error::msg)?.is_none() {
+        if store.load(index)?.is_none() {
             let mut stored = rec.clone();
             stored.index = index;
             stored.run = run.clone();

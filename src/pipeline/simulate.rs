@@ -29,7 +29,7 @@ pub fn load_records(
         .iter()
         .enumerate()
         .map(|(i, (_, x))| {
-            let rec = store.load(i).map_err(anyhow::Error::msg)?;
+            let rec = store.load(i)?;
             if let Some(r) = &rec
                 && !Store::matches(r, &names, x)
             {
@@ -115,7 +115,7 @@ pub fn simulate(
         let now = match store.load(i) {
             Ok(r) => r,
             Err(e) => {
-                error(e);
+                error(e.to_string());
                 return None;
             }
         };

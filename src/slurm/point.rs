@@ -58,7 +58,7 @@ pub fn run_point(
         }
         Ok(rec)
     };
-    let stored = check(store.load(index).map_err(anyhow::Error::msg)?)?;
+    let stored = check(store.load(index)?)?;
     match &stored {
         Some(r) if r.result.status == Status::Done => return Ok(Outcome::AlreadyDone),
         Some(r) if !retry_failed => {
@@ -78,7 +78,7 @@ pub fn run_point(
         ),
     };
     // Another task may have finished it between the check and the marker.
-    if let Some(r) = check(store.load(index).map_err(anyhow::Error::msg)?)?
+    if let Some(r) = check(store.load(index)?)?
         && r.result.status == Status::Done
     {
         return Ok(Outcome::AlreadyDone);

@@ -58,6 +58,24 @@ pub fn run_point(sim: &dyn crate::sim::Simulator, req: &crate::sim::RunRequest<'
     }
 }
 
+/// A stored record that cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum StoreError {
+    #[error(
+        "{path}:{line}:{column}: not a readable run record ({message}); move it aside to run the point again"
+    )]
+    Unreadable {
+        path: String,
+        line: usize,
+        column: usize,
+        message: String,
+    },
+    #[error("{path}: run schema `{found}` is not `{RUN_SCHEMA}`")]
+    Schema { path: String, found: String },
+    #[error("{path}: {inner}")]
+    Io { path: String, inner: std::io::Error },
+}
+
 /// The store of one study's output folder.
 pub struct Store {
     layout: OutputLayout,
@@ -103,29 +121,28 @@ impl Store {
     /// The stored record of a point, if it finished. A file that cannot be
     /// read is an error naming it (never silently redone: it may hold hours
     /// of work).
-    pub fn load(&self, index: usize) -> Result<Option<RunRecord>, String> {
+    pub fn load(&self, index: usize) -> Result<Option<RunRecord>, StoreError> {
         let path = self.point_path(index);
+        let at = || path.display().to_string();
         match std::fs::read_to_string(&path) {
             Ok(text) => {
-                let rec: RunRecord = serde_json::from_str(&text).map_err(|e| {
-                    format!(
-                        "{}:{}:{}: not a readable run record ({e}); move it aside to run the point again",
-                        path.display(),
-                        e.line(),
-                        e.column()
-                    )
-                })?;
+                let rec: RunRecord =
+                    serde_json::from_str(&text).map_err(|e| StoreError::Unreadable {
+                        path: at(),
+                        line: e.line(),
+                        column: e.column(),
+                        message: e.to_string(),
+                    })?;
                 if rec.schema != RUN_SCHEMA {
-                    return Err(format!(
-                        "{}: run schema `{}` is not `{RUN_SCHEMA}`",
-                        path.display(),
-                        rec.schema
-                    ));
+                    return Err(StoreError::Schema {
+                        path: at(),
+                        found: rec.schema,
+                    });
                 }
                 Ok(Some(rec))
             }
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
-            Err(e) => Err(format!("{}: {e}", path.display())),
+            Err(inner) => Err(StoreError::Io { path: at(), inner }),
         }
     }
 
