@@ -1,4 +1,8 @@
-//! Inside of a cylinder, optionally bounded along its axis.
+//! A cylinder wall, optionally bounded along its axis: a thin tube with an
+//! inside and an outside (the outlet pipe, the dish's rim). A grain inside
+//! is pushed towards the axis, one outside (one that bounced over the
+//! funnel's rim and falls past the pipe) away from it; each side only
+//! within a radius of the surface.
 
 use super::{Feature, Hit};
 use crate::dem::particles::Vec3;
@@ -29,7 +33,7 @@ impl Cylinder {
         {
             return false;
         }
-        self.radius - rho < reach
+        (self.radius - rho).abs() < reach
     }
 
     #[inline]
@@ -44,9 +48,19 @@ impl Cylinder {
         if h >= r || rho <= 0.0 {
             return None;
         }
-        Some(Hit {
+        if h >= 0.0 {
+            return Some(Hit {
+                delta: r - h,
+                en: -q / rho,
+                h,
+                feature: Feature::Primitive,
+            });
+        }
+        // Outside: the same surface seen from the other side.
+        let h = -h;
+        (h < r).then(|| Hit {
             delta: r - h,
-            en: -q / rho,
+            en: q / rho,
             h,
             feature: Feature::Primitive,
         })
@@ -81,5 +95,28 @@ mod tests {
         assert!((h.delta - 0.05).abs() < 1e-14);
         assert!((h.en - Vec3::new(-1.0, 0.0, 0.0)).norm() < 1e-14);
         assert!(c.hit(&Vec3::new(0.5, 0.0, 0.0), 0.1).is_none());
+    }
+
+    #[test]
+    fn outside_contact_points_away_and_far_outside_there_is_none() {
+        let c = Cylinder {
+            point: Vec3::zeros(),
+            axis: Vec3::z(),
+            radius: 1.0,
+            span: Some((0.0, 1.0)),
+        };
+        // A grain just outside the tube's wall touches it from outside.
+        let h = c.hit(&Vec3::new(0.0, 1.04, 0.5), 0.1).unwrap();
+        assert!((h.delta - 0.06).abs() < 1e-14, "{}", h.delta);
+        assert!((h.en - Vec3::new(0.0, 1.0, 0.0)).norm() < 1e-14);
+        assert!((h.h - 0.04).abs() < 1e-14);
+        // Far outside (a grain that fell past the pipe): no contact, and
+        // not a candidate, where it used to read as a huge overlap.
+        let far = Vec3::new(0.0, 23.0, 0.5);
+        assert!(c.hit(&far, 0.1).is_none());
+        assert!(!c.within(&far, 0.2));
+        assert!(c.within(&Vec3::new(0.0, 1.15, 0.5), 0.2));
+        // Beyond the span, neither side touches.
+        assert!(c.hit(&Vec3::new(0.0, 1.04, 1.5), 0.1).is_none());
     }
 }

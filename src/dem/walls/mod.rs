@@ -101,9 +101,9 @@ impl Wall {
         }))
     }
 
-    /// Inside of a cylinder of `radius` around the axis through `point` along
-    /// `axis`; `span` = Some((lo, hi)) bounds it along the axis (distances
-    /// from `point`), None makes it infinite.
+    /// A cylinder of `radius` around the axis through `point` along `axis`,
+    /// touched from inside or outside; `span` = Some((lo, hi)) bounds it
+    /// along the axis (distances from `point`), None makes it infinite.
     pub fn cylinder(
         point: Vec3,
         axis: Vec3,
