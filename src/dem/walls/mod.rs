@@ -1,4 +1,4 @@
-//! Walls: plane, inside of a cylinder, a cone frustum (funnel), a disk (a
+//! Walls: plane, a cylinder (two-sided), a cone frustum (funnel), a disk (a
 //! removable stopper) and triangle meshes. A wall reports, for a particle
 //! centre, which of its parts ("sub" ids: 0 for primitives, the triangle for
 //! meshes) are within reach, and the contact with one part.
