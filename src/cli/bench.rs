@@ -35,7 +35,7 @@ pub struct BenchArgs {
     /// three), and the whole angle-of-repose run of a scene preset at the
     /// published centre point: funnel_quick (quickstart-scene.toml),
     /// funnel_5g_fast (scene-5g-fast.toml), funnel_5g (scene-5g.toml, about
-    /// 13 minutes on one core); `funnel` is funnel_quick and funnel_5g_fast.
+    /// 10 minutes on one core); `funnel` is funnel_quick and funnel_5g_fast.
     /// A `_mesh` scene (funnel_quick_mesh, funnel_5g_fast_mesh) builds the
     /// same funnel from the triangle mesh LIGGGHTS gets (`walls = "mesh"`).
     #[arg(long = "scene")]
