@@ -34,12 +34,7 @@ fn campaign(path: &Path, store: Option<&Path>) -> Result<(String, compare::Campa
     let study = super::common::load_study(Some(path))?;
     let dir = super::common::out_dir(&study, store);
     let points = pipeline::design_points(&study)?;
-    let records = pipeline::load_records(
-        &study,
-        &points,
-        &Store::open(&dir)?,
-        pipeline::setup_fingerprint(&study).as_deref(),
-    )?;
+    let records = pipeline::stored_records(&study, &points, &Store::open(&dir)?)?;
     let stored: Vec<_> = records.iter().flatten().collect();
     if stored.is_empty() {
         bail!("{}: no stored run of {}", dir.display(), path.display());

@@ -30,12 +30,7 @@ pub fn run(args: FitArgs) -> Result<()> {
     let out = super::common::out_dir(&study, args.out.as_deref());
     let points = pipeline::design_points(&study)?;
     let store = Store::open(&out)?;
-    let records = pipeline::load_records(
-        &study,
-        &points,
-        &store,
-        pipeline::setup_fingerprint(&study).as_deref(),
-    )?;
+    let records = pipeline::stored_records(&study, &points, &store)?;
     if records.iter().all(Option::is_none) {
         bail!(
             "{} holds no finished runs of this study; run `repose run` first",

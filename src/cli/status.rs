@@ -25,12 +25,11 @@ pub fn run(args: StatusArgs) -> Result<()> {
     let out = super::common::out_dir(&study, args.out.as_deref());
     let points = pipeline::design_points(&study)?;
     let store = Store::open(&out)?;
-    let records = pipeline::load_records(
-        &study,
-        &points,
-        &store,
-        pipeline::setup_fingerprint(&study).as_deref(),
-    )?;
+    // Built once: its fingerprint checks the records, and it prices the
+    // rest (a simulator that cannot be built here checks and prices nothing).
+    let sim = pipeline::build_simulator(&study).ok();
+    let setup = sim.as_ref().and_then(|s| s.setup_fingerprint());
+    let records = pipeline::load_records(&study, &points, &store, setup.as_deref())?;
     let st = states(&out, &records);
     let count = |f: fn(&PointState) -> bool| st.iter().filter(|s| f(s)).count();
     println!(
@@ -57,7 +56,7 @@ pub fn run(args: StatusArgs) -> Result<()> {
         };
         println!("  point {:>4} (run {run}): {line}", i + 1);
     }
-    if let Ok(sim) = pipeline::build_simulator(&study)
+    if let Some(sim) = &sim
         && let Some(c) = pipeline::cost::estimate(&study, sim.as_ref(), &points, &records)
     {
         for l in c.lines() {

@@ -46,16 +46,12 @@ pub fn run(args: SubmitArgs) -> Result<()> {
     let study = super::common::load_study(Some(&args.study))?;
     let out = super::common::out_dir(&study, args.out.as_deref());
     let points = pipeline::design_points(&study)?;
-    // Fail here, not in every task, if the simulator is misconfigured.
-    pipeline::build_simulator(&study)?;
+    // Fail here, not in every task, if the simulator is misconfigured; its
+    // set-up fingerprint checks the stored records.
+    let setup = pipeline::build_simulator(&study)?.setup_fingerprint();
     let store = Store::open(&out)?;
     pipeline::write_design_files(&study, &out, &points)?;
-    let records = pipeline::load_records(
-        &study,
-        &points,
-        &store,
-        pipeline::setup_fingerprint(&study).as_deref(),
-    )?;
+    let records = pipeline::load_records(&study, &points, &store, setup.as_deref())?;
     let st = states(&out, &records);
     let todo: Vec<usize> = st
         .iter()
@@ -143,12 +139,7 @@ pub fn run(args: SubmitArgs) -> Result<()> {
     if args.wait {
         // `scontrol wait_job`-like: poll squeue until the job leaves it.
         crate::slurm::status::wait_for(&id);
-        let records = pipeline::load_records(
-            &study,
-            &points,
-            &store,
-            pipeline::setup_fingerprint(&study).as_deref(),
-        )?;
+        let records = pipeline::load_records(&study, &points, &store, setup.as_deref())?;
         let st = states(&out, &records);
         let done = st.iter().filter(|s| **s == PointState::Done).count();
         println!("job {id} ended: {done} of {} points done", points.len());

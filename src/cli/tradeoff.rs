@@ -145,12 +145,7 @@ fn summarise(
     let base = base_scene(study_path)?;
     let settings = plan::settings(&base);
     let points = pipeline::design_points(&study)?;
-    let records = pipeline::load_records(
-        &study,
-        &points,
-        &Store::open(&store_dir)?,
-        pipeline::setup_fingerprint(&study).as_deref(),
-    )?;
+    let records = pipeline::stored_records(&study, &points, &Store::open(&store_dir)?)?;
     let mut runs = Vec::new();
     for rec in records.iter().flatten() {
         let Some((setting, point, seed)) = plan::parse_label(&rec.run) else {

@@ -209,6 +209,17 @@ pub fn setup_fingerprint(study: &Study) -> Option<String> {
     build_simulator(study).ok()?.setup_fingerprint()
 }
 
+/// The stored records of a study's points, checked against the set-up the
+/// study names now ([`setup_fingerprint`]): what the commands that read a
+/// store without running anything (`fit`, `compare`, `tradeoff`) load.
+pub fn stored_records(
+    study: &Study,
+    points: &[Point],
+    store: &crate::store::Store,
+) -> Result<Vec<Option<crate::store::RunRecord>>> {
+    load_records(study, points, store, setup_fingerprint(study).as_deref())
+}
+
 /// The simulator a study names.
 pub fn build_simulator(study: &Study) -> Result<Box<dyn Simulator>> {
     let responses: Vec<String> = study.responses.iter().map(|r| r.name.clone()).collect();
