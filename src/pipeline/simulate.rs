@@ -40,10 +40,8 @@ pub fn load_records(
                     x
                 );
             }
-            if let (Some(r), Some(s)) = (&rec, setup)
-                && !Store::same_setup(r, Some(s))
-            {
-                bail!(store.other_setup_error(i, r, s));
+            if let Some(r) = &rec {
+                store.check_setup(i, r, setup)?;
             }
             Ok(rec)
         })

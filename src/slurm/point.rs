@@ -51,10 +51,8 @@ pub fn run_point(
                 index + 1
             );
         }
-        if let (Some(r), Some(s)) = (&rec, setup.as_deref())
-            && !Store::same_setup(r, Some(s))
-        {
-            bail!(store.other_setup_error(index, r, s));
+        if let Some(r) = &rec {
+            store.check_setup(index, r, setup.as_deref())?;
         }
         Ok(rec)
     };

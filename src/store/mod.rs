@@ -74,6 +74,14 @@ pub enum StoreError {
     Schema { path: String, found: String },
     #[error("{path}: {inner}")]
     Io { path: String, inner: std::io::Error },
+    #[error(
+        "{path} was made with another simulator set-up (fingerprint {found}, this study's is {setup}): the scene, the program or its input changed since it ran; use another --out folder, or move the old runs aside to run them again"
+    )]
+    OtherSetup {
+        path: String,
+        found: String,
+        setup: String,
+    },
 }
 
 /// The store of one study's output folder.
@@ -166,13 +174,22 @@ impl Store {
         }
     }
 
-    /// The error for a record made under another set-up.
-    pub fn other_setup_error(&self, index: usize, rec: &RunRecord, setup: &str) -> String {
-        format!(
-            "{} was made with another simulator set-up (fingerprint {}, this study's is {setup}): the scene, the program or its input changed since it ran; use another --out folder, or move the old runs aside to run them again",
-            self.point_path(index).display(),
-            rec.setup.as_deref().unwrap_or("none"),
-        )
+    /// Point `index`'s stored record, refused when it was made under
+    /// another set-up than `setup`.
+    pub fn check_setup(
+        &self,
+        index: usize,
+        rec: &RunRecord,
+        setup: Option<&str>,
+    ) -> Result<(), StoreError> {
+        if Self::same_setup(rec, setup) {
+            return Ok(());
+        }
+        Err(StoreError::OtherSetup {
+            path: self.point_path(index).display().to_string(),
+            found: rec.setup.clone().unwrap_or_default(),
+            setup: setup.unwrap_or_default().to_string(),
+        })
     }
 
     /// Write `results.csv`: every design point, finished or not.
