@@ -23,6 +23,7 @@
 //! number of threads.
 
 pub mod confirm;
+mod error;
 pub mod invert;
 pub mod objective;
 pub mod refine;
@@ -33,7 +34,10 @@ pub mod uncertainty;
 use std::path::Path;
 use std::time::Instant;
 
-use anyhow::{Result, anyhow, bail};
+pub use error::CalibrateError;
+
+/// What the calibration stage returns.
+pub type Result<T, E = CalibrateError> = std::result::Result<T, E>;
 
 use crate::factor::Factor;
 use crate::fit::FittedModel;
@@ -87,12 +91,11 @@ fn check_factors(input: &CalibrationInput<'_>, m: &FittedModel) -> Result<()> {
     let want = input.factor_names();
     let have = m.factor_names();
     if want != have {
-        bail!(
-            "the model of `{}` was fitted on factors {} but the study has {}; refit with `repose fit`",
-            m.response,
-            have.join(", "),
-            want.join(", ")
-        );
+        return Err(CalibrateError::ModelFactors {
+            response: m.response.clone(),
+            have: have.join(", "),
+            want: want.join(", "),
+        });
     }
     Ok(())
 }
@@ -120,9 +123,9 @@ pub fn calibrate(
     };
     let f = |u: &[f64]| fitted.at_coded(u);
     let clusters = multistart(&f, problem.free.len(), cal.starts, input.seed)
-        .map_err(|e| anyhow!("the inversion failed: {e}"))?;
+        .map_err(|e| CalibrateError::Inversion(e.to_string()))?;
     if clusters.is_empty() {
-        bail!("the inversion found no minimum");
+        return Err(CalibrateError::NoMinimum);
     }
     let solutions: Vec<Solution> = clusters
         .iter()
@@ -215,12 +218,12 @@ fn models_of<'m>(
         .targets
         .iter()
         .map(|t| {
-            models.iter().find(|m| m.response == t.response).ok_or_else(|| {
-                anyhow!(
-                    "no fitted model of target response `{}`; fit it first (`repose fit`), its fit may have failed",
-                    t.response
-                )
-            })
+            models
+                .iter()
+                .find(|m| m.response == t.response)
+                .ok_or_else(|| CalibrateError::NoModel {
+                    response: t.response.clone(),
+                })
         })
         .collect::<Result<_>>()?;
     let all = input

@@ -8,7 +8,7 @@
 //!
 //! ```no_run
 //! use repose::dem::*;
-//! # fn main() -> anyhow::Result<()> {
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
 //! // 1. Materials (particles and walls) and coefficients per pair of them.
 //! let powder = Material { young: 2.6e7, poisson: 0.3, density: 1536.0 };
 //! let steel = Material { young: 2.0e11, poisson: 0.28, density: 7800.0 };

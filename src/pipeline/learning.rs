@@ -16,7 +16,7 @@
 
 use std::path::Path;
 
-use anyhow::{Context, Result, anyhow};
+use super::{PipelineError, Result};
 use serde::{Deserialize, Serialize};
 
 use super::{FitOverrides, Point};
@@ -156,7 +156,10 @@ impl Pool<'_> {
             )?;
             opts.bootstrap = None;
             opts.select = false;
-            models.push(fit_response(&data, &opts).map_err(|e| anyhow!("{name}: {e}"))?);
+            models.push(fit_response(&data, &opts).map_err(|e| PipelineError::Fit {
+                response: name.clone(),
+                message: e.to_string(),
+            })?);
         }
         Ok(models)
     }
@@ -173,7 +176,9 @@ impl Pool<'_> {
             responses: &responses,
             spec,
         };
-        crate::calibrate::calibrate(&input, &models, None, scratch, &Silent)
+        Ok(crate::calibrate::calibrate(
+            &input, &models, None, scratch, &Silent,
+        )?)
     }
 
     fn curve_point(
@@ -228,7 +233,9 @@ pub fn learning_curve(study: &Study, spec: &CurveSpec, scratch: &Path) -> Result
     let cal_spec = study
         .calibration
         .as_ref()
-        .with_context(|| format!("{} has no [calibration]", study.display_name()))?;
+        .ok_or_else(|| PipelineError::NoCalibration {
+            study: study.display_name().to_string(),
+        })?;
     let points = super::design_points(study)?;
     let sim = super::build_simulator(study)?;
     let names = study.factor_names();
@@ -249,8 +256,9 @@ pub fn learning_curve(study: &Study, spec: &CurveSpec, scratch: &Path) -> Result
         })
         .collect();
     let terms = match &spec.formula {
-        Some(f) => crate::fit::terms::parse_formula(f, &names)
-            .map_err(|e| anyhow!("--terms \"{f}\": {e}"))?,
+        Some(f) => {
+            crate::fit::terms::parse_formula(f, &names).map_err(|e| super::terms_error(f, e))?
+        }
         None => study.design_terms(),
     };
     let coded: Vec<Vec<f64>> = points
@@ -279,18 +287,20 @@ pub fn learning_curve(study: &Study, spec: &CurveSpec, scratch: &Path) -> Result
     };
     for name in &spec.on {
         if !pool.free.iter().any(|&i| &study.factors[i].name == name) {
-            anyhow::bail!(
-                "--on {name}: not a calibrated (free) factor of {}",
-                study.display_name()
-            );
+            return Err(PipelineError::Option {
+                option: format!("--on {name}"),
+                message: format!("not a calibrated (free) factor of {}", study.display_name()),
+            });
         }
     }
     if spec.start < pool.terms.len() {
-        anyhow::bail!(
-            "--start {} is smaller than the model's {} terms: no design that small can be fitted",
-            spec.start,
-            pool.terms.len()
-        );
+        return Err(PipelineError::Option {
+            option: format!("--start {}", spec.start),
+            message: format!(
+                "smaller than the model's {} terms: no design that small can be fitted",
+                pool.terms.len()
+            ),
+        });
     }
     let n = pool.points.len();
     let all: Vec<usize> = (0..n).collect();
@@ -310,7 +320,10 @@ pub fn learning_curve(study: &Study, spec: &CurveSpec, scratch: &Path) -> Result
                 .iter()
                 .copied()
                 .find(|&i| &study.factors[i].name == name)
-                .ok_or_else(|| anyhow!("--targets-at {name}: not a calibrated (free) factor"))?;
+                .ok_or_else(|| PipelineError::Option {
+                    option: format!("--targets-at {name}"),
+                    message: "not a calibrated (free) factor".into(),
+                })?;
             x[i] = *v;
         }
         for (t, m) in pool.spec.targets.iter_mut().zip(&models) {
@@ -347,10 +360,10 @@ pub fn learning_curve(study: &Study, spec: &CurveSpec, scratch: &Path) -> Result
             let cal = match pool.answer(&subset, scratch) {
                 Ok(c) => c,
                 Err(e) if trace.is_empty() => {
-                    return Err(e.context(format!(
-                        "the adaptive start of {} runs cannot be fitted and inverted; raise --start",
-                        subset.len()
-                    )));
+                    return Err(PipelineError::Start {
+                        runs: subset.len(),
+                        source: Box::new(e),
+                    });
                 }
                 Err(_) => break,
             };

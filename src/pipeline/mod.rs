@@ -4,6 +4,7 @@
 //! on another machine) continues from what is there.
 
 pub mod cost;
+mod error;
 pub mod learning;
 mod refine;
 mod simulate;
@@ -18,7 +19,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use crate::observe::{Event, Observer};
-use anyhow::{Context, Result, bail};
+pub use error::{PipelineError, Result};
 
 use crate::fit::terms::Term;
 use crate::fit::{FitOptions, FittedModel, ResponseData, fit_response};
@@ -110,12 +111,12 @@ pub fn calibrate(
     out: &Path,
     obs: &dyn Observer,
 ) -> Result<crate::calibrate::CalibrationReport> {
-    let spec = study.calibration.as_ref().ok_or_else(|| {
-        anyhow::anyhow!(
-            "{} has no [calibration] section: add targets (and fixed factors) to calibrate",
-            study.display_name()
-        )
-    })?;
+    let spec = study
+        .calibration
+        .as_ref()
+        .ok_or_else(|| PipelineError::NoCalibration {
+            study: study.display_name().to_string(),
+        })?;
     let responses: Vec<String> = study.responses.iter().map(|r| r.name.clone()).collect();
     let input = crate::calibrate::CalibrationInput {
         study: &study.name,
@@ -124,7 +125,9 @@ pub fn calibrate(
         responses: &responses,
         spec,
     };
-    crate::calibrate::calibrate(&input, models, simulator, out, obs)
+    Ok(crate::calibrate::calibrate(
+        &input, models, simulator, out, obs,
+    )?)
 }
 
 /// What the report says of a study.
@@ -173,7 +176,11 @@ pub fn make_design(
         study.seed,
         &base,
     )
-    .map_err(|e| anyhow::anyhow!("{}: [design] {e}", study.display_name()))
+    .map_err(|e| PipelineError::Section {
+        study: study.display_name().to_string(),
+        section: "design",
+        message: e.to_string(),
+    })
 }
 
 /// Write `design.csv` and `design_report.json` (the efficiency report, in
@@ -197,8 +204,7 @@ pub fn write_design_files(
         origin,
     };
     let report = crate::design::report(&coded, &study.design_terms());
-    crate::design::write_design(out, &study.factors, &design, &report)
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    crate::design::write_design(out, &study.factors, &design, &report)?;
     Ok(report)
 }
 
@@ -236,7 +242,9 @@ pub fn build_simulator(study: &Study) -> Result<Box<dyn Simulator>> {
             run_column,
             tolerance,
         } => {
-            let text = study.read_referenced(table).map_err(anyhow::Error::msg)?;
+            let text = study
+                .read_referenced(table)
+                .map_err(PipelineError::Referenced)?;
             let r = Replay::from_csv(
                 table,
                 &text,
@@ -245,20 +253,51 @@ pub fn build_simulator(study: &Study) -> Result<Box<dyn Simulator>> {
                 run_column.as_deref(),
                 *tolerance,
             )
-            .map_err(|e| anyhow::anyhow!("{}: [simulator] {e}", study.display_name()))?;
+            .map_err(|e| simulator_error(study, e.to_string()))?;
             Ok(Box::new(r))
         }
         SimulatorSpec::Other { kind, table } if kind == "dem" => Ok(Box::new(
-            crate::sim::dem::DemSimulator::from_setup(&setup(table)).map_err(anyhow::Error::msg)?,
+            crate::sim::dem::DemSimulator::from_setup(&setup(table))
+                .map_err(|e| simulator_error(study, e))?,
         )),
         SimulatorSpec::Other { kind, table } if kind == "external" => Ok(Box::new(
             crate::sim::external::External::from_setup(&setup(table))
-                .map_err(anyhow::Error::msg)?,
+                .map_err(|e| simulator_error(study, e))?,
         )),
-        SimulatorSpec::Other { kind, .. } => bail!(
-            "{}: [simulator] kind = \"{kind}\" is not available in this build; use kind = \"replay\", \"dem\" or \"external\"",
-            study.display_name()
-        ),
+        SimulatorSpec::Other { kind, .. } => Err(simulator_error(
+            study,
+            format!(
+                "kind = \"{kind}\" is not available in this build; use kind = \"replay\", \"dem\" or \"external\""
+            ),
+        )),
+    }
+}
+
+fn simulator_error(study: &Study, message: String) -> PipelineError {
+    PipelineError::Section {
+        study: study.display_name().to_string(),
+        section: "simulator",
+        message,
+    }
+}
+
+fn no_response(study: &Study, response: &str) -> PipelineError {
+    PipelineError::NoResponse {
+        response: response.to_string(),
+        known: study
+            .responses
+            .iter()
+            .map(|r| r.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", "),
+    }
+}
+
+/// A `--terms` formula that does not parse.
+pub(crate) fn terms_error(formula: &str, e: impl std::fmt::Display) -> PipelineError {
+    PipelineError::Option {
+        option: format!("--terms \"{formula}\""),
+        message: e.to_string(),
     }
 }
 
@@ -290,10 +329,10 @@ pub fn response_data(
 pub fn fit_options(study: &Study, response: &str, overrides: &FitOverrides) -> Result<FitOptions> {
     let spec = study
         .response(response)
-        .with_context(|| format!("the study has no response `{response}`"))?;
+        .ok_or_else(|| no_response(study, response))?;
     let terms: Vec<Term> = match &overrides.terms {
         Some(f) => crate::fit::terms::parse_formula(f, &study.factor_names())
-            .map_err(|e| anyhow::anyhow!("--terms \"{f}\": {e}"))?,
+            .map_err(|e| terms_error(f, e))?,
         None => spec.terms.clone(),
     };
     Ok(FitOptions {
@@ -325,15 +364,7 @@ pub fn fit_all(
     let names: Vec<String> = match &overrides.response {
         Some(r) => {
             if study.response(r).is_none() {
-                bail!(
-                    "the study has no response `{r}`; its responses are {}",
-                    study
-                        .responses
-                        .iter()
-                        .map(|r| r.name.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                );
+                return Err(no_response(study, r));
             }
             vec![r.clone()]
         }
@@ -347,8 +378,9 @@ pub fn fit_all(
         let opts = fit_options(study, &name, overrides)?;
         match fit_response(&data, &opts) {
             Ok(m) => {
-                m.save(&layout.model(&name))
-                    .with_context(|| format!("saving the model of {name}"))?;
+                m.save(&layout.model(&name)).map_err(|e| {
+                    std::io::Error::new(e.kind(), format!("saving the model of {name}: {e}"))
+                })?;
                 write_model_tables(out, &m)?;
                 let spec = study.response(&name).expect("response checked above");
                 let labels: Vec<String> = study.factors.iter().map(|f| f.axis_label()).collect();

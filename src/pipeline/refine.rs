@@ -13,7 +13,7 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
+use super::{PipelineError, Result};
 use serde::{Deserialize, Serialize};
 
 use super::{FitOverrides, Point, SimulateOptions};
@@ -78,13 +78,16 @@ fn load_added(out: &Path, n_factors: usize) -> Result<Vec<(usize, Point)>> {
     let mut rd = csv::Reader::from_reader(text.as_bytes());
     let mut out_pts = Vec::new();
     for (line, row) in rd.records().enumerate() {
-        let row = row.with_context(|| format!("{} line {}", path.display(), line + 2))?;
+        let at = |message: String| PipelineError::Row {
+            path: path.display().to_string(),
+            line: line + 2,
+            message,
+        };
+        let row = row.map_err(|e| at(e.to_string()))?;
         let bad = || {
-            anyhow::anyhow!(
-                "{} line {}: expected round, run and {n_factors} factor values; delete the file to choose the points again",
-                path.display(),
-                line + 2
-            )
+            at(format!(
+                "expected round, run and {n_factors} factor values; delete the file to choose the points again"
+            ))
         };
         if row.len() != n_factors + 2 {
             return Err(bad());
@@ -108,7 +111,7 @@ fn save_added(out: &Path, names: &[String], added: &[(usize, Point)]) -> Result<
         row.extend(x.iter().map(|v| format!("{v}")));
         w.write_record(&row)?;
     }
-    let bytes = w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?;
+    let bytes = w.into_inner().map_err(|e| e.into_error())?;
     write_atomic(&dir(out).join("points.csv"), &bytes)?;
     Ok(())
 }

@@ -5,7 +5,7 @@
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 
-use anyhow::{Result, bail};
+use super::{PipelineError, Result};
 
 use super::{Point, PointRequests, SimulateOptions};
 use crate::observe::{Event, Observer};
@@ -33,12 +33,11 @@ pub fn load_records(
             if let Some(r) = &rec
                 && !Store::matches(r, &names, x)
             {
-                bail!(
-                    "{} holds a run at other factor values than design point {} ({:?}): the design has changed since it was run; use another --out folder or move the old results aside",
-                    store.point_path(i).display(),
-                    i + 1,
-                    x
-                );
+                return Err(PipelineError::DesignChanged {
+                    path: store.point_path(i).display().to_string(),
+                    point: i + 1,
+                    values: x.clone(),
+                });
             }
             if let Some(r) = &rec {
                 store.check_setup(i, r, setup)?;
@@ -170,7 +169,7 @@ pub fn simulate(
     });
     let errors = errors.into_inner().expect("no poisoned lock");
     if !errors.is_empty() {
-        bail!("results could not be saved:\n{}", errors.join("\n"));
+        return Err(PipelineError::Unsaved(errors));
     }
     for (i, o) in done {
         if let Some(Outcome::Record(r)) = o {

@@ -4,7 +4,7 @@
 //! on another machine) resumes where the last stopped; the observer hears
 //! of every stage, and nothing is printed here.
 
-use anyhow::Result;
+use super::Result;
 
 use super::{FitOverrides, SimulateOptions};
 use crate::calibrate::CalibrationReport;

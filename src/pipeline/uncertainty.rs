@@ -13,7 +13,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use anyhow::{Context, Result};
+use super::{PipelineError, Result};
 use serde::Deserialize;
 
 use crate::fit::FittedModel;
@@ -61,7 +61,7 @@ pub fn check(study: &Study) -> Result<Option<UncertaintySectionChecked>> {
         return Ok(None);
     };
     let located = |path: &[&str], msg: String, fix: &str| {
-        anyhow::Error::new(study.sub_table_error(path, &msg, fix))
+        PipelineError::from(study.sub_table_error(path, &msg, fix))
     };
     let sec: UncertaintySection = table.clone().try_into().map_err(|e: toml::de::Error| {
         study.sub_table_error(
@@ -142,7 +142,7 @@ pub fn run(
         calibrated_point(study, out)
     };
     let inputs = uncertainty::resolve_inputs(&sec.inputs, &study.factors, point.as_deref())
-        .map_err(|e| anyhow::anyhow!("{}: [uncertainty] {e}", study.display_name()))?;
+        .map_err(|e| uncertainty_error(study, e.into()))?;
     let responses: Vec<_> = models
         .iter()
         .map(|m| uncertainty::from_fit::response_models(m, sec.noise_sd.get(&m.response).copied()))
@@ -154,9 +154,11 @@ pub fn run(
         &sec.settings,
         study.seed,
     )
-    .context("uncertainty stage")?;
+    .map_err(|e| uncertainty_error(study, e))?;
     let dir = OutputLayout::new(out).uncertainty_dir();
-    report.write(&dir)?;
+    report
+        .write(&dir)
+        .map_err(|e| uncertainty_error(study, e))?;
     let md = report.markdown("uncertainty/");
     let body = md
         .trim_start()
@@ -171,4 +173,11 @@ pub fn run(
             body,
         },
     )))
+}
+
+fn uncertainty_error(study: &Study, source: uncertainty::UncertaintyError) -> PipelineError {
+    PipelineError::Uncertainty {
+        study: study.display_name().to_string(),
+        source,
+    }
 }

@@ -18,6 +18,32 @@ pub mod status;
 
 use std::path::{Path, PathBuf};
 
+use crate::store::StoreError;
+
+/// Why a Slurm task could not run its point.
+#[derive(Debug, thiserror::Error)]
+pub enum SlurmError {
+    /// The task's index is not a design point.
+    #[error("--index {index} is outside the design: it has points 1 to {points}")]
+    OutsideDesign { index: usize, points: usize },
+    /// The store holds a run at other factor values than the point.
+    #[error(
+        "{path} holds a run at other factor values than design point {point}: the design has changed; use another --out folder"
+    )]
+    DesignChanged { path: String, point: usize },
+    /// Another process holds the point's claim.
+    #[error("point {point} is already running on {holder}; its claim is {claim}")]
+    Busy {
+        point: usize,
+        holder: String,
+        claim: String,
+    },
+    #[error(transparent)]
+    Store(#[from] StoreError),
+    #[error(transparent)]
+    Io(#[from] std::io::Error),
+}
+
 /// The folder of the Slurm files of an output folder.
 pub fn slurm_dir(out: &Path) -> PathBuf {
     crate::layout::OutputLayout::new(out).slurm_dir()

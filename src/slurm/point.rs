@@ -2,7 +2,7 @@
 //! does). A point with a stored success is left alone; a stored failure is
 //! run again only when asked.
 
-use anyhow::{Result, bail};
+use super::SlurmError;
 
 use crate::pipeline::{self, Point};
 use crate::sim::{Simulator, Status};
@@ -30,26 +30,24 @@ pub fn run_point(
     index: usize,
     attempt: u32,
     retry_failed: bool,
-) -> Result<Outcome> {
+) -> Result<Outcome, SlurmError> {
     let requests = pipeline::PointRequests::new(study);
     let names = requests.factor_names();
     let Some((_, x)) = points.get(index) else {
-        bail!(
-            "--index {} is outside the design: it has points 1 to {}",
-            index + 1,
-            points.len()
-        );
+        return Err(SlurmError::OutsideDesign {
+            index: index + 1,
+            points: points.len(),
+        });
     };
     let setup = sim.setup_fingerprint();
-    let check = |rec: Option<RunRecord>| -> Result<Option<RunRecord>> {
+    let check = |rec: Option<RunRecord>| -> Result<Option<RunRecord>, SlurmError> {
         if let Some(r) = &rec
             && !Store::matches(r, names, x)
         {
-            bail!(
-                "{} holds a run at other factor values than design point {}: the design has changed; use another --out folder",
-                store.point_path(index).display(),
-                index + 1
-            );
+            return Err(SlurmError::DesignChanged {
+                path: store.point_path(index).display().to_string(),
+                point: index + 1,
+            });
         }
         if let Some(r) = &rec {
             store.check_setup(index, r, setup.as_deref())?;
@@ -68,12 +66,13 @@ pub fn run_point(
     }
     let _held = match crate::store::claim::try_claim(&store.claim_path(index), attempt)? {
         crate::store::claim::Taken::Mine(c) => c,
-        crate::store::claim::Taken::Busy(who) => bail!(
-            "point {} is already running on {}; its claim is {}",
-            index + 1,
-            who.map_or("another process".into(), |m| m.who()),
-            store.claim_path(index).display()
-        ),
+        crate::store::claim::Taken::Busy(who) => {
+            return Err(SlurmError::Busy {
+                point: index + 1,
+                holder: who.map_or("another process".into(), |m| m.who()),
+                claim: store.claim_path(index).display().to_string(),
+            });
+        }
     };
     // Another task may have finished it between the check and the marker.
     if let Some(r) = check(store.load(index)?)?

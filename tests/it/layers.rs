@@ -221,3 +221,28 @@ fn the_layers_form_no_cycle_and_keep_their_rules() {
         "{listing}"
     );
 }
+
+/// Each layer has its own error type (a `thiserror` enum); `anyhow`, which
+/// erases them, is only for the command line, which prints and exits.
+#[test]
+fn anyhow_is_only_in_the_command_line() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut files = Vec::new();
+    rust_files(&src, &mut files);
+    let mut found = Vec::new();
+    let mut in_cli = 0;
+    for f in files {
+        let rel = f.strip_prefix(&src).unwrap();
+        let text = std::fs::read_to_string(&f).unwrap();
+        let uses = text.lines().filter(|l| l.contains("anyhow")).count();
+        let cli = rel.starts_with("cli") || rel == Path::new("main.rs");
+        if cli {
+            in_cli += uses;
+        } else if uses > 0 {
+            found.push(rel.display().to_string());
+        }
+    }
+    assert!(found.is_empty(), "anyhow outside the CLI: {found:?}");
+    // The test reads real files (it is not vacuous).
+    assert!(in_cli > 0);
+}
