@@ -31,6 +31,11 @@ pub struct BenchArgs {
     /// Skip the bed.
     #[arg(long)]
     pub no_bed: bool,
+    /// Steps per call of the stepper in the heap and bed scenes (default:
+    /// all in one call). The funnel scenes call it every millisecond of
+    /// simulated time; the touching counts are sampled at each call's end.
+    #[arg(long)]
+    pub call_steps: Option<u64>,
     /// Only these scenes: heap_hm, heap_sjkr, bed (the default is these
     /// three), and the whole angle-of-repose run of a scene preset at the
     /// published centre point: funnel_quick (quickstart-scene.toml),
@@ -54,14 +59,19 @@ struct Row {
     bytes_per_particle: f64,
     contacts_per_particle: f64,
     neighbor_pairs_per_particle: f64,
+    /// The contact tests a particle-step made over the timed steps (the
+    /// funnel scenes report the same).
+    per_particle_step: crate::dem::ContactWorkRates,
 }
 
 fn timed(
     scene: &str,
     threads: usize,
     steps: u64,
+    call_steps: Option<u64>,
     build: &(dyn Fn() -> anyhow::Result<crate::dem::Simulation> + Sync),
 ) -> anyhow::Result<Row> {
+    let call_steps = call_steps.unwrap_or(steps);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -69,8 +79,17 @@ fn timed(
     pool.install(|| {
         let mut sim = build()?;
         let ps0 = sim.particle_steps();
+        let work0 = sim.contact_work();
         let t0 = Instant::now();
-        sim.step(steps)?;
+        // Stepped in calls of `call_steps` (the funnel scene calls the
+        // stepper every millisecond); the touching counts are sampled at
+        // the end of each call.
+        let mut left = steps;
+        while left > 0 {
+            let k = call_steps.clamp(1, left);
+            sim.step(k)?;
+            left -= k;
+        }
         let secs = t0.elapsed().as_secs_f64();
         let ps = (sim.particle_steps() - ps0) as f64;
         let n = sim.len().max(1) as f64;
@@ -85,6 +104,7 @@ fn timed(
             bytes_per_particle: sim.memory_bytes() as f64 / n,
             contacts_per_particle: 2.0 * sim.contact_count() as f64 / n,
             neighbor_pairs_per_particle: sim.neighbor_pairs() as f64 / n,
+            per_particle_step: sim.contact_work().since(&work0).per_particle_step(),
         })
     })
 }
@@ -178,18 +198,18 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     let mut rows = Vec::new();
     for &t in &threads {
         if want("heap_hm") {
-            rows.push(timed("heap_hm", t, args.steps, &|| {
+            rows.push(timed("heap_hm", t, args.steps, args.call_steps, &|| {
                 Ok(heap_scene(false, 49979687)?)
             })?);
         }
         if want("heap_sjkr") {
-            rows.push(timed("heap_sjkr", t, args.steps, &|| {
+            rows.push(timed("heap_sjkr", t, args.steps, args.call_steps, &|| {
                 Ok(heap_scene(true, 49979687)?)
             })?);
         }
         if !args.no_bed && want("bed") {
             let n = args.bed_particles;
-            rows.push(timed("bed", t, args.bed_steps, &|| {
+            rows.push(timed("bed", t, args.bed_steps, args.call_steps, &|| {
                 Ok(bed_scene(n, 2000, 7)?)
             })?);
         }
@@ -206,7 +226,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
         println!("{}", serde_json::to_string_pretty(&rows)?);
     } else {
         println!(
-            "{:<10} {:<22} {:>7} {:>9} {:>7} {:>9} {:>14} {:>9} {:>9}",
+            "{:<10} {:<22} {:>7} {:>9} {:>7} {:>9} {:>14} {:>9} {:>9} {:>9}",
             "scene",
             "model",
             "threads",
@@ -215,11 +235,14 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
             "seconds",
             "p-steps/s",
             "B/part",
-            "cont/p"
+            "cont/p",
+            "pairs/ps"
         );
+        // cont/p: contacts per particle at the end; pairs/ps: near-list
+        // pairs per particle-step over the timed steps.
         for r in &rows {
             println!(
-                "{:<10} {:<22} {:>7} {:>9} {:>7} {:>9.3} {:>14.4e} {:>9.0} {:>9.2}",
+                "{:<10} {:<22} {:>7} {:>9} {:>7} {:>9.3} {:>14.4e} {:>9.0} {:>9.2} {:>9.2}",
                 r.scene,
                 r.model,
                 r.threads,
@@ -228,7 +251,16 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
                 r.seconds,
                 r.particle_steps_per_s,
                 r.bytes_per_particle,
-                r.contacts_per_particle
+                r.contacts_per_particle,
+                r.per_particle_step.pairs
+            );
+        }
+        for r in &rows {
+            println!(
+                "{} {}: {}",
+                r.scene,
+                r.threads,
+                work_line(&r.per_particle_step)
             );
         }
     }
@@ -313,8 +345,34 @@ fn print_funnel(scene: &FunnelScene, runs: &[FunnelTiming], same: bool) {
                 .map_or(String::new(), |b| format!(" (blocked: {b})"))
         );
     }
+    if let Some(r) = runs.first() {
+        println!("{}", work_line(&r.per_particle_step));
+        for s in &r.stage_work {
+            println!(
+                "  {:<9} {:.3e} particle-steps at {:.3e}/s; {}",
+                s.stage,
+                s.particle_steps as f64,
+                s.particle_steps_per_s,
+                work_line(&s.per_particle_step)
+            );
+        }
+    }
     println!(
         "same end state, bit for bit, at every thread count: {}",
         if same { "yes" } else { "NO" }
     );
+}
+
+/// One line on the contact work per particle-step.
+fn work_line(w: &crate::dem::ContactWorkRates) -> String {
+    format!(
+        "per particle-step: {:.2} neighbour pairs, {:.2} in the near lists (evaluated), {:.2} touching; {:.2} wall candidates, {:.2} touching; {:.1} % of steps filtered the near lists, {:.2} % rebuilt them (touching counts sampled at the end of each stepper call)",
+        w.pairs,
+        w.near_pairs,
+        w.touching_pairs,
+        w.wall_candidates,
+        w.touching_walls,
+        100.0 * w.filter_share,
+        100.0 * w.rebuild_share
+    )
 }

@@ -280,6 +280,14 @@ impl World {
         self.time += self.dt;
         self.step += 1;
         self.particle_steps += self.p.len() as u64;
+        self.pair_steps += self.nl.pairs.len() as u64;
+        self.near_pair_steps += self
+            .nl
+            .near_len
+            .iter()
+            .map(|c| u64::from(c[0] + c[1]))
+            .sum::<u64>();
+        self.wall_candidate_steps += self.wc.len() as u64;
         batch.done += 1;
         // Each step but the batch's last fuses the next step's first half;
         // the last leaves full-step velocities.
@@ -311,9 +319,15 @@ impl World {
     /// pair left out could have closed its gap (at least the near skin), and
     /// the next step filters again. The 0.45 leaves a tenth of the near
     /// skin (two grains approaching) for rounding.
-    fn track_drift<T, R, C>(&self, units: &Step<T, R, C>, batch: &mut Batch, passes: &[PassOut]) {
+    fn track_drift<T, R, C>(
+        &mut self,
+        units: &Step<T, R, C>,
+        batch: &mut Batch,
+        passes: &[PassOut],
+    ) {
         if units.refilter.swap(false, Ordering::Relaxed) {
             batch.moved = 0.0;
+            self.filter_steps += 1;
         }
         let v2 = passes.iter().fold(0.0, |m: f64, q| m.max(q.drift_v2));
         batch.moved += v2.sqrt() * self.dt;

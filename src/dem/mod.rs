@@ -94,6 +94,7 @@ pub use material::{
 };
 pub use particles::Vec3;
 pub use simulation::{
-    ContactModel, DemError, KineticEnergy, ParticleRef, SimConfig, Simulation, WallId,
+    ContactModel, ContactWork, ContactWorkRates, DemError, KineticEnergy, ParticleRef, SimConfig,
+    Simulation, WallId,
 };
 pub use walls::{TriMesh, Wall, WallError};

@@ -109,6 +109,70 @@ fn stepper_for(m: ContactModel) -> StepFn {
     }
 }
 
+/// Contact work summed over steps: the neighbour list's pairs, the near
+/// lists' pairs (those the contact law is evaluated on), the steps that
+/// filtered one into the other, the neighbour rebuilds, the wall candidates, and (sampled at the
+/// end of each [`Simulation::step`] call, which stands for all its steps)
+/// the touching pairs and wall contacts.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct ContactWork {
+    pub particle_steps: u64,
+    pub steps: u64,
+    pub pair_steps: u64,
+    pub near_pair_steps: u64,
+    pub filter_steps: u64,
+    pub rebuilds: u64,
+    pub wall_candidate_steps: u64,
+    pub contact_steps_sampled: u64,
+    pub wall_contact_steps_sampled: u64,
+}
+
+impl ContactWork {
+    /// The work between `earlier` and `self`.
+    pub fn since(&self, earlier: &ContactWork) -> ContactWork {
+        ContactWork {
+            particle_steps: self.particle_steps - earlier.particle_steps,
+            steps: self.steps - earlier.steps,
+            pair_steps: self.pair_steps - earlier.pair_steps,
+            near_pair_steps: self.near_pair_steps - earlier.near_pair_steps,
+            filter_steps: self.filter_steps - earlier.filter_steps,
+            rebuilds: self.rebuilds - earlier.rebuilds,
+            wall_candidate_steps: self.wall_candidate_steps - earlier.wall_candidate_steps,
+            contact_steps_sampled: self.contact_steps_sampled - earlier.contact_steps_sampled,
+            wall_contact_steps_sampled: self.wall_contact_steps_sampled
+                - earlier.wall_contact_steps_sampled,
+        }
+    }
+
+    /// Per particle-step: (near-list pairs, near pairs evaluated, touching
+    /// pairs, wall candidates, touching wall contacts), and the share of
+    /// steps that filtered.
+    pub fn per_particle_step(&self) -> ContactWorkRates {
+        let ps = self.particle_steps.max(1) as f64;
+        ContactWorkRates {
+            pairs: self.pair_steps as f64 / ps,
+            near_pairs: self.near_pair_steps as f64 / ps,
+            touching_pairs: self.contact_steps_sampled as f64 / ps,
+            wall_candidates: self.wall_candidate_steps as f64 / ps,
+            touching_walls: self.wall_contact_steps_sampled as f64 / ps,
+            filter_share: self.filter_steps as f64 / self.steps.max(1) as f64,
+            rebuild_share: self.rebuilds as f64 / self.steps.max(1) as f64,
+        }
+    }
+}
+
+/// [`ContactWork`] per particle-step.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct ContactWorkRates {
+    pub pairs: f64,
+    pub near_pairs: f64,
+    pub touching_pairs: f64,
+    pub wall_candidates: f64,
+    pub touching_walls: f64,
+    pub filter_share: f64,
+    pub rebuild_share: f64,
+}
+
 impl Simulation {
     /// Build a simulation; the contact parts are those with a non-zero
     /// coefficient in some pair.
@@ -289,7 +353,10 @@ impl Simulation {
     /// Advance `n` steps. On an instability the state is left as it was at
     /// the failure and the error names cause, time and particle.
     pub fn step(&mut self, n: u64) -> Result<(), SimFailure> {
-        (self.stepper)(&mut self.world, n)
+        (self.stepper)(&mut self.world, n)?;
+        self.world.contact_steps_sampled += self.contact_count() as u64 * n;
+        self.world.wall_contact_steps_sampled += self.wall_contact_count() as u64 * n;
+        Ok(())
     }
 
     /// Advance by `duration` seconds (rounded up to whole steps).
@@ -390,6 +457,22 @@ impl Simulation {
             }
         }
         out
+    }
+    /// The contact work of the steps taken so far (what a particle-step
+    /// costs, and why).
+    pub fn contact_work(&self) -> ContactWork {
+        let w = &self.world;
+        ContactWork {
+            particle_steps: w.particle_steps,
+            pair_steps: w.pair_steps,
+            near_pair_steps: w.near_pair_steps,
+            filter_steps: w.filter_steps,
+            rebuilds: w.rebuilds,
+            steps: w.step,
+            wall_candidate_steps: w.wall_candidate_steps,
+            contact_steps_sampled: w.contact_steps_sampled,
+            wall_contact_steps_sampled: w.wall_contact_steps_sampled,
+        }
     }
     /// Pairs in the neighbour list.
     pub fn neighbor_pairs(&self) -> usize {

@@ -56,6 +56,21 @@ pub struct World {
     pub time: f64,
     pub step: u64,
     pub particle_steps: u64,
+    /// Near-list pairs, and particle–wall candidates, summed over steps:
+    /// the contact tests the steps made (what a particle-step costs).
+    pub pair_steps: u64,
+    pub wall_candidate_steps: u64,
+    /// Pairs of the near lists (those within the near skin, the pairs
+    /// whose contact law is evaluated), summed over steps, and the steps
+    /// that filtered the neighbour list into them.
+    pub near_pair_steps: u64,
+    pub filter_steps: u64,
+    /// Touching pairs, and touching particle–wall contacts, summed over
+    /// steps, sampled: the contacts at the end of each `Simulation::step`
+    /// call stand for all its steps (counting them every step would cost a
+    /// pass over the near list).
+    pub contact_steps_sampled: u64,
+    pub wall_contact_steps_sampled: u64,
     pub rebuilds: u64,
     /// (reference mechanical energy, scale) of the energy guard.
     pub energy_ref: Option<(f64, f64)>,
@@ -99,6 +114,12 @@ impl World {
             time: 0.0,
             step: 0,
             particle_steps: 0,
+            pair_steps: 0,
+            near_pair_steps: 0,
+            filter_steps: 0,
+            wall_candidate_steps: 0,
+            contact_steps_sampled: 0,
+            wall_contact_steps_sampled: 0,
             rebuilds: 0,
             energy_ref: None,
             block_share: Vec::new(),

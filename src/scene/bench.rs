@@ -18,6 +18,12 @@ pub struct FunnelTiming {
     pub particle_steps: u64,
     pub seconds: f64,
     pub particle_steps_per_s: f64,
+    /// The contact tests a particle-step made, on average over the run.
+    pub per_particle_step: crate::dem::ContactWorkRates,
+    /// Per stage (fill, discharge, heap): its particle-steps, their rate
+    /// (by the stage's wall time) and the contact tests a particle-step
+    /// made in it.
+    pub stage_work: Vec<StageWork>,
     /// Seconds per stage (fill, discharge, heap), in the order they ran.
     pub stage_seconds: Vec<(String, f64)>,
     /// The responses the run measured (wall time left out: it is `seconds`).
@@ -58,10 +64,44 @@ pub fn time_funnel(
         particle_steps: out.particle_steps,
         seconds: out.wall_seconds,
         particle_steps_per_s: out.particle_steps as f64 / out.wall_seconds.max(1e-9),
+        per_particle_step: out.work.per_particle_step(),
+        stage_work: stage_work(&out.stages, &stage_seconds),
         stage_seconds,
         end_state,
         blocked: out.blocked,
     })
+}
+
+/// One stage's share of a timed run.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct StageWork {
+    pub stage: String,
+    pub particle_steps: u64,
+    pub particle_steps_per_s: f64,
+    pub per_particle_step: crate::dem::ContactWorkRates,
+}
+
+/// The work of each stage: the difference of the run's work at its end and
+/// at the end of the stage before, timed by the stage clock.
+fn stage_work(stages: &[super::StageRecord], seconds: &[(String, f64)]) -> Vec<StageWork> {
+    let mut before = crate::dem::ContactWork::default();
+    stages
+        .iter()
+        .map(|s| {
+            let w = s.work.since(&before);
+            before = s.work;
+            let secs = seconds
+                .iter()
+                .find(|(name, _)| name == &s.stage)
+                .map_or(f64::NAN, |t| t.1);
+            StageWork {
+                stage: s.stage.clone(),
+                particle_steps: w.particle_steps,
+                particle_steps_per_s: w.particle_steps as f64 / secs,
+                per_particle_step: w.per_particle_step(),
+            }
+        })
+        .collect()
 }
 
 /// Wall time per stage, from the progress ticks (each tick names the stage
@@ -136,6 +176,8 @@ mod tests {
             particle_steps: 100,
             seconds: 1.0,
             particle_steps_per_s: 100.0,
+            per_particle_step: Default::default(),
+            stage_work: Vec::new(),
             stage_seconds: vec![],
             end_state: BTreeMap::from([("aor_deg".to_string(), v)]),
             blocked: None,

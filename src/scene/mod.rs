@@ -102,6 +102,9 @@ pub struct StageRecord {
     /// Simulated time at its end, s.
     pub end_time_s: f64,
     pub reason: String,
+    /// The run's contact work up to the stage's end (what the stage's
+    /// particle-steps cost is the difference from the stage before).
+    pub work: crate::dem::ContactWork,
 }
 
 /// Everything a run produced.
@@ -111,6 +114,8 @@ pub struct SceneOutcome {
     pub responses: BTreeMap<String, f64>,
     /// Particles integrated, summed over steps.
     pub particle_steps: u64,
+    /// The contact work of the run (what its particle-steps cost).
+    pub work: crate::dem::ContactWork,
     /// Wall-clock time of the run, s.
     pub wall_seconds: f64,
     /// `Some(reason)` when the funnel blocked (or the discharge hit its cap).
@@ -240,6 +245,7 @@ pub fn run_scene(
     let outcome = SceneOutcome {
         responses,
         particle_steps,
+        work: run.sim.contact_work(),
         wall_seconds,
         blocked,
         warnings: run.warnings,

@@ -277,6 +277,7 @@ impl<'a> SceneRun<'a> {
         self.stages.push(StageRecord {
             stage: "fill".into(),
             end_time_s: self.sim.time(),
+            work: self.sim.contact_work(),
             reason,
         });
         self.snapshot("fill")
@@ -513,6 +514,7 @@ impl<'a> SceneRun<'a> {
                 self.stages.push(StageRecord {
                     stage: "discharge".into(),
                     end_time_s: self.sim.time(),
+                    work: self.sim.contact_work(),
                     reason: format!("funnel empty after {t:.3} s"),
                 });
                 outcome = None;
@@ -527,6 +529,7 @@ impl<'a> SceneRun<'a> {
                 self.stages.push(StageRecord {
                     stage: "discharge".into(),
                     end_time_s: self.sim.time(),
+                    work: self.sim.contact_work(),
                     reason: format!("flow ended after {t:.3} s with {:.3} g held up", left * 1e3),
                 });
                 outcome = None;
@@ -541,6 +544,7 @@ impl<'a> SceneRun<'a> {
                 self.stages.push(StageRecord {
                     stage: "discharge".into(),
                     end_time_s: self.sim.time(),
+                    work: self.sim.contact_work(),
                     reason: "heap reached the outlet".into(),
                 });
                 outcome = None;
@@ -557,6 +561,7 @@ impl<'a> SceneRun<'a> {
                 self.stages.push(StageRecord {
                     stage: "discharge".into(),
                     end_time_s: self.sim.time(),
+                    work: self.sim.contact_work(),
                     reason: why.clone(),
                 });
                 outcome = Some(why);
@@ -572,6 +577,7 @@ impl<'a> SceneRun<'a> {
                 self.stages.push(StageRecord {
                     stage: "discharge".into(),
                     end_time_s: self.sim.time(),
+                    work: self.sim.contact_work(),
                     reason: why.clone(),
                 });
                 outcome = Some(why);
@@ -588,6 +594,7 @@ impl<'a> SceneRun<'a> {
         self.stages.push(StageRecord {
             stage: "heap".into(),
             end_time_s: self.sim.time(),
+            work: self.sim.contact_work(),
             reason,
         });
         self.snapshot("heap")
