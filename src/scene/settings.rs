@@ -695,44 +695,67 @@ impl SceneSettings {
     /// the fix.
     pub fn validate(&self) -> Result<(), String> {
         let mut e: Vec<String> = Vec::new();
-        let mut pos = |key: &str, v: f64| {
-            if !(v.is_finite() && v > 0.0) {
-                e.push(format!("scene.{key} = {v} must be a positive number"));
-            }
-        };
+        self.check_positive(&mut e);
+        self.check_shapes(&mut e);
+        self.check_powder(&mut e);
+        self.check_contacts(&mut e);
+        self.check_time_and_stages(&mut e);
+        self.check_measure(&mut e);
+        if !e.is_empty() {
+            return Err(e.join("\n"));
+        }
+        // Relations between settings (only meaningful once each is valid).
+        self.check_relations(&mut e);
+        self.check_porosity_volume(&mut e);
+        if e.is_empty() {
+            Ok(())
+        } else {
+            Err(e.join("\n"))
+        }
+    }
+
+    /// The settings that must be positive numbers.
+    fn check_positive(&self, e: &mut Vec<String>) {
         let f = &self.funnel;
-        pos("funnel.top_diameter_mm", f.top_diameter_mm);
-        pos("funnel.outlet_diameter_mm", f.outlet_diameter_mm);
-        pos("funnel.outlet_height_mm", f.outlet_height_mm);
-        pos("funnel.young_pa", f.young_pa);
+        positive(e, "funnel.top_diameter_mm", f.top_diameter_mm);
+        positive(e, "funnel.outlet_diameter_mm", f.outlet_diameter_mm);
+        positive(e, "funnel.outlet_height_mm", f.outlet_height_mm);
+        positive(e, "funnel.young_pa", f.young_pa);
         let c = &self.container;
-        pos("container.diameter_mm", c.diameter_mm);
-        pos("container.wall_height_mm", c.wall_height_mm);
-        pos("container.young_pa", c.young_pa);
+        positive(e, "container.diameter_mm", c.diameter_mm);
+        positive(e, "container.wall_height_mm", c.wall_height_mm);
+        positive(e, "container.young_pa", c.young_pa);
         let p = &self.powder;
-        pos("powder.diameter_um", p.diameter_um);
-        pos("powder.density_kg_m3", p.density_kg_m3);
-        pos("powder.young_pa", p.young_pa);
+        positive(e, "powder.diameter_um", p.diameter_um);
+        positive(e, "powder.density_kg_m3", p.density_kg_m3);
+        positive(e, "powder.young_pa", p.young_pa);
         if let Some(y) = p.cohesion_reference_young_pa {
-            pos("powder.cohesion_reference_young_pa", y);
+            positive(e, "powder.cohesion_reference_young_pa", y);
         }
         let t = &self.time;
-        pos("time.skin_diameters", t.skin_diameters);
-        pos("time.max_overlap_ratio", t.max_overlap_ratio);
-        pos("time.energy_growth", t.energy_growth);
-        pos("time.energy_growth_cohesive", t.energy_growth_cohesive);
+        positive(e, "time.skin_diameters", t.skin_diameters);
+        positive(e, "time.max_overlap_ratio", t.max_overlap_ratio);
+        positive(e, "time.energy_growth", t.energy_growth);
+        positive(e, "time.energy_growth_cohesive", t.energy_growth_cohesive);
         let s = &self.stages;
-        pos("stages.settle_ke_j_per_kg", s.settle_ke_j_per_kg);
-        pos("stages.check_interval_s", s.check_interval_s);
-        pos("stages.fill_cap_s", s.fill_cap_s);
-        pos("stages.discharge_cap_s", s.discharge_cap_s);
-        pos("stages.blocked_time_s", s.blocked_time_s);
-        pos("stages.heap_cap_s", s.heap_cap_s);
+        positive(e, "stages.settle_ke_j_per_kg", s.settle_ke_j_per_kg);
+        positive(e, "stages.check_interval_s", s.check_interval_s);
+        positive(e, "stages.fill_cap_s", s.fill_cap_s);
+        positive(e, "stages.discharge_cap_s", s.discharge_cap_s);
+        positive(e, "stages.blocked_time_s", s.blocked_time_s);
+        positive(e, "stages.heap_cap_s", s.heap_cap_s);
         let cv = &self.measure.porosity_cv;
         if cv.kind == ControlVolumeKind::Cylinder {
-            pos("measure.porosity_cv.radius_mm", cv.radius_mm);
-            pos("measure.porosity_cv.height_mm", cv.height_mm);
+            positive(e, "measure.porosity_cv.radius_mm", cv.radius_mm);
+            positive(e, "measure.porosity_cv.height_mm", cv.height_mm);
         }
+    }
+
+    /// The funnel's shape, the fill's and the measure's clearances, and the
+    /// Poisson ratios.
+    fn check_shapes(&self, e: &mut Vec<String>) {
+        let (f, c, p) = (&self.funnel, &self.container, &self.powder);
+        let cv = &self.measure.porosity_cv;
         for (key, v) in [
             (
                 "measure.porosity_cv.wall_clearance_diameters",
@@ -781,6 +804,11 @@ impl SceneSettings {
                 e.push(format!("scene.{key} = {nu} must lie in (-1, 0.5)"));
             }
         }
+    }
+
+    /// How much powder, and its spread of sizes.
+    fn check_powder(&self, e: &mut Vec<String>) {
+        let p = &self.powder;
         match (p.mass_g, p.grains) {
             (Some(_), Some(_)) => e.push(
                 "scene.powder: give mass_g or grains, not both (remove one of them)".to_string(),
@@ -798,6 +826,10 @@ impl SceneSettings {
                 p.polydispersity
             ));
         }
+    }
+
+    /// The contact coefficients of each pair of materials.
+    fn check_contacts(&self, e: &mut Vec<String>) {
         let floor = self.particle_floor.resolve(&self.particle_particle);
         for (key, pair) in [
             ("particle_particle", &self.particle_particle),
@@ -821,6 +853,11 @@ impl SceneSettings {
                 }
             }
         }
+    }
+
+    /// The time step and the stages' criteria.
+    fn check_time_and_stages(&self, e: &mut Vec<String>) {
+        let (t, s) = (&self.time, &self.stages);
         if !(t.step_fraction > 0.0 && t.step_fraction <= 1.0) {
             e.push(format!(
                 "scene.time.step_fraction = {} must lie in (0, 1] (a fraction of the Rayleigh time; 0.2 or less is usual)",
@@ -839,6 +876,10 @@ impl SceneSettings {
                 s.holdup_fraction
             ));
         }
+    }
+
+    /// The angle-of-repose measurement.
+    fn check_measure(&self, e: &mut Vec<String>) {
         let m = &self.measure;
         if m.aor_sectors < 2 || !m.aor_sectors.is_multiple_of(2) {
             e.push(format!(
@@ -855,11 +896,12 @@ impl SceneSettings {
         if m.aor_min_heap_diameters.is_nan() || m.aor_min_heap_diameters < 0.0 {
             e.push("scene.measure.aor_min_heap_diameters must be 0 or more".to_string());
         }
-        if !e.is_empty() {
-            return Err(e.join("\n"));
-        }
+    }
 
-        // Relations between settings (only meaningful once each is valid).
+    /// The funnel, container and powder against each other and the grain
+    /// size.
+    fn check_relations(&self, e: &mut Vec<String>) {
+        let (f, c, p) = (&self.funnel, &self.container, &self.powder);
         let g = self.geometry();
         let d = 2.0 * self.grain_radius();
         if 2.0 * g.r_outlet < 3.0 * d {
@@ -899,6 +941,12 @@ impl SceneSettings {
                 ));
             }
         }
+    }
+
+    /// The porosity's control volume against the funnel's walls.
+    fn check_porosity_volume(&self, e: &mut Vec<String>) {
+        let (g, d) = (self.geometry(), 2.0 * self.grain_radius());
+        let cv = &self.measure.porosity_cv;
         let z0 = g.z_cone_bottom + 1e-3 * cv.bottom_mm;
         let z1 = z0 + 1e-3 * cv.height_mm;
         if cv.kind == ControlVolumeKind::Bed {
@@ -929,11 +977,13 @@ impl SceneSettings {
                 ));
             }
         }
-        if e.is_empty() {
-            Ok(())
-        } else {
-            Err(e.join("\n"))
-        }
+    }
+}
+
+/// Add a problem unless `v` is a positive number.
+fn positive(e: &mut Vec<String>, key: &str, v: f64) {
+    if !(v.is_finite() && v > 0.0) {
+        e.push(format!("scene.{key} = {v} must be a positive number"));
     }
 }
 
