@@ -230,107 +230,10 @@ impl Pool<'_> {
 
 /// The learning curve of `study`'s calibration on its replay table.
 pub fn learning_curve(study: &Study, spec: &CurveSpec, scratch: &Path) -> Result<LearningCurve> {
-    let cal_spec = study
-        .calibration
-        .as_ref()
-        .ok_or_else(|| PipelineError::NoCalibration {
-            study: study.display_name().to_string(),
-        })?;
-    let points = super::design_points(study)?;
-    let sim = super::build_simulator(study)?;
-    let names = study.factor_names();
-    let targets: Vec<String> = cal_spec
-        .targets
-        .iter()
-        .map(|t| t.response.clone())
-        .collect();
-    let requests = super::PointRequests::new(study);
-    let values: Vec<Vec<Result<f64, String>>> = points
-        .iter()
-        .enumerate()
-        .map(|(i, point)| {
-            let work = scratch.join(format!("run-{i}"));
-            let req = requests.request(i, point, &work);
-            let rec = crate::store::run_point(sim.as_ref(), &req);
-            targets.iter().map(|t| rec.result.value(t)).collect()
-        })
-        .collect();
-    let terms = match &spec.formula {
-        Some(f) => {
-            crate::fit::terms::parse_formula(f, &names).map_err(|e| super::terms_error(f, e))?
-        }
-        None => study.design_terms(),
-    };
-    let coded: Vec<Vec<f64>> = points
-        .iter()
-        .map(|(_, x)| crate::factor::coded_point(&study.factors, x))
-        .collect();
-    let rows = coded.iter().map(|c| model_row(&terms, c)).collect();
-    let free: Vec<usize> = (0..names.len())
-        .filter(|i| !cal_spec.fixed.iter().any(|(j, _)| j == i))
-        .collect();
-    let pool = Pool {
-        study,
-        points,
-        values,
-        coded,
-        rows,
-        terms,
-        targets,
-        free,
-        on: spec.on.clone(),
-        spec: {
-            let mut c = cal_spec.clone();
-            c.starts = c.starts.min(32);
-            c
-        },
-    };
-    for name in &spec.on {
-        if !pool.free.iter().any(|&i| &study.factors[i].name == name) {
-            return Err(PipelineError::Option {
-                option: format!("--on {name}"),
-                message: format!("not a calibrated (free) factor of {}", study.display_name()),
-            });
-        }
-    }
-    if spec.start < pool.terms.len() {
-        return Err(PipelineError::Option {
-            option: format!("--start {}", spec.start),
-            message: format!(
-                "smaller than the model's {} terms: no design that small can be fitted",
-                pool.terms.len()
-            ),
-        });
-    }
+    let mut pool = Pool::build(study, spec, scratch)?;
     let n = pool.points.len();
     let all: Vec<usize> = (0..n).collect();
-    let mut pool = pool;
-    // Targets at a given point: the full table's predictions there, so the
-    // targets are reachable and the full table's answer is that point.
-    let mut targets_at = Vec::new();
-    if !spec.targets_at.is_empty() {
-        let models = pool.models(&all)?;
-        let mut x: Vec<f64> = study.factors.iter().map(|f| f.from_coded(0.0)).collect();
-        for &(i, v) in &cal_spec.fixed {
-            x[i] = v;
-        }
-        for (name, v) in &spec.targets_at {
-            let i = pool
-                .free
-                .iter()
-                .copied()
-                .find(|&i| &study.factors[i].name == name)
-                .ok_or_else(|| PipelineError::Option {
-                    option: format!("--targets-at {name}"),
-                    message: "not a calibrated (free) factor".into(),
-                })?;
-            x[i] = *v;
-        }
-        for (t, m) in pool.spec.targets.iter_mut().zip(&models) {
-            t.value = m.predict(&x);
-            targets_at.push((t.response.clone(), t.value));
-        }
-    }
+    let targets_at = pool.move_targets(&spec.targets_at, &all)?;
     let pool = pool;
     let full_cal = pool.answer(&all, scratch)?;
     let full: Vec<(String, f64)> = pool.curve_point(&full_cal, &[], n, 0).point;
@@ -348,92 +251,15 @@ pub fn learning_curve(study: &Study, spec: &CurveSpec, scratch: &Path) -> Result
             }
         }
     }
-    let refine = cal_spec.refine.clone().unwrap_or_else(RefineSpec::default);
+    let refine = pool.spec.refine.clone().unwrap_or_else(RefineSpec::default);
     let mut adaptive = Vec::new();
     for rep in 0..spec.repeats {
-        let mut trace = Vec::new();
-        let Some(mut subset) = pool.choose(&all, &[], spec.start, seed(rep, spec.start)) else {
+        let Some(start) = pool.choose(&all, &[], spec.start, seed(rep, spec.start)) else {
             continue;
         };
-        let mut round = 0;
-        loop {
-            let cal = match pool.answer(&subset, scratch) {
-                Ok(c) => c,
-                Err(e) if trace.is_empty() => {
-                    return Err(PipelineError::Start {
-                        runs: subset.len(),
-                        source: Box::new(e),
-                    });
-                }
-                Err(_) => break,
-            };
-            trace.push(pool.curve_point(&cal, &full, subset.len(), rep));
-            if subset.len() >= spec.max.min(n) {
-                break;
-            }
-            round += 1;
-            let regions = super::refine::coded_regions(study, &cal);
-            let nearest: Vec<f64> = pool
-                .free
-                .iter()
-                .map(|&i| {
-                    let name = &study.factors[i].name;
-                    let v = cal
-                        .chosen()
-                        .point
-                        .iter()
-                        .find(|p| &p.name == name)
-                        .map_or(0.0, |p| p.value);
-                    study.factors[i].to_coded(v)
-                })
-                .collect();
-            let trust = trust_region(
-                &regions,
-                &nearest,
-                2.0 * refine.margin,
-                2.0 * refine.min_width,
-            );
-            let unused: Vec<usize> = all
-                .iter()
-                .copied()
-                .filter(|i| !subset.contains(i))
-                .collect();
-            let inside: Vec<usize> = unused
-                .iter()
-                .copied()
-                .filter(|&i| {
-                    pool.free.iter().zip(&trust).all(|(&f, (a, b))| {
-                        let u = pool.coded[i][f];
-                        u >= a - 1e-9 && u <= b + 1e-9
-                    })
-                })
-                .collect();
-            let add = spec.add.min(spec.max.min(n) - subset.len());
-            let from = if inside.len() >= add { inside } else { unused };
-            let Some(more) = pool.choose(&from, &subset, add, seed(rep, 1000 + round)) else {
-                break;
-            };
-            if more.is_empty() {
-                break;
-            }
-            subset.extend(more);
-        }
-        adaptive.push(trace);
+        adaptive.push(pool.adaptive_trace(spec, &refine, &full, start, scratch, rep, &seed)?);
     }
-    // One-shot: the median distance over the repeats at each size.
-    let mut medians = Vec::new();
-    for size in spec.start..=spec.max.min(n) {
-        let mut d: Vec<f64> = one_shot
-            .iter()
-            .filter(|p| p.runs == size)
-            .map(|p| p.distance)
-            .collect();
-        if d.is_empty() {
-            continue;
-        }
-        d.sort_by(f64::total_cmp);
-        medians.push((size, crate::util::stats::quantile_sorted(&d, 0.5)));
-    }
+    let medians = median_by_size(&one_shot, spec.start..=spec.max.min(n));
     let adaptive_needed = |within: f64| -> Vec<Option<usize>> {
         adaptive
             .iter()
@@ -459,7 +285,11 @@ pub fn learning_curve(study: &Study, spec: &CurveSpec, scratch: &Path) -> Result
         schema: LEARNING_SCHEMA.into(),
         study: study.name.clone(),
         spec: spec.clone(),
-        terms: pool.terms.iter().map(|t| t.name(&names)).collect(),
+        terms: pool
+            .terms
+            .iter()
+            .map(|t| t.name(&study.factor_names()))
+            .collect(),
         pool: n,
         targets_moved_to: targets_at,
         full,
@@ -470,6 +300,233 @@ pub fn learning_curve(study: &Study, spec: &CurveSpec, scratch: &Path) -> Result
         adaptive_runs_needed,
         looser,
     })
+}
+
+/// The median distance of the one-shot designs at each size, over the
+/// repeats.
+fn median_by_size(
+    one_shot: &[CurvePoint],
+    sizes: std::ops::RangeInclusive<usize>,
+) -> Vec<(usize, f64)> {
+    let mut medians = Vec::new();
+    for size in sizes {
+        let mut d: Vec<f64> = one_shot
+            .iter()
+            .filter(|p| p.runs == size)
+            .map(|p| p.distance)
+            .collect();
+        if d.is_empty() {
+            continue;
+        }
+        d.sort_by(f64::total_cmp);
+        medians.push((size, crate::util::stats::quantile_sorted(&d, 0.5)));
+    }
+    medians
+}
+
+impl<'a> Pool<'a> {
+    /// Run every point of the study's table once (the replay answers at
+    /// once) and check the curve's settings against the study.
+    fn build(study: &'a Study, spec: &CurveSpec, scratch: &Path) -> Result<Pool<'a>> {
+        let cal_spec = study
+            .calibration
+            .as_ref()
+            .ok_or_else(|| PipelineError::NoCalibration {
+                study: study.display_name().to_string(),
+            })?;
+        let points = super::design_points(study)?;
+        let sim = super::build_simulator(study)?;
+        let names = study.factor_names();
+        let targets: Vec<String> = cal_spec
+            .targets
+            .iter()
+            .map(|t| t.response.clone())
+            .collect();
+        let requests = super::PointRequests::new(study);
+        let values: Vec<Vec<Result<f64, String>>> = points
+            .iter()
+            .enumerate()
+            .map(|(i, point)| {
+                let work = scratch.join(format!("run-{i}"));
+                let req = requests.request(i, point, &work);
+                let rec = crate::store::run_point(sim.as_ref(), &req);
+                targets.iter().map(|t| rec.result.value(t)).collect()
+            })
+            .collect();
+        let terms = match &spec.formula {
+            Some(f) => {
+                crate::fit::terms::parse_formula(f, &names).map_err(|e| super::terms_error(f, e))?
+            }
+            None => study.design_terms(),
+        };
+        let coded: Vec<Vec<f64>> = points
+            .iter()
+            .map(|(_, x)| crate::factor::coded_point(&study.factors, x))
+            .collect();
+        let rows = coded.iter().map(|c| model_row(&terms, c)).collect();
+        let free: Vec<usize> = (0..names.len())
+            .filter(|i| !cal_spec.fixed.iter().any(|(j, _)| j == i))
+            .collect();
+        for name in &spec.on {
+            if !free.iter().any(|&i| &study.factors[i].name == name) {
+                return Err(PipelineError::Option {
+                    option: format!("--on {name}"),
+                    message: format!("not a calibrated (free) factor of {}", study.display_name()),
+                });
+            }
+        }
+        if spec.start < terms.len() {
+            return Err(PipelineError::Option {
+                option: format!("--start {}", spec.start),
+                message: format!(
+                    "smaller than the model's {} terms: no design that small can be fitted",
+                    terms.len()
+                ),
+            });
+        }
+        Ok(Pool {
+            study,
+            points,
+            values,
+            coded,
+            rows,
+            terms,
+            targets,
+            free,
+            on: spec.on.clone(),
+            spec: {
+                let mut c = cal_spec.clone();
+                c.starts = c.starts.min(32);
+                c
+            },
+        })
+    }
+
+    /// Targets at a given point: the full table's predictions there, so
+    /// the targets are reachable and the full table's answer is that
+    /// point. Returns the moved targets (none when `at` is empty).
+    fn move_targets(&mut self, at: &[(String, f64)], all: &[usize]) -> Result<Vec<(String, f64)>> {
+        let mut moved = Vec::new();
+        if at.is_empty() {
+            return Ok(moved);
+        }
+        let study = self.study;
+        let models = self.models(all)?;
+        let mut x: Vec<f64> = study.factors.iter().map(|f| f.from_coded(0.0)).collect();
+        for &(i, v) in &self.spec.fixed {
+            x[i] = v;
+        }
+        for (name, v) in at {
+            let i = self
+                .free
+                .iter()
+                .copied()
+                .find(|&i| &study.factors[i].name == name)
+                .ok_or_else(|| PipelineError::Option {
+                    option: format!("--targets-at {name}"),
+                    message: "not a calibrated (free) factor".into(),
+                })?;
+            x[i] = *v;
+        }
+        for (t, m) in self.spec.targets.iter_mut().zip(&models) {
+            t.value = m.predict(&x);
+            moved.push((t.response.clone(), t.value));
+        }
+        Ok(moved)
+    }
+
+    /// One adaptive refinement from `subset`: answer, then add the
+    /// D-optimal runs inside the trust region around the answer, round by
+    /// round, until the budget is spent or no run can be added.
+    #[allow(clippy::too_many_arguments)]
+    fn adaptive_trace(
+        &self,
+        spec: &CurveSpec,
+        refine: &RefineSpec,
+        full: &[(String, f64)],
+        mut subset: Vec<usize>,
+        scratch: &Path,
+        rep: usize,
+        seed: &dyn Fn(usize, usize) -> u64,
+    ) -> Result<Vec<CurvePoint>> {
+        let n = self.points.len();
+        let mut trace = Vec::new();
+        let mut round = 0;
+        loop {
+            let cal = match self.answer(&subset, scratch) {
+                Ok(c) => c,
+                Err(e) if trace.is_empty() => {
+                    return Err(PipelineError::Start {
+                        runs: subset.len(),
+                        source: Box::new(e),
+                    });
+                }
+                Err(_) => break,
+            };
+            trace.push(self.curve_point(&cal, full, subset.len(), rep));
+            if subset.len() >= spec.max.min(n) {
+                break;
+            }
+            round += 1;
+            let add = spec.add.min(spec.max.min(n) - subset.len());
+            let from = self.trust_candidates(&cal, refine, &subset, add);
+            let Some(more) = self.choose(&from, &subset, add, seed(rep, 1000 + round)) else {
+                break;
+            };
+            if more.is_empty() {
+                break;
+            }
+            subset.extend(more);
+        }
+        Ok(trace)
+    }
+
+    /// The unused runs inside the trust region around `cal`'s regions and
+    /// answer, or every unused run when fewer than `add` lie inside.
+    fn trust_candidates(
+        &self,
+        cal: &CalibrationReport,
+        refine: &RefineSpec,
+        subset: &[usize],
+        add: usize,
+    ) -> Vec<usize> {
+        let study = self.study;
+        let regions = super::refine::coded_regions(study, cal);
+        let nearest: Vec<f64> = self
+            .free
+            .iter()
+            .map(|&i| {
+                let name = &study.factors[i].name;
+                let v = cal
+                    .chosen()
+                    .point
+                    .iter()
+                    .find(|p| &p.name == name)
+                    .map_or(0.0, |p| p.value);
+                study.factors[i].to_coded(v)
+            })
+            .collect();
+        let trust = trust_region(
+            &regions,
+            &nearest,
+            2.0 * refine.margin,
+            2.0 * refine.min_width,
+        );
+        let unused: Vec<usize> = (0..self.points.len())
+            .filter(|i| !subset.contains(i))
+            .collect();
+        let inside: Vec<usize> = unused
+            .iter()
+            .copied()
+            .filter(|&i| {
+                self.free.iter().zip(&trust).all(|(&f, (a, b))| {
+                    let u = self.coded[i][f];
+                    u >= a - 1e-9 && u <= b + 1e-9
+                })
+            })
+            .collect();
+        if inside.len() >= add { inside } else { unused }
+    }
 }
 
 #[cfg(test)]
