@@ -758,6 +758,61 @@ fn validate_calibration(
     c: &CalibrationSection,
     study: &Study,
 ) -> Result<CalibrationSpec, StudyError> {
+    let fixed = calibration_fixed(loc, c, study)?;
+    let targets = calibration_targets(loc, c, study)?;
+    if fixed.len() == study.factors.len() {
+        return Err(loc.error(
+            &[Seg::Key("calibration"), Seg::Key("fixed")],
+            "every factor is fixed: nothing is left to calibrate".into(),
+            "free at least one factor",
+        ));
+    }
+    let desirability = match c.objective.as_deref() {
+        None | Some("least_squares") => false,
+        Some("desirability") => true,
+        Some(o) => {
+            return Err(loc.error(
+                &[Seg::Key("calibration"), Seg::Key("objective")],
+                format!("unknown objective `{o}`"),
+                "use \"least_squares\" or \"desirability\"",
+            ));
+        }
+    };
+    for (key, value, max) in [
+        ("starts", c.starts, MAX_STARTS),
+        ("confirm_runs", c.confirm_runs, MAX_CONFIRM_RUNS),
+    ] {
+        if let Some(v) = value
+            && (v == 0 || v > max)
+        {
+            return Err(loc.error(
+                &[Seg::Key("calibration"), Seg::Key(key)],
+                format!("{key} = {v} is outside 1 to {max}"),
+                &format!("use a count from 1 to {max}"),
+            ));
+        }
+    }
+    let refine = match &c.refine {
+        None => None,
+        Some(v) => Some(calibration_refine(loc, v, study)?),
+    };
+    Ok(CalibrationSpec {
+        fixed,
+        targets,
+        starts: c.starts.unwrap_or(64).max(1),
+        confirm_runs: c.confirm_runs,
+        desirability,
+        refine,
+    })
+}
+
+/// `[calibration] fixed`: factors of the study, held at numbers inside
+/// their design ranges.
+fn calibration_fixed(
+    loc: &Locator<'_>,
+    c: &CalibrationSection,
+    study: &Study,
+) -> Result<Vec<(usize, f64)>, StudyError> {
     let mut fixed = Vec::new();
     for (name, v) in &c.fixed {
         let at = [
@@ -803,6 +858,16 @@ fn validate_calibration(
         }
         fixed.push((i, value));
     }
+    Ok(fixed)
+}
+
+/// `[[calibration.targets]]`: at least one, each a response of the study
+/// with a finite value, a positive weight and tolerance.
+fn calibration_targets(
+    loc: &Locator<'_>,
+    c: &CalibrationSection,
+    study: &Study,
+) -> Result<Vec<Target>, StudyError> {
     if c.targets.is_empty() {
         return Err(loc.error(
             &[Seg::Key("calibration")],
@@ -869,110 +934,73 @@ fn validate_calibration(
             tolerance: t.tolerance,
         });
     }
-    if fixed.len() == study.factors.len() {
+    Ok(targets)
+}
+
+/// `[calibration] refine`: its keys, factors named in its tolerances and
+/// counts inside their bounds.
+fn calibration_refine(
+    loc: &Locator<'_>,
+    v: &toml::Value,
+    study: &Study,
+) -> Result<crate::calibrate::refine::RefineSpec, StudyError> {
+    let at = [Seg::Key("calibration"), Seg::Key("refine")];
+    let spec: crate::calibrate::refine::RefineSpec =
+        v.clone().try_into().map_err(|e: toml::de::Error| {
+            loc.error(
+                &at,
+                format!("refine: {}", e.message()),
+                "refine takes budget, rounds, add, tolerance = { factor = width }, margin, min_width, levels, replicates, local",
+            )
+        })?;
+    for name in spec.tolerance.keys() {
+        if study.factor_index(name).is_none() {
+            return Err(loc.error(
+                &at,
+                format!("refine tolerance names `{name}`, which is not a factor of the study"),
+                &format!("use one of: {}", study.factor_names().join(", ")),
+            ));
+        }
+    }
+    if spec.budget > MAX_REFINE_BUDGET
+        || spec.rounds > MAX_REFINE_BUDGET
+        || spec.add > MAX_REFINE_BUDGET
+        || spec.replicates > MAX_REFINE_BUDGET
+        || spec.levels > MAX_REFINE_LEVELS
+    {
         return Err(loc.error(
-            &[Seg::Key("calibration"), Seg::Key("fixed")],
-            "every factor is fixed: nothing is left to calibrate".into(),
-            "free at least one factor",
+            &at,
+            format!(
+                "refine counts are bounded: budget, rounds, add and replicates at most {MAX_REFINE_BUDGET}, levels at most {MAX_REFINE_LEVELS}"
+            ),
+            "lower the offending count",
         ));
     }
-    let desirability = match c.objective.as_deref() {
-        None | Some("least_squares") => false,
-        Some("desirability") => true,
-        Some(o) => {
-            return Err(loc.error(
-                &[Seg::Key("calibration"), Seg::Key("objective")],
-                format!("unknown objective `{o}`"),
-                "use \"least_squares\" or \"desirability\"",
-            ));
-        }
-    };
-    for (key, value, max) in [
-        ("starts", c.starts, MAX_STARTS),
-        ("confirm_runs", c.confirm_runs, MAX_CONFIRM_RUNS),
-    ] {
-        if let Some(v) = value
-            && (v == 0 || v > max)
-        {
-            return Err(loc.error(
-                &[Seg::Key("calibration"), Seg::Key(key)],
-                format!("{key} = {v} is outside 1 to {max}"),
-                &format!("use a count from 1 to {max}"),
-            ));
-        }
+    if spec
+        .tolerance
+        .values()
+        .any(|t| t.is_nan() || *t <= 0.0 || t.is_infinite())
+    {
+        return Err(loc.error(
+            &at,
+            "every refine tolerance must be a positive finite width".into(),
+            "give each factor's interval width in its natural units",
+        ));
     }
-    let refine = match &c.refine {
-        None => None,
-        Some(v) => {
-            let at = [Seg::Key("calibration"), Seg::Key("refine")];
-            let spec: crate::calibrate::refine::RefineSpec =
-                v.clone().try_into().map_err(|e: toml::de::Error| {
-                    loc.error(
-                        &at,
-                        format!("refine: {}", e.message()),
-                        "refine takes budget, rounds, add, tolerance = { factor = width }, margin, min_width, levels, replicates, local",
-                    )
-                })?;
-            for name in spec.tolerance.keys() {
-                if study.factor_index(name).is_none() {
-                    return Err(loc.error(
-                        &at,
-                        format!(
-                            "refine tolerance names `{name}`, which is not a factor of the study"
-                        ),
-                        &format!("use one of: {}", study.factor_names().join(", ")),
-                    ));
-                }
-            }
-            if spec.budget > MAX_REFINE_BUDGET
-                || spec.rounds > MAX_REFINE_BUDGET
-                || spec.add > MAX_REFINE_BUDGET
-                || spec.replicates > MAX_REFINE_BUDGET
-                || spec.levels > MAX_REFINE_LEVELS
-            {
-                return Err(loc.error(
-                    &at,
-                    format!(
-                        "refine counts are bounded: budget, rounds, add and replicates at most {MAX_REFINE_BUDGET}, levels at most {MAX_REFINE_LEVELS}"
-                    ),
-                    "lower the offending count",
-                ));
-            }
-            if spec
-                .tolerance
-                .values()
-                .any(|t| t.is_nan() || *t <= 0.0 || t.is_infinite())
-            {
-                return Err(loc.error(
-                    &at,
-                    "every refine tolerance must be a positive finite width".into(),
-                    "give each factor's interval width in its natural units",
-                ));
-            }
-            if spec.budget == 0
-                || spec.levels < 2
-                || spec.margin.is_nan()
-                || spec.margin < 0.0
-                || spec.min_width.is_nan()
-                || spec.min_width <= 0.0
-            {
-                return Err(loc.error(
-                    &at,
-                    "refine needs budget ≥ 1, levels ≥ 2, margin ≥ 0 and min_width > 0".into(),
-                    "fix the offending value (defaults: budget 60, levels 7, margin 0.1, min_width 0.3)",
-                ));
-            }
-            Some(spec)
-        }
-    };
-    Ok(CalibrationSpec {
-        fixed,
-        targets,
-        starts: c.starts.unwrap_or(64).max(1),
-        confirm_runs: c.confirm_runs,
-        desirability,
-        refine,
-    })
+    if spec.budget == 0
+        || spec.levels < 2
+        || spec.margin.is_nan()
+        || spec.margin < 0.0
+        || spec.min_width.is_nan()
+        || spec.min_width <= 0.0
+    {
+        return Err(loc.error(
+            &at,
+            "refine needs budget ≥ 1, levels ≥ 2, margin ≥ 0 and min_width > 0".into(),
+            "fix the offending value (defaults: budget 60, levels 7, margin 0.1, min_width 0.3)",
+        ));
+    }
+    Ok(spec)
 }
 
 /// A sampled design must be able to fit the study's model: more runs than
