@@ -156,164 +156,35 @@ pub fn angle_of_repose(
     frame: &HeapFrame,
     opts: &AorOptions,
 ) -> Result<AorMeasurement, String> {
-    if positions.len() != radii.len() {
-        return Err(format!(
-            "angle of repose: {} positions but {} radii",
-            positions.len(),
-            radii.len()
-        ));
-    }
-    if opts.sectors < 2 || !opts.sectors.is_multiple_of(2) {
-        return Err(format!(
-            "angle of repose: sectors = {} must be even and at least 2 (each sector needs its opposite)",
-            opts.sectors
-        ));
-    }
-    if !(0.0 <= opts.band.0 && opts.band.0 < opts.band.1 && opts.band.1 <= 1.0) {
-        return Err(format!(
-            "angle of repose: band = {:?} must satisfy 0 <= low < high <= 1",
-            opts.band
-        ));
-    }
-    let n_sec = opts.sectors;
-    let empty = |d: f64| AorMeasurement {
-        angle_deg: Some(0.0),
-        heap_height: 0.0,
-        base_radius: 0.0,
-        cone_angle_deg: Some(0.0),
-        grain_diameter: d,
-        sectors: Vec::new(),
-        pair_means_deg: Vec::new(),
-        sector_spread_deg: 0.0,
-        stderr_deg: 0.0,
-        no_heap: true,
-        toe_at_wall: false,
-        spread_to_wall: false,
-    };
+    check_inputs(positions, radii, opts)?;
     if positions.is_empty() {
-        return Ok(empty(0.0));
+        return Ok(AorMeasurement::empty(0.0));
     }
     let d = 2.0 * radii.iter().sum::<f64>() / radii.len() as f64;
     if !(d > 0.0 && d.is_finite()) {
         return Err("angle of repose: grain radii must be positive".to_string());
     }
-    let cell = opts.cell_diameters * d;
-    let sector_width = std::f64::consts::TAU / n_sec as f64;
-
-    // Surface points per sector: key = (radial ring, azimuthal cell in ring).
-    // Value = (r, h) of the highest grain top in that cell.
-    let mut cells: Vec<std::collections::BTreeMap<(usize, usize), (f64, f64)>> =
-        vec![std::collections::BTreeMap::new(); n_sec];
-    for (p, &rad) in positions.iter().zip(radii) {
-        let dx = p[0] - frame.axis_xy[0];
-        let dy = p[1] - frame.axis_xy[1];
-        let r = dx.hypot(dy);
-        let h = p[2] + rad - frame.floor_z;
-        let phi = dy.atan2(dx).rem_euclid(std::f64::consts::TAU);
-        let s = ((phi / sector_width) as usize).min(n_sec - 1);
-        let ring = (r / cell) as usize;
-        // Arc length of this ring's share of the sector, split into cells of
-        // about one cell size; the innermost ring is one cell.
-        let arc = (ring as f64 + 0.5) * cell * sector_width;
-        let n_az = (arc / cell).round().max(1.0) as usize;
-        let local = (phi - s as f64 * sector_width) / sector_width;
-        let az = ((local * n_az as f64) as usize).min(n_az - 1);
-        let e = cells[s].entry((ring, az)).or_insert((r, f64::NEG_INFINITY));
-        if h > e.1 {
-            *e = (r, h);
-        }
-    }
-
-    // Heap height: median of the sector maxima (robust to one stray grain).
-    let mut maxima: Vec<f64> = cells
-        .iter()
-        .map(|c| c.values().map(|v| v.1).fold(0.0, f64::max))
-        .collect();
-    maxima.sort_by(f64::total_cmp);
-    let heap_height = if n_sec.is_multiple_of(2) {
-        0.5 * (maxima[n_sec / 2 - 1] + maxima[n_sec / 2])
-    } else {
-        maxima[n_sec / 2]
-    };
-
+    let n_sec = opts.sectors;
+    let cells = surface_cells(positions, radii, frame, n_sec, opts.cell_diameters * d);
+    let heap_height = heap_height(&cells);
     let mut sectors = Vec::with_capacity(n_sec);
     let mut toe_at_wall = false;
     let mut spread_to_wall = false;
     for (s, c) in cells.iter().enumerate() {
-        // Surface profile by ring: the points of each ring, and whether the ring
-        // holds any grain / any grain above the single-layer height.
-        let max_ring = c.keys().map(|k| k.0).max().unwrap_or(0);
-        let mut ring_top = vec![f64::NEG_INFINITY; max_ring + 1];
-        let mut ring_outer_r = vec![0.0f64; max_ring + 1];
-        for (&(ring, _), &(r, h)) in c {
-            ring_top[ring] = ring_top[ring].max(h);
-            ring_outer_r[ring] = ring_outer_r[ring].max(r);
-        }
-        // Walk outwards from the axis; a gap of more than two empty rings ends
-        // the heap (loose grains bounced beyond it do not count).
-        // Gaps count only after the first occupied ring: the innermost rings
-        // of a narrow sector are small and may hold no grain.
-        let walk = |threshold: f64| -> f64 {
-            let mut last = 0.0;
-            let mut gap = 0;
-            let mut started = false;
-            for ring in 0..=max_ring {
-                if ring_top[ring] >= threshold {
-                    last = ring_outer_r[ring];
-                    gap = 0;
-                    started = true;
-                } else if started {
-                    gap += 1;
-                    if gap > 2 {
-                        break;
-                    }
-                }
-            }
-            last
-        };
-        let toe_radius = walk(TOE_HEIGHT_DIAMETERS * d);
-        let spread_radius = walk(f64::MIN);
-        let limit = frame.container_radius - opts.wall_clearance * d;
-        let at_wall = toe_radius >= limit;
-        spread_to_wall |= spread_radius >= limit;
-
-        // The lower bound stays above a single layer's top (1 d): the skirt of
-        // loose grains around a small heap is flat and would flatten the fit.
-        let lo = (opts.band.0 * heap_height).max(1.5 * d);
-        let hi = opts.band.1 * heap_height;
-        let pts: Vec<(f64, f64)> = c
-            .values()
-            .copied()
-            .filter(|&(r, h)| h >= lo && h <= hi && r <= toe_radius + cell)
-            .collect();
-        let (angle_deg, stderr_deg) = match robust_fit_line(&pts) {
-            Some((slope, se)) => {
-                let th = (-slope).atan();
-                (Some(th.to_degrees()), (th.cos().powi(2) * se).to_degrees())
-            }
-            None => (None, f64::NAN),
-        };
+        let (sector, at_wall) = sector_slope(s, c, heap_height, d, frame, opts);
+        spread_to_wall |= sector.spread_radius >= frame.container_radius - opts.wall_clearance * d;
         if heap_height >= opts.min_heap_height * d {
             toe_at_wall |= at_wall;
         }
-        sectors.push(SectorSlope {
-            azimuth_deg: ((s as f64 + 0.5) * sector_width).to_degrees(),
-            angle_deg,
-            stderr_deg,
-            points: pts.len(),
-            toe_radius,
-            spread_radius,
-        });
+        sectors.push(sector);
     }
-
     if heap_height < opts.min_heap_height * d {
-        let mut m = empty(d);
+        let mut m = AorMeasurement::empty(d);
         m.heap_height = heap_height;
         m.sectors = sectors;
         m.spread_to_wall = spread_to_wall;
         return Ok(m);
     }
-
     let half = n_sec / 2;
     let pair_means_deg: Vec<Option<f64>> = (0..half)
         .map(
@@ -357,6 +228,174 @@ pub fn angle_of_repose(
         toe_at_wall,
         spread_to_wall,
     })
+}
+
+impl AorMeasurement {
+    /// No heap: an angle of 0, every size 0 (grains of diameter `d`).
+    fn empty(d: f64) -> AorMeasurement {
+        AorMeasurement {
+            angle_deg: Some(0.0),
+            heap_height: 0.0,
+            base_radius: 0.0,
+            cone_angle_deg: Some(0.0),
+            grain_diameter: d,
+            sectors: Vec::new(),
+            pair_means_deg: Vec::new(),
+            sector_spread_deg: 0.0,
+            stderr_deg: 0.0,
+            no_heap: true,
+            toe_at_wall: false,
+            spread_to_wall: false,
+        }
+    }
+}
+
+fn check_inputs(positions: &[[f64; 3]], radii: &[f64], opts: &AorOptions) -> Result<(), String> {
+    if positions.len() != radii.len() {
+        return Err(format!(
+            "angle of repose: {} positions but {} radii",
+            positions.len(),
+            radii.len()
+        ));
+    }
+    if opts.sectors < 2 || !opts.sectors.is_multiple_of(2) {
+        return Err(format!(
+            "angle of repose: sectors = {} must be even and at least 2 (each sector needs its opposite)",
+            opts.sectors
+        ));
+    }
+    if !(0.0 <= opts.band.0 && opts.band.0 < opts.band.1 && opts.band.1 <= 1.0) {
+        return Err(format!(
+            "angle of repose: band = {:?} must satisfy 0 <= low < high <= 1",
+            opts.band
+        ));
+    }
+    Ok(())
+}
+
+/// A sector's surface cells: key = (radial ring, azimuthal cell in the
+/// ring), value = (r, h) of the highest grain top in that cell.
+type SurfaceCells = std::collections::BTreeMap<(usize, usize), (f64, f64)>;
+
+/// The surface points of each of `n_sec` sectors, in cells of about `cell`.
+fn surface_cells(
+    positions: &[[f64; 3]],
+    radii: &[f64],
+    frame: &HeapFrame,
+    n_sec: usize,
+    cell: f64,
+) -> Vec<SurfaceCells> {
+    let sector_width = std::f64::consts::TAU / n_sec as f64;
+    let mut cells: Vec<SurfaceCells> = vec![SurfaceCells::new(); n_sec];
+    for (p, &rad) in positions.iter().zip(radii) {
+        let dx = p[0] - frame.axis_xy[0];
+        let dy = p[1] - frame.axis_xy[1];
+        let r = dx.hypot(dy);
+        let h = p[2] + rad - frame.floor_z;
+        let phi = dy.atan2(dx).rem_euclid(std::f64::consts::TAU);
+        let s = ((phi / sector_width) as usize).min(n_sec - 1);
+        let ring = (r / cell) as usize;
+        // Arc length of this ring's share of the sector, split into cells of
+        // about one cell size; the innermost ring is one cell.
+        let arc = (ring as f64 + 0.5) * cell * sector_width;
+        let n_az = (arc / cell).round().max(1.0) as usize;
+        let local = (phi - s as f64 * sector_width) / sector_width;
+        let az = ((local * n_az as f64) as usize).min(n_az - 1);
+        let e = cells[s].entry((ring, az)).or_insert((r, f64::NEG_INFINITY));
+        if h > e.1 {
+            *e = (r, h);
+        }
+    }
+    cells
+}
+
+/// Heap height: median of the sector maxima (robust to one stray grain).
+fn heap_height(cells: &[SurfaceCells]) -> f64 {
+    let n_sec = cells.len();
+    let mut maxima: Vec<f64> = cells
+        .iter()
+        .map(|c| c.values().map(|v| v.1).fold(0.0, f64::max))
+        .collect();
+    maxima.sort_by(f64::total_cmp);
+    if n_sec.is_multiple_of(2) {
+        0.5 * (maxima[n_sec / 2 - 1] + maxima[n_sec / 2])
+    } else {
+        maxima[n_sec / 2]
+    }
+}
+
+/// Sector `s`'s flank: its toe and spread radii, and the line fitted to its
+/// surface points inside the height band; with whether its toe reaches the
+/// container's wall.
+fn sector_slope(
+    s: usize,
+    c: &SurfaceCells,
+    heap_height: f64,
+    d: f64,
+    frame: &HeapFrame,
+    opts: &AorOptions,
+) -> (SectorSlope, bool) {
+    let sector_width = std::f64::consts::TAU / opts.sectors as f64;
+    let cell = opts.cell_diameters * d;
+    // Surface profile by ring: the points of each ring, and whether the ring
+    // holds any grain / any grain above the single-layer height.
+    let max_ring = c.keys().map(|k| k.0).max().unwrap_or(0);
+    let mut ring_top = vec![f64::NEG_INFINITY; max_ring + 1];
+    let mut ring_outer_r = vec![0.0f64; max_ring + 1];
+    for (&(ring, _), &(r, h)) in c {
+        ring_top[ring] = ring_top[ring].max(h);
+        ring_outer_r[ring] = ring_outer_r[ring].max(r);
+    }
+    // Walk outwards from the axis; a gap of more than two empty rings ends
+    // the heap (loose grains bounced beyond it do not count).
+    // Gaps count only after the first occupied ring: the innermost rings
+    // of a narrow sector are small and may hold no grain.
+    let walk = |threshold: f64| -> f64 {
+        let mut last = 0.0;
+        let mut gap = 0;
+        let mut started = false;
+        for ring in 0..=max_ring {
+            if ring_top[ring] >= threshold {
+                last = ring_outer_r[ring];
+                gap = 0;
+                started = true;
+            } else if started {
+                gap += 1;
+                if gap > 2 {
+                    break;
+                }
+            }
+        }
+        last
+    };
+    let toe_radius = walk(TOE_HEIGHT_DIAMETERS * d);
+    let spread_radius = walk(f64::MIN);
+    let at_wall = toe_radius >= frame.container_radius - opts.wall_clearance * d;
+    // The lower bound stays above a single layer's top (1 d): the skirt of
+    // loose grains around a small heap is flat and would flatten the fit.
+    let lo = (opts.band.0 * heap_height).max(1.5 * d);
+    let hi = opts.band.1 * heap_height;
+    let pts: Vec<(f64, f64)> = c
+        .values()
+        .copied()
+        .filter(|&(r, h)| h >= lo && h <= hi && r <= toe_radius + cell)
+        .collect();
+    let (angle_deg, stderr_deg) = match robust_fit_line(&pts) {
+        Some((slope, se)) => {
+            let th = (-slope).atan();
+            (Some(th.to_degrees()), (th.cos().powi(2) * se).to_degrees())
+        }
+        None => (None, f64::NAN),
+    };
+    let sector = SectorSlope {
+        azimuth_deg: ((s as f64 + 0.5) * sector_width).to_degrees(),
+        angle_deg,
+        stderr_deg,
+        points: pts.len(),
+        toe_radius,
+        spread_radius,
+    };
+    (sector, at_wall)
 }
 
 /// Least squares with one pass of outlier rejection: points whose residual
