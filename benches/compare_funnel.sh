@@ -22,14 +22,12 @@ BIN=${REPOSE_BIN:-$(pwd)/target/release/repose}
 W=$(mktemp -d)
 # The variants are written beside the originals, so that the paths inside
 # them (scene preset, template, design table) resolve as they do there.
-VARIANTS=""
-cleanup() { rm -rf "$W"; for f in $VARIANTS; do rm -f "$f"; done; }
+cleanup() { rm -rf "$W" "$DIR"/.bench-*.toml; }
 trap cleanup EXIT INT TERM
 MPI_ROOT=""
 [ "$(id -u)" = 0 ] && MPI_ROOT="--allow-run-as-root"
 variant() { # program width -> study file
   f="$DIR/.bench-$1-$2.toml"
-  VARIANTS="$VARIANTS $f"
   if [ "$1" = repose ]; then
     sed "s/^threads = .*/threads = $2/" "$DIR/repose.toml" >"$f"
   elif [ "$2" = 1 ]; then

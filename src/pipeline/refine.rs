@@ -777,11 +777,28 @@ pub fn section(h: &Refinement) -> crate::report::markdown::Section {
             }
         );
     }
-    let _ = writeln!(b, "\n![solution regions by round](refine/regions.svg)");
+    match h.rounds.first().map(|r| r.chosen.len()) {
+        Some(n) if charted(n) => {
+            let _ = writeln!(b, "\n![solution regions by round](refine/regions.svg)");
+        }
+        Some(n) => {
+            let _ = writeln!(
+                b,
+                "\nNo chart of the regions: it draws one or two calibrated factors, and this study calibrates {n}; the table gives each round's intervals."
+            );
+        }
+        None => {}
+    }
     crate::report::markdown::Section {
         title: "Adaptive refinement".into(),
         body: b,
     }
+}
+
+/// Whether the regions chart draws a study with `free` calibrated factors
+/// (one axis or a plane).
+fn charted(free: usize) -> bool {
+    (1..=2).contains(&free)
 }
 
 /// The regions chart's input from the history (None with more than two
@@ -790,7 +807,7 @@ pub fn regions_chart(h: &Refinement, study: &Study) -> Option<crate::report::cha
     use crate::report::charts::{RegionsInput, RoundRegions};
     let first = h.rounds.first()?;
     let names: Vec<String> = first.chosen.iter().map(|(n, _)| n.clone()).collect();
-    if !(1..=2).contains(&names.len()) {
+    if !charted(names.len()) {
         return None;
     }
     let axes = names
@@ -817,4 +834,28 @@ pub fn regions_chart(h: &Refinement, study: &Study) -> Option<crate::report::cha
         axes,
         rounds,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Refinement, section};
+
+    /// The report links the regions chart only where one is drawn: a study
+    /// that calibrates three factors (InhaLac 251's) has none.
+    #[test]
+    fn the_section_links_the_regions_chart_only_when_one_is_drawn() {
+        let three: Refinement = serde_json::from_str(include_str!(
+            "../../figures/inhalac251-calibrate-wide/refine/refine.json"
+        ))
+        .unwrap();
+        assert_eq!(three.rounds[0].chosen.len(), 3);
+        let body = section(&three).body;
+        assert!(!body.contains("regions.svg"), "{body}");
+        assert!(body.contains("No chart of the regions"), "{body}");
+        let mut two = three.clone();
+        for r in &mut two.rounds {
+            r.chosen.truncate(2);
+        }
+        assert!(section(&two).body.contains("](refine/regions.svg)"));
+    }
 }
