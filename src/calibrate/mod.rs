@@ -26,6 +26,7 @@ pub mod confirm;
 mod error;
 pub mod invert;
 pub mod objective;
+pub mod reference;
 pub mod refine;
 pub mod regions;
 pub mod report;
@@ -66,6 +67,8 @@ pub struct CalibrationSpec {
     pub desirability: bool,
     /// Adaptive refinement, when asked for (`[calibration] refine`).
     pub refine: Option<refine::RefineSpec>,
+    /// A calibration the report compares with (`[calibration.reference]`).
+    pub reference: Option<reference::Reference>,
 }
 
 /// What the calibration stage needs of a study.

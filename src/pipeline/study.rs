@@ -212,6 +212,14 @@ pub fn run_study_with(
             Ok(c) => {
                 obs.message(c.summary());
                 sections.push(c.section());
+                if let Some(r) = study
+                    .calibration
+                    .as_ref()
+                    .and_then(|s| s.reference.as_ref())
+                {
+                    let spent = crate::calibrate::reference::Spent::of(&all_records, &c);
+                    sections.push(crate::calibrate::reference::section(r, &c, &spent));
+                }
                 calibration = Some(Ok(c));
             }
             Err(e) => {

@@ -796,6 +796,10 @@ fn validate_calibration(
         None => None,
         Some(v) => Some(calibration_refine(loc, v, study)?),
     };
+    let reference = match &c.reference {
+        None => None,
+        Some(r) => Some(calibration_reference(loc, r, study)?),
+    };
     Ok(CalibrationSpec {
         fixed,
         targets,
@@ -803,6 +807,79 @@ fn validate_calibration(
         confirm_runs: c.confirm_runs,
         desirability,
         refine,
+        reference,
+    })
+}
+
+/// `[calibration.reference]`: a source, values of the study's factors, and
+/// positive counts and hours.
+fn calibration_reference(
+    loc: &Locator<'_>,
+    r: &schema::ReferenceEntry,
+    study: &Study,
+) -> Result<crate::calibrate::reference::Reference, StudyError> {
+    let at = |k: &'static str| [Seg::Key("calibration"), Seg::Key("reference"), Seg::Key(k)];
+    if r.source.trim().is_empty() {
+        return Err(loc.error(
+            &at("source"),
+            "the reference has no source".into(),
+            "say where the reference calibration comes from (paper, table, program)",
+        ));
+    }
+    let mut values = Vec::new();
+    for (name, v) in &r.values {
+        let at = [
+            Seg::Key("calibration"),
+            Seg::Key("reference"),
+            Seg::Key("values"),
+            Seg::Key(name.as_str()),
+        ];
+        if study.factor_index(name).is_none() {
+            return Err(loc.error(
+                &at,
+                format!("reference value `{name}` is not a factor of the study"),
+                &format!("use one of: {}", study.factor_names().join(", ")),
+            ));
+        }
+        let value = match v {
+            toml::Value::Float(f) if f.is_finite() => *f,
+            toml::Value::Integer(n) => *n as f64,
+            _ => {
+                return Err(loc.error(
+                    &at,
+                    format!("reference value of `{name}` must be a finite number"),
+                    "write the published value as a number, without quotes",
+                ));
+            }
+        };
+        values.push((name.clone(), value));
+    }
+    // In the study's factor order, as the report lists them.
+    values.sort_by_key(|(n, _)| study.factor_index(n));
+    if let Some(h) = r.wall_hours
+        && !(h > 0.0 && h.is_finite())
+    {
+        return Err(loc.error(
+            &at("wall_hours"),
+            format!("wall_hours = {h} must be a positive number"),
+            "give the reference's wall time in hours",
+        ));
+    }
+    for (key, n) in [("runs", r.runs), ("cpus", r.cpus)] {
+        if n == Some(0) {
+            return Err(loc.error(
+                &at(key),
+                format!("{key} = 0"),
+                "give a count of at least 1, or leave it out",
+            ));
+        }
+    }
+    Ok(crate::calibrate::reference::Reference {
+        source: r.source.clone(),
+        values,
+        runs: r.runs,
+        wall_hours: r.wall_hours,
+        cpus: r.cpus,
     })
 }
 

@@ -149,6 +149,22 @@ pub struct CalibrationSection {
     /// Adaptive refinement (`refine = { budget = 40, ... }`), see
     /// `calibrate::refine::RefineSpec`.
     pub refine: Option<toml::Value>,
+    /// A calibration to compare with (a published answer).
+    pub reference: Option<ReferenceEntry>,
+}
+
+/// `[calibration.reference]`: the calibration the report sets beside
+/// repose's.
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct ReferenceEntry {
+    pub source: String,
+    /// Its calibrated values, by factor name.
+    #[serde(default)]
+    pub values: toml::Table,
+    pub runs: Option<usize>,
+    pub wall_hours: Option<f64>,
+    pub cpus: Option<usize>,
 }
 
 #[derive(Debug, Deserialize, Clone)]

@@ -63,7 +63,11 @@ fn study() -> Study {
 }
 
 fn study_with_targets(y: f64, z: f64) -> Study {
-    let text = format!(
+    Study::from_text(&study_text(y, z), Origin::Embedded("refine")).expect("valid study")
+}
+
+fn study_text(y: f64, z: f64) -> String {
+    format!(
         r#"
 [study]
 name = "refine"
@@ -100,8 +104,7 @@ response = "z"
 value = {z}
 tolerance = 0.3
 "#
-    );
-    Study::from_text(&text, Origin::Embedded("refine")).expect("valid study")
+    )
 }
 
 #[test]
@@ -199,4 +202,64 @@ fn a_target_beyond_the_simulator_stops_as_unreachable_without_more_runs() {
     // The nearest point lies where the tanh step has saturated.
     let a = h.rounds.last().unwrap().chosen[0].1;
     assert!(a > 0.6, "nearest point a = {a}");
+}
+
+/// A study with `[calibration.reference]` reports its answer beside the
+/// reference's: the calibrated values with their intervals, the runs each
+/// took (counted from the records: design, refinement and confirming) and
+/// the hours.
+#[test]
+fn the_report_sets_the_answer_beside_the_reference() {
+    let (y, z) = truth(ANSWER.0, ANSWER.1);
+    let text = format!(
+        "{}\n[calibration.reference]\nsource = \"the true answer\"\nvalues = {{ a = {}, b = {} }}\nruns = 40\nwall_hours = 320\ncpus = 32\n",
+        study_text(y, z),
+        ANSWER.0,
+        ANSWER.1
+    );
+    let study = Study::from_text(&text, Origin::Embedded("refine")).expect("valid study");
+    let dir = tempfile::tempdir().unwrap();
+    let layout = OutputLayout::new(dir.path());
+    let out = run_study_with(&study, &layout, &Step, &RunOptions::default(), &Silent).unwrap();
+    let report = std::fs::read_to_string(out.report.unwrap()).unwrap();
+    let at = report
+        .find("## Against the reference")
+        .expect("the section is there");
+    let section = &report[at..];
+    assert!(section.contains("Reference: the true answer."), "{section}");
+    assert!(section.contains("| a | "), "{section}");
+    assert!(
+        section.contains("| 0.2200 |"),
+        "the reference's a: {section}"
+    );
+    assert!(
+        section.contains("| 0.6000 |"),
+        "the reference's b: {section}"
+    );
+    let confirming = out
+        .calibration
+        .as_ref()
+        .unwrap()
+        .as_ref()
+        .unwrap()
+        .confirmation
+        .runs
+        .len();
+    let runs = out.records.iter().flatten().count();
+    assert!(confirming >= 2);
+    assert!(
+        section.contains(&format!(
+            "| simulator runs | {} ({runs} design and refinement, {confirming} confirming) | 40 |",
+            runs + confirming
+        )),
+        "{section}"
+    );
+    assert!(
+        section.contains("320 h on 32 CPUs (10240 CPU-hours)"),
+        "{section}"
+    );
+    assert!(
+        section.contains("| particle-steps | not counted |"),
+        "{section}"
+    );
 }

@@ -477,3 +477,44 @@ fn control_characters_and_uncodable_ranges_are_refused() {
     let e = err(&text);
     assert!(e.message.contains("too wide to code"), "{e}");
 }
+
+#[test]
+fn a_calibration_reference_names_factors_of_the_study_and_positive_counts() {
+    let with = |reference: &str| {
+        format!(
+            "{GOOD}\n[calibration]\ntargets = [{{ response = \"y\", value = 1.0 }}]\n\n[calibration.reference]\n{reference}\n"
+        )
+    };
+    let good =
+        with("source = \"a paper\"\nvalues = { a = 0.5 }\nruns = 40\nwall_hours = 320\ncpus = 32");
+    let s = load(&good).unwrap();
+    let r = s.calibration.unwrap().reference.unwrap();
+    assert_eq!(r.values, vec![("a".to_string(), 0.5)]);
+    assert_eq!(
+        (r.runs, r.wall_hours, r.cpus),
+        (Some(40), Some(320.0), Some(32))
+    );
+    for (reference, needle, says) in [
+        ("source = \"p\"\nvalues = { q = 0.5 }", "values", "`q`"),
+        (
+            "source = \"p\"\nvalues = { a = \"0.5\" }",
+            "values",
+            "finite number",
+        ),
+        (
+            "source = \"p\"\nvalues = { a = nan }",
+            "values",
+            "finite number",
+        ),
+        ("source = \"p\"\nwall_hours = -3", "wall_hours", "positive"),
+        ("source = \"p\"\ncpus = 0", "cpus", "at least 1"),
+        ("source = \" \"", "source", "no source"),
+        ("source = \"p\"\nhours = 3", "hours", "unknown field"),
+    ] {
+        let text = with(reference);
+        let e = err(&text);
+        let shown = e.to_string();
+        assert!(shown.contains(says), "{reference}: {shown}");
+        assert_eq!(e.line, line_of(&text, needle), "{reference}: {shown}");
+    }
+}
