@@ -328,12 +328,7 @@ impl<'a> Pool<'a> {
     /// Run every point of the study's table once (the replay answers at
     /// once) and check the curve's settings against the study.
     fn build(study: &'a Study, spec: &CurveSpec, scratch: &Path) -> Result<Pool<'a>> {
-        let cal_spec = study
-            .calibration
-            .as_ref()
-            .ok_or_else(|| PipelineError::NoCalibration {
-                study: study.display_name().to_string(),
-            })?;
+        let cal_spec = super::calibration_of(study)?;
         let points = super::design_points(study)?;
         let sim = super::build_simulator(study)?;
         let names = study.factor_names();

@@ -111,12 +111,7 @@ pub fn calibrate(
     out: &Path,
     obs: &dyn Observer,
 ) -> Result<crate::calibrate::CalibrationReport> {
-    let spec = study
-        .calibration
-        .as_ref()
-        .ok_or_else(|| PipelineError::NoCalibration {
-            study: study.display_name().to_string(),
-        })?;
+    let spec = calibration_of(study)?;
     let responses: Vec<String> = study.responses.iter().map(|r| r.name.clone()).collect();
     let input = crate::calibrate::CalibrationInput {
         study: &study.name,
@@ -128,6 +123,16 @@ pub fn calibrate(
     Ok(crate::calibrate::calibrate(
         &input, models, simulator, out, obs,
     )?)
+}
+
+/// The study's `[calibration]`, for a stage that needs one.
+pub(crate) fn calibration_of(study: &Study) -> Result<&crate::calibrate::CalibrationSpec> {
+    study
+        .calibration
+        .as_ref()
+        .ok_or_else(|| PipelineError::NoCalibration {
+            study: study.display_name().to_string(),
+        })
 }
 
 /// What the report says of a study.
