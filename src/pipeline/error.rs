@@ -58,19 +58,21 @@ pub enum PipelineError {
     /// Runs finished but their records could not be written (one line each).
     #[error("results could not be saved:\n{}", .0.join("\n"))]
     Unsaved(Vec<String>),
-    /// The uncertainty stage's settings or inputs are wrong.
-    #[error("{study}: [uncertainty] {source}")]
+    /// The uncertainty stage's settings or inputs are wrong (the inner
+    /// errors are in the message, not chained as a source, so that the
+    /// command line does not print them twice).
+    #[error("{study}: [uncertainty] {inner}")]
     Uncertainty {
         study: String,
-        source: UncertaintyError,
+        inner: UncertaintyError,
     },
     /// The adaptive learning curve's start cannot be fitted and inverted.
     #[error(
-        "the adaptive start of {runs} runs cannot be fitted and inverted; raise --start: {source}"
+        "the adaptive start of {runs} runs cannot be fitted and inverted; raise --start: {inner}"
     )]
     Start {
         runs: usize,
-        source: Box<PipelineError>,
+        inner: Box<PipelineError>,
     },
     #[error(transparent)]
     Design(#[from] DesignError),

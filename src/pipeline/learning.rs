@@ -453,7 +453,7 @@ impl<'a> Pool<'a> {
                 Err(e) if trace.is_empty() => {
                     return Err(PipelineError::Start {
                         runs: subset.len(),
-                        source: Box::new(e),
+                        inner: Box::new(e),
                     });
                 }
                 Err(_) => break,

@@ -178,6 +178,6 @@ pub fn run(
 fn uncertainty_error(study: &Study, source: uncertainty::UncertaintyError) -> PipelineError {
     PipelineError::Uncertainty {
         study: study.display_name().to_string(),
-        source,
+        inner: source,
     }
 }
