@@ -27,6 +27,6 @@ INHA="mu_r + mu_s + e + log_y + d_um + c_j_per_m3 + mu_s:log_y + log_y:c_j_per_m
   --store figures/tradeoff-5g --out figures --presets-dir studies
 echo "figures written under figures/"
 # Not rerun here (each takes 20 minutes to hours of DEM; their records are
-# committed): the quickstart (repose run, then its charts, calibration and
-# refine files copied to figures/quickstart/), the calibrations
+# committed): the quickstart (`repose run --out figures/quickstart`, its
+# whole output folder), the calibrations
 # (figures/*-calibrate/), the stability corner and the LIGGGHTS cross-check.

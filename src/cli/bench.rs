@@ -366,7 +366,7 @@ fn print_funnel(scene: &FunnelScene, runs: &[FunnelTiming], same: bool) {
 /// One line on the contact work per particle-step.
 fn work_line(w: &crate::dem::ContactWorkRates) -> String {
     format!(
-        "per particle-step: {:.2} neighbour pairs, {:.2} in the near lists (evaluated), {:.2} touching; {:.2} wall candidates, {:.2} touching; {:.1} % of steps filtered the near lists, {:.2} % rebuilt them (touching counts sampled at the end of each stepper call)",
+        "per particle-step: {:.2} neighbour pairs, {:.2} in the near lists (evaluated), {:.2} touching; {:.2} wall candidates, {:.2} touching; {:.1} % of steps filtered the near lists, {:.2} % rebuilt them (touching counts sampled at the end of stepper calls, at least 64 steps apart)",
         w.pairs,
         w.near_pairs,
         w.touching_pairs,

@@ -172,7 +172,7 @@ fn summarise(
             study_path.display()
         );
     }
-    let scene_of = |s: &plan::Setting| -> Result<(usize, f64), String> {
+    let scene_of = |s: &plan::Setting| -> Result<(usize, f64), crate::tradeoff::TradeoffError> {
         let sc = s.knobs.scene(&base)?;
         Ok((sc.grain_count(), sc.time_step().0))
     };

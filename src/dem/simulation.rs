@@ -109,11 +109,15 @@ fn stepper_for(m: ContactModel) -> StepFn {
     }
 }
 
+/// Steps between two samples of the touching contacts, at least.
+const SAMPLE_STEPS: u64 = 64;
+
 /// Contact work summed over steps: the neighbour list's pairs, the near
 /// lists' pairs (those the contact law is evaluated on), the steps that
-/// filtered one into the other, the neighbour rebuilds, the wall candidates, and (sampled at the
-/// end of each [`Simulation::step`] call, which stands for all its steps)
-/// the touching pairs and wall contacts.
+/// filtered one into the other, the neighbour rebuilds, the wall
+/// candidates, and, sampled, the touching pairs and wall contacts: they are
+/// counted at the end of a [`Simulation::step`] call once 64 or more steps
+/// have passed since the last count, and stand for all of those steps.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
 pub struct ContactWork {
     pub particle_steps: u64,
@@ -354,8 +358,15 @@ impl Simulation {
     /// the failure and the error names cause, time and particle.
     pub fn step(&mut self, n: u64) -> Result<(), SimFailure> {
         (self.stepper)(&mut self.world, n)?;
-        self.world.contact_steps_sampled += self.contact_count() as u64 * n;
-        self.world.wall_contact_steps_sampled += self.wall_contact_count() as u64 * n;
+        // Counting the touching pairs is a pass over the near list: do it
+        // at most once per SAMPLE_STEPS steps, so that a caller stepping one
+        // step at a time does not pay it every step.
+        self.world.steps_unsampled += n;
+        if self.world.steps_unsampled >= SAMPLE_STEPS {
+            let k = std::mem::take(&mut self.world.steps_unsampled);
+            self.world.contact_steps_sampled += self.contact_count() as u64 * k;
+            self.world.wall_contact_steps_sampled += self.wall_contact_count() as u64 * k;
+        }
         Ok(())
     }
 

@@ -66,11 +66,12 @@ pub struct World {
     pub near_pair_steps: u64,
     pub filter_steps: u64,
     /// Touching pairs, and touching particle–wall contacts, summed over
-    /// steps, sampled: the contacts at the end of each `Simulation::step`
-    /// call stand for all its steps (counting them every step would cost a
-    /// pass over the near list).
+    /// steps, sampled (see `ContactWork`: counting them every step would
+    /// cost a pass over the near list).
     pub contact_steps_sampled: u64,
     pub wall_contact_steps_sampled: u64,
+    /// Steps taken since the touching contacts were last counted.
+    pub steps_unsampled: u64,
     pub rebuilds: u64,
     /// (reference mechanical energy, scale) of the energy guard.
     pub energy_ref: Option<(f64, f64)>,
@@ -119,6 +120,7 @@ impl World {
             filter_steps: 0,
             wall_candidate_steps: 0,
             contact_steps_sampled: 0,
+            steps_unsampled: 0,
             wall_contact_steps_sampled: 0,
             rebuilds: 0,
             energy_ref: None,

@@ -65,11 +65,9 @@ fn natural_rows(
     spec: &SamplerSpec,
     factors: &[Factor],
     seed: u64,
-) -> Result<Vec<Vec<f64>>, String> {
+) -> Result<Vec<Vec<f64>>, super::TradeoffError> {
     let terms = full_quadratic(factors.len());
-    design::generate(spec, factors, &terms, seed, std::path::Path::new("."))
-        .map(|d| d.natural)
-        .map_err(|e| e.to_string())
+    Ok(design::generate(spec, factors, &terms, seed, std::path::Path::new("."))?.natural)
 }
 
 /// Run `points` through the scene (in parallel on the current pool; each
@@ -121,7 +119,7 @@ pub fn dem_trade(
     scene: &SceneSettings,
     plan: &DemTradePlan,
     log: &(dyn Fn(&DemPoint) + Sync),
-) -> Result<DemTrade, String> {
+) -> Result<DemTrade, super::TradeoffError> {
     let clock = std::time::Instant::now();
     let k = plan.factors.len();
     let mut designs: Vec<(Method, usize, Vec<Vec<f64>>)> = Vec::new();

@@ -17,8 +17,11 @@
 //! `repose tradeoff` (src/cli/tradeoff.rs) drives it.
 
 pub mod dem_surrogate;
+mod error;
 pub mod output;
 pub mod plan;
 pub mod summary;
 pub mod surrogate;
 pub mod surrogate_chart;
+
+pub use error::TradeoffError;

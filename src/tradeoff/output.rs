@@ -3,6 +3,7 @@
 //! errors over the points against the cost) and the preset files of the
 //! chosen scenes.
 
+use super::TradeoffError;
 use super::plan::{Knob, POINTS};
 use super::summary::{COMPARED, JUDGED, Row, Summary};
 use crate::report::charts::style::{BLUE, GRID, INK, REFERENCE, VERMILION};
@@ -12,8 +13,11 @@ use plotters::prelude::*;
 use std::fmt::Write as _;
 use std::path::Path;
 
-fn io(path: &Path, e: impl std::fmt::Display) -> String {
-    format!("{}: {e}", path.display())
+fn io(path: &Path, e: impl std::fmt::Display) -> TradeoffError {
+    TradeoffError::File {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    }
 }
 
 fn cell(v: Option<f64>, digits: usize, signed: bool) -> String {
@@ -113,7 +117,7 @@ pub fn markdown(t: &Summary) -> String {
 }
 
 /// `tradeoff.csv`: one row per setting and point.
-pub fn write_csv(t: &Summary, path: &Path) -> Result<(), String> {
+pub fn write_csv(t: &Summary, path: &Path) -> Result<(), TradeoffError> {
     let mut w = csv::Writer::from_path(path).map_err(|e| io(path, e))?;
     let mut head: Vec<String> = [
         "setting",
@@ -186,7 +190,7 @@ pub fn write_csv(t: &Summary, path: &Path) -> Result<(), String> {
 /// (particle-steps, log scale). The dashed lines are the fast tolerance
 /// (1°, 0.5 points) and the reference's seed spread; the frontier settings
 /// are vermilion, the chosen ones ringed.
-pub fn frontier_svg(t: &Summary, title: &str) -> Result<String, String> {
+pub fn frontier_svg(t: &Summary, title: &str) -> Result<String, TradeoffError> {
     let rows: Vec<&Row> = t
         .rows
         .iter()
@@ -194,7 +198,10 @@ pub fn frontier_svg(t: &Summary, title: &str) -> Result<String, String> {
         .filter(|r| r.complete && r.failed == 0)
         .collect();
     if rows.is_empty() {
-        return Err("frontier chart: no complete setting besides the reference".into());
+        return Err(TradeoffError::Chart {
+            chart: "frontier",
+            message: "no complete setting besides the reference".into(),
+        });
     }
     let reference = t.rows.iter().find(|r| r.setting.knob == Knob::Reference);
     let costs = rows
@@ -205,7 +212,10 @@ pub fn frontier_svg(t: &Summary, title: &str) -> Result<String, String> {
     let mut out = String::new();
     {
         let root = SVGBackend::with_string(&mut out, (1100, 520)).into_drawing_area();
-        let e = |e: &dyn std::fmt::Display| format!("frontier chart: {e}");
+        let e = |e: &dyn std::fmt::Display| TradeoffError::Chart {
+            chart: "frontier",
+            message: e.to_string(),
+        };
         root.fill(&WHITE).map_err(|x| e(&x))?;
         let root = root
             .titled(title, ("sans-serif", 20).into_font().color(&INK))
@@ -301,7 +311,7 @@ pub fn frontier_svg(t: &Summary, title: &str) -> Result<String, String> {
 
 /// Write a scene preset file holding the whole scene of one setting (every
 /// key, so it does not depend on another preset file).
-pub fn write_preset(scene: &SceneSettings, path: &Path, header: &str) -> Result<(), String> {
+pub fn write_preset(scene: &SceneSettings, path: &Path, header: &str) -> Result<(), TradeoffError> {
     let mut value = toml::Value::try_from(scene).map_err(|e| io(path, e))?;
     // A whole-bed control volume takes no cylinder keys (the scene refuses
     // them as a likely mistake): leave them out of the file.
@@ -325,11 +335,13 @@ pub fn write_preset(scene: &SceneSettings, path: &Path, header: &str) -> Result<
         .collect();
     std::fs::write(path, text).map_err(|e| io(path, e))?;
     // Round trip: the file must load as a scene.
-    SceneSettings::from_toml_file(path).map(|_| ())
+    SceneSettings::from_toml_file(path)
+        .map(|_| ())
+        .map_err(TradeoffError::Scene)
 }
 
 /// Write an SVG atomically.
-pub fn write_chart(path: &Path, svg: &str) -> Result<(), String> {
+pub fn write_chart(path: &Path, svg: &str) -> Result<(), TradeoffError> {
     write_svg(path, svg).map_err(|e| io(path, e))
 }
 

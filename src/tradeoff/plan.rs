@@ -110,12 +110,12 @@ impl SceneKnobs {
     }
 
     /// The scene of these knobs over a base (the base's frictions stay).
-    pub fn scene(&self, base: &SceneSettings) -> Result<SceneSettings, String> {
+    pub fn scene(&self, base: &SceneSettings) -> Result<SceneSettings, super::TradeoffError> {
         let mut p = crate::scene::SceneParams::new();
         for (k, v) in self.parameters() {
-            p.set(k, v)?;
+            p.set(k, v).map_err(super::TradeoffError::Scene)?;
         }
-        p.apply(base)
+        p.apply(base).map_err(super::TradeoffError::Scene)
     }
 }
 
@@ -284,7 +284,7 @@ pub fn design_csv(settings: &[Setting]) -> String {
 
 /// Check that `new` only appends rows to `old` (same header, the same rows
 /// first): a store that ran the old table stays valid for the new one.
-pub fn appends_only(old: &str, new: &str) -> Result<(), String> {
+pub fn appends_only(old: &str, new: &str) -> Result<(), super::TradeoffError> {
     let rows = |t: &str| -> Vec<Vec<String>> {
         t.lines()
             .filter(|l| !l.trim().is_empty())
@@ -302,19 +302,19 @@ pub fn appends_only(old: &str, new: &str) -> Result<(), String> {
         match b.get(i) {
             Some(r) if same(row, r) => {}
             Some(r) => {
-                return Err(format!(
+                return Err(super::TradeoffError::Plan(format!(
                     "row {} changes from `{}` to `{}`: the plan may only append rows (a store holds runs of the old ones)",
                     i + 1,
                     row.join(","),
                     r.join(",")
-                ));
+                )));
             }
             None => {
-                return Err(format!(
+                return Err(super::TradeoffError::Plan(format!(
                     "the new plan has {} rows, fewer than the table's {}: it may only append",
                     b.len(),
                     a.len()
-                ));
+                )));
             }
         }
     }
@@ -364,8 +364,14 @@ mod tests {
         assert!(
             appends_only(old, "run,a\nx,2\n")
                 .unwrap_err()
+                .to_string()
                 .contains("row 2")
         );
-        assert!(appends_only(old, "run,a\n").unwrap_err().contains("fewer"));
+        assert!(
+            appends_only(old, "run,a\n")
+                .unwrap_err()
+                .to_string()
+                .contains("fewer")
+        );
     }
 }

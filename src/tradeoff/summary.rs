@@ -97,7 +97,7 @@ pub struct Summary {
 use crate::util::stats::mean_sd;
 
 /// A setting's grain count and time step (s), from its scene.
-pub type SceneSize<'a> = &'a dyn Fn(&Setting) -> Result<(usize, f64), String>;
+pub type SceneSize<'a> = &'a dyn Fn(&Setting) -> Result<(usize, f64), super::TradeoffError>;
 
 /// Build the table from the runs; `scene` gives each setting's grain count
 /// and time step.
@@ -105,11 +105,11 @@ pub fn summarise(
     settings: &[Setting],
     runs: &[TradeRun],
     scene: SceneSize<'_>,
-) -> Result<Summary, String> {
+) -> Result<Summary, super::TradeoffError> {
     let reference = settings
         .iter()
         .find(|s| s.knob == Knob::Reference)
-        .ok_or("the plan has no reference setting")?;
+        .ok_or_else(|| super::TradeoffError::Plan("the plan has no reference setting".into()))?;
     let values = |set: &str, point: &str, resp: &str| -> Vec<f64> {
         runs.iter()
             .filter(|r| r.setting == set && r.point == point)

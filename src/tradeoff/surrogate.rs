@@ -46,36 +46,40 @@ pub struct Table {
 /// Read a published CSV (`run`, factor columns, response columns); the
 /// factors are the columns before `aor_deg`, their bounds the recorded
 /// extremes (the published designs sit on their three levels).
-pub fn load_table(path: &Path, responses: &[&str]) -> Result<Table, String> {
-    let mut r = csv::Reader::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
+pub fn load_table(path: &Path, responses: &[&str]) -> Result<Table, super::TradeoffError> {
+    let at = |message: String| super::TradeoffError::File {
+        path: path.display().to_string(),
+        message,
+    };
+    let mut r = csv::Reader::from_path(path).map_err(|e| at(e.to_string()))?;
     let head: Vec<String> = r
         .headers()
-        .map_err(|e| format!("{}: {e}", path.display()))?
+        .map_err(|e| at(e.to_string()))?
         .iter()
         .map(String::from)
         .collect();
     let first_resp = head
         .iter()
         .position(|h| h == "aor_deg")
-        .ok_or_else(|| format!("{}: no aor_deg column", path.display()))?;
+        .ok_or_else(|| at("no aor_deg column".into()))?;
     let fcols: Vec<usize> = (1..first_resp).collect();
     let rcols: Vec<usize> = responses
         .iter()
         .map(|n| {
             head.iter()
                 .position(|h| h == n)
-                .ok_or_else(|| format!("{}: no column {n}", path.display()))
+                .ok_or_else(|| at(format!("no column {n}")))
         })
         .collect::<Result<_, _>>()?;
     let mut natural = Vec::new();
     let mut y = vec![Vec::new(); rcols.len()];
     for rec in r.records() {
-        let rec = rec.map_err(|e| format!("{}: {e}", path.display()))?;
-        let num = |c: usize| -> Result<f64, String> {
+        let rec = rec.map_err(|e| at(e.to_string()))?;
+        let num = |c: usize| -> Result<f64, super::TradeoffError> {
             rec[c]
                 .trim()
                 .parse::<f64>()
-                .map_err(|e| format!("{}: column {}: {e}", path.display(), head[c]))
+                .map_err(|e| at(format!("column {}: {e}", head[c])))
         };
         natural.push(
             fcols

@@ -18,8 +18,11 @@ fn colour(m: Method) -> RGBColor {
 }
 
 /// Two panels side by side (or one per table in `tables`).
-pub fn trade_svg(rows: &[TradeRow], tables: &[String]) -> Result<String, String> {
-    let e = |x: &dyn std::fmt::Display| format!("surrogate chart: {x}");
+pub fn trade_svg(rows: &[TradeRow], tables: &[String]) -> Result<String, super::TradeoffError> {
+    let e = |x: &dyn std::fmt::Display| super::TradeoffError::Chart {
+        chart: "surrogate",
+        message: x.to_string(),
+    };
     let mut out = String::new();
     {
         let w = 480 * tables.len().max(1) as u32;
