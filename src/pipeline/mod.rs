@@ -263,11 +263,11 @@ pub fn build_simulator(study: &Study) -> Result<Box<dyn Simulator>> {
         }
         SimulatorSpec::Other { kind, table } if kind == "dem" => Ok(Box::new(
             crate::sim::dem::DemSimulator::from_setup(&setup(table))
-                .map_err(|e| simulator_error(study, e))?,
+                .map_err(|e| simulator_error(study, e.to_string()))?,
         )),
         SimulatorSpec::Other { kind, table } if kind == "external" => Ok(Box::new(
             crate::sim::external::External::from_setup(&setup(table))
-                .map_err(|e| simulator_error(study, e))?,
+                .map_err(|e| simulator_error(study, e.to_string()))?,
         )),
         SimulatorSpec::Other { kind, .. } => Err(simulator_error(
             study,

@@ -43,7 +43,12 @@ pub struct DemSimulator {
 
 impl DemSimulator {
     /// Build from a `[simulator] kind = "dem"` table and the `[scene]`.
-    pub fn from_setup(setup: &Setup<'_>) -> Result<Self, String> {
+    pub fn from_setup(setup: &Setup<'_>) -> Result<Self, crate::sim::SimError> {
+        Self::build(setup).map_err(crate::sim::SimError::Setup)
+    }
+
+    /// [`Self::from_setup`], its messages located in the study by `setup`.
+    fn build(setup: &Setup<'_>) -> Result<Self, String> {
         let sec: DemSection = setup
             .table
             .clone()

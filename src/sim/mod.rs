@@ -7,8 +7,11 @@
 //! outcome to record, never a zero.
 
 pub mod dem;
+mod error;
 pub mod external;
 pub mod replay;
+
+pub use error::SimError;
 
 use std::collections::BTreeMap;
 use std::path::Path;

@@ -30,6 +30,18 @@ impl Replay {
         responses: &[String],
         run_column: Option<&str>,
         tolerance: f64,
+    ) -> Result<Self, crate::sim::SimError> {
+        Self::build(source, text, factors, responses, run_column, tolerance)
+            .map_err(crate::sim::SimError::Table)
+    }
+
+    fn build(
+        source: &str,
+        text: &str,
+        factors: &[Factor],
+        responses: &[String],
+        run_column: Option<&str>,
+        tolerance: f64,
     ) -> Result<Self, String> {
         let t = read_csv(text).map_err(|e| format!("{source}: {e}"))?;
         let (runs, points) =

@@ -123,7 +123,12 @@ pub const BUILTINS: &[&str] = &["seed", "seed_prime", "run_dir", "index", "run",
 
 impl External {
     /// Build from a `[simulator] kind = "external"` table.
-    pub fn from_setup(setup: &Setup<'_>) -> Result<External, String> {
+    pub fn from_setup(setup: &Setup<'_>) -> Result<External, crate::sim::SimError> {
+        Self::build(setup).map_err(crate::sim::SimError::Setup)
+    }
+
+    /// [`Self::from_setup`], its messages located in the study by `setup`.
+    fn build(setup: &Setup<'_>) -> Result<External, String> {
         let at = |e: &dyn std::fmt::Display, key: &str, fix: &str| -> String {
             let mut path = vec!["simulator"];
             if !key.is_empty() {

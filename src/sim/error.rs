@@ -1,0 +1,16 @@
+//! Why a simulator cannot be set up. A run that fails is not an error here:
+//! it is a `RunResult` with status `Failed` and its reason, recorded in the
+//! store like any other outcome.
+
+/// Why a simulator could not be built from a study.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    /// The study's `[simulator]` or `[scene]` cannot be used as written.
+    /// The message names the file, the line and the key, and says the fix.
+    #[error("{0}")]
+    Setup(String),
+    /// A replay table cannot be read or does not fit the study (the
+    /// message names the table and the row or column).
+    #[error("{0}")]
+    Table(String),
+}
