@@ -24,13 +24,13 @@
 
 pub mod confirm;
 mod error;
+pub mod intervals;
 pub mod invert;
 pub mod objective;
 pub mod reference;
 pub mod refine;
 pub mod regions;
 pub mod report;
-pub mod uncertainty;
 
 use std::path::Path;
 use std::time::Instant;
@@ -44,6 +44,7 @@ use crate::factor::Factor;
 use crate::fit::FittedModel;
 use crate::sim::Simulator;
 use confirm::Confirmation;
+use intervals::{DEFAULT_BOOTSTRAP_MODELS, bootstrap_inversion};
 use invert::multistart;
 pub use objective::Target;
 use objective::{Objective, ObjectiveKind, Problem, ScaledTarget, Surrogate};
@@ -51,7 +52,6 @@ use report::{
     CALIBRATION_SCHEMA, FreeFactor, MAX_SOLUTIONS, NamedValue, ResponseAtPoint, TargetResult,
 };
 pub use report::{CalibrationReport, Reach, Solution};
-use uncertainty::{DEFAULT_BOOTSTRAP_MODELS, bootstrap_inversion};
 
 /// A response's prediction at a coded point of the free factors.
 type BoxedPredictor<'a> = Box<dyn Fn(&[f64]) -> f64 + 'a>;
@@ -436,7 +436,7 @@ fn responses_at(
     all_models: &[&FittedModel],
     x: &[f64],
     level: f64,
-    uncertainty: Option<&uncertainty::BootstrapInversion>,
+    uncertainty: Option<&intervals::BootstrapInversion>,
 ) -> Vec<ResponseAtPoint> {
     all_models
         .iter()

@@ -8,8 +8,8 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use super::confirm::Confirmation;
+use super::intervals::BootstrapInversion;
 use super::objective::{ObjectiveKind, ScaledTarget};
-use super::uncertainty::BootstrapInversion;
 use crate::report::markdown::Section;
 use crate::util::atomic::write_atomic;
 

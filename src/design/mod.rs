@@ -10,10 +10,10 @@ pub mod bench;
 pub mod candidates;
 pub mod condition;
 pub mod d_optimal;
+pub mod efficiency;
 pub mod factorial;
 pub mod lhs;
 mod linalg;
-pub mod report;
 mod rng;
 pub mod spacefill;
 pub mod spec;
@@ -21,7 +21,7 @@ pub mod table;
 pub mod write;
 
 pub use candidates::read_points;
-pub use report::{DesignReport, report, summary_line};
+pub use efficiency::{DesignReport, report, summary_line};
 pub use spec::{LhsCriterion, SamplerSpec};
 pub use write::write_design;
 

@@ -120,7 +120,7 @@ impl SaltelliDesign {
 
 /// A point estimate with its bootstrap interval.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Estimate {
+pub struct IndexEstimate {
     pub value: f64,
     /// Percentile bootstrap interval at the report's confidence level.
     pub low: f64,
@@ -129,9 +129,9 @@ pub struct Estimate {
     pub sd: f64,
 }
 
-impl Estimate {
-    fn zero() -> Estimate {
-        Estimate {
+impl IndexEstimate {
+    fn zero() -> IndexEstimate {
+        IndexEstimate {
             value: 0.0,
             low: 0.0,
             high: 0.0,
@@ -148,8 +148,8 @@ impl Estimate {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FactorIndices {
     pub factor: String,
-    pub first: Estimate,
-    pub total: Estimate,
+    pub first: IndexEstimate,
+    pub total: IndexEstimate,
     /// The exact values, when the model is a polynomial and every input is
     /// uniform on its model scale (or fixed).
     pub exact_first: Option<f64>,
@@ -260,8 +260,8 @@ pub fn sobol_indices(
             .iter()
             .map(|f| FactorIndices {
                 factor: f.clone(),
-                first: Estimate::zero(),
-                total: Estimate::zero(),
+                first: IndexEstimate::zero(),
+                total: IndexEstimate::zero(),
                 exact_first: None,
                 exact_total: None,
             })
@@ -282,9 +282,9 @@ pub fn sobol_indices(
         .collect();
     let lo_p = 0.5 * (1.0 - confidence);
     let hi_p = 0.5 * (1.0 + confidence);
-    let interval = |value: f64, mut draws: Vec<f64>| -> Estimate {
+    let interval = |value: f64, mut draws: Vec<f64>| -> IndexEstimate {
         if draws.is_empty() {
-            return Estimate {
+            return IndexEstimate {
                 value,
                 low: value,
                 high: value,
@@ -293,7 +293,7 @@ pub fn sobol_indices(
         }
         let (_, var) = super::stats::mean_var(&draws);
         draws.sort_by(f64::total_cmp);
-        Estimate {
+        IndexEstimate {
             value,
             low: quantile_sorted(&draws, lo_p),
             high: quantile_sorted(&draws, hi_p),
@@ -305,8 +305,8 @@ pub fn sobol_indices(
             if !design.varying[i] {
                 return FactorIndices {
                     factor: names[i].clone(),
-                    first: Estimate::zero(),
-                    total: Estimate::zero(),
+                    first: IndexEstimate::zero(),
+                    total: IndexEstimate::zero(),
                     exact_first: None,
                     exact_total: None,
                 };
