@@ -75,12 +75,7 @@ pub fn section(reference: &Reference, cal: &CalibrationReport, spent: &Spent) ->
         })
     };
     for f in &cal.free {
-        let ours = cal
-            .chosen()
-            .point
-            .iter()
-            .find(|p| p.name == f.name)
-            .map_or("–".to_string(), |p| num(p.value));
+        let ours = cal.chosen().value(&f.name).map_or("–".to_string(), num);
         let theirs = reference
             .values
             .iter()

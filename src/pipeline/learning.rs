@@ -193,12 +193,7 @@ impl Pool<'_> {
             .iter()
             .map(|&i| {
                 let name = &self.study.factors[i].name;
-                let v = cal
-                    .chosen()
-                    .point
-                    .iter()
-                    .find(|p| &p.name == name)
-                    .map_or(f64::NAN, |p| p.value);
+                let v = cal.chosen().value(name).unwrap_or(f64::NAN);
                 (name.clone(), v)
             })
             .collect();
@@ -492,12 +487,7 @@ impl<'a> Pool<'a> {
             .iter()
             .map(|&i| {
                 let name = &study.factors[i].name;
-                let v = cal
-                    .chosen()
-                    .point
-                    .iter()
-                    .find(|p| &p.name == name)
-                    .map_or(0.0, |p| p.value);
+                let v = cal.chosen().value(name).unwrap_or(0.0);
                 study.factors[i].to_coded(v)
             })
             .collect();

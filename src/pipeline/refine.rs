@@ -219,12 +219,7 @@ fn chosen_free(cal: &CalibrationReport) -> Vec<(String, f64)> {
     cal.free
         .iter()
         .map(|f| {
-            let v = cal
-                .chosen()
-                .point
-                .iter()
-                .find(|p| p.name == f.name)
-                .map_or(f64::NAN, |p| p.value);
+            let v = cal.chosen().value(&f.name).unwrap_or(f64::NAN);
             (f.name.clone(), v)
         })
         .collect()
