@@ -8,6 +8,7 @@ use std::fmt::Write as _;
 use super::report::CalibrationReport;
 use crate::report::markdown::Section;
 use crate::store::RunRecord;
+use crate::util::stats::sig4;
 
 /// The calibration a study compares with (`[calibration.reference]`).
 #[derive(Clone, Debug, PartialEq)]
@@ -71,16 +72,16 @@ pub fn section(reference: &Reference, cal: &CalibrationReport, spent: &Spent) ->
             u.parameters
                 .iter()
                 .find(|p| p.factor == name)
-                .map(|p| format!(" ({} to {})", num(p.low), num(p.high)))
+                .map(|p| format!(" ({} to {})", sig4(p.low), sig4(p.high)))
         })
     };
     for f in &cal.free {
-        let ours = cal.chosen().value(&f.name).map_or("–".to_string(), num);
+        let ours = cal.chosen().value(&f.name).map_or("–".to_string(), sig4);
         let theirs = reference
             .values
             .iter()
             .find(|(n, _)| n == &f.name)
-            .map_or("not given".to_string(), |(_, v)| num(*v));
+            .map_or("not given".to_string(), |(_, v)| sig4(*v));
         let _ = writeln!(
             b,
             "| {} | {}{} | {} |",
@@ -96,24 +97,24 @@ pub fn section(reference: &Reference, cal: &CalibrationReport, spent: &Spent) ->
                 .fixed
                 .iter()
                 .find(|p| &p.name == name)
-                .map_or("–".to_string(), |p| format!("{} (fixed)", num(p.value)));
-            let _ = writeln!(b, "| {name} | {ours} | {} |", num(*v));
+                .map_or("–".to_string(), |p| format!("{} (fixed)", sig4(p.value)));
+            let _ = writeln!(b, "| {name} | {ours} | {} |", sig4(*v));
         }
     }
     for row in &cal.confirmation.rows {
         let simulated = row.simulated.map_or("not confirmed".to_string(), |s| {
             format!(
                 "{} confirmed ({:+.2} % from the target), predicted {}",
-                num(s),
+                sig4(s),
                 100.0 * (s - row.target) / row.target,
-                num(row.predicted)
+                sig4(row.predicted)
             )
         });
         let _ = writeln!(
             b,
             "| {} (target {}) | {} | – |",
             row.response,
-            num(row.target),
+            sig4(row.target),
             simulated
         );
     }
@@ -167,32 +168,4 @@ fn outcome(cal: &CalibrationReport) -> String {
         "unreachable: the nearest point"
     };
     format!("{reach}; {}", cal.confirmation.headline())
-}
-
-/// A number as the report prints factor values: 4 significant digits.
-fn num(v: f64) -> String {
-    if v != 0.0 && (v.abs() >= 1e6 || v.abs() < 1e-3) {
-        format!("{v:.4e}")
-    } else if v == 0.0 || !v.is_finite() {
-        format!("{v:.3}")
-    } else {
-        let digits = (3 - v.abs().log10().floor() as i32).clamp(0, 6) as usize;
-        format!("{v:.digits$}")
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::num;
-
-    #[test]
-    fn numbers_keep_four_significant_digits() {
-        assert_eq!(num(0.58), "0.5800");
-        assert_eq!(num(0.6522), "0.6522");
-        assert_eq!(num(37.1955), "37.20");
-        assert_eq!(num(90778.2), "90778");
-        assert_eq!(num(0.0), "0.000");
-        assert_eq!(num(107510.0), "107510");
-        assert_eq!(num(2.57e7), "2.5700e7");
-    }
 }

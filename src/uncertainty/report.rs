@@ -7,6 +7,7 @@ use super::sobol::SobolResult;
 use super::stats::{PROBABILITIES, Summary};
 use super::{UncertaintyError, UncertaintySettings, charts};
 use crate::factor::Factor;
+use crate::util::stats::sig4;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -239,7 +240,7 @@ impl UncertaintyReport {
                 i.low,
                 i.high,
                 i.mass_in_range,
-                fmt(i.nominal)
+                sig4(i.nominal)
             );
         }
         let _ = writeln!(
@@ -262,14 +263,14 @@ impl UncertaintyReport {
             ];
             for (name, s, share) in rows {
                 let Some(s) = s else { continue };
-                let q = |p: f64| s.quantile(p).map_or("".into(), fmt);
+                let q = |p: f64| s.quantile(p).map_or("".into(), sig4);
                 let _ = writeln!(
                     md,
                     "| {} | {} | {} | {} | {} | {} | {} | {} |",
                     r.response,
                     name,
-                    fmt(s.mean),
-                    fmt(s.sd),
+                    sig4(s.mean),
+                    sig4(s.sd),
                     q(0.025),
                     q(0.5),
                     q(0.975),
@@ -325,19 +326,5 @@ impl UncertaintyReport {
             );
         }
         md
-    }
-}
-
-/// Four significant figures, for tables.
-fn fmt(v: f64) -> String {
-    if v == 0.0 || !v.is_finite() {
-        return v.to_string();
-    }
-    let mag = v.abs().log10().floor() as i32;
-    if (-3..6).contains(&mag) {
-        let decimals = (3 - mag).max(0) as usize;
-        format!("{v:.decimals$}")
-    } else {
-        format!("{v:.3e}")
     }
 }

@@ -27,8 +27,35 @@ pub fn quantile_sorted(sorted: &[f64], q: f64) -> f64 {
     sorted[lo] + (h - lo as f64) * (sorted[hi] - sorted[lo])
 }
 
+/// Four significant figures, for tables.
+pub fn sig4(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return v.to_string();
+    }
+    let mag = v.abs().log10().floor() as i32;
+    if (-3..6).contains(&mag) {
+        let decimals = (3 - mag).max(0) as usize;
+        format!("{v:.decimals$}")
+    } else {
+        format!("{v:.3e}")
+    }
+}
+
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn sig4_keeps_four_significant_figures() {
+        use super::sig4;
+        assert_eq!(sig4(0.58), "0.5800");
+        assert_eq!(sig4(0.6522), "0.6522");
+        assert_eq!(sig4(37.1955), "37.20");
+        assert_eq!(sig4(90778.2), "90778");
+        assert_eq!(sig4(0.0), "0");
+        assert_eq!(sig4(107510.0), "107510");
+        assert_eq!(sig4(2.57e7), "2.570e7");
+    }
+
     use super::*;
 
     #[test]
