@@ -50,6 +50,17 @@ pub(crate) struct SceneRun<'a> {
 }
 
 impl<'a> SceneRun<'a> {
+    /// Record how a stage ended: its name, the time, why, and the run's
+    /// contact work so far.
+    fn end_stage(&mut self, stage: &str, reason: impl Into<String>) {
+        self.stages.push(StageRecord {
+            stage: stage.into(),
+            end_time_s: self.sim.time(),
+            reason: reason.into(),
+            work: self.sim.contact_work(),
+        });
+    }
+
     /// Materials, pairs, time step and the funnel walls (closed outlet).
     pub fn build(
         s: &'a SceneSettings,
@@ -274,12 +285,7 @@ impl<'a> SceneRun<'a> {
                 "{escaped} grains bounced out of the funnel during the fill and lie on the container floor (they join the heap)"
             ));
         }
-        self.stages.push(StageRecord {
-            stage: "fill".into(),
-            end_time_s: self.sim.time(),
-            work: self.sim.contact_work(),
-            reason,
-        });
+        self.end_stage("fill", reason);
         self.snapshot("fill")
     }
 
@@ -511,12 +517,7 @@ impl<'a> SceneRun<'a> {
             }
             let idle = t - last_change >= s.stages.blocked_time_s - 1e-9 && k >= blocked_ms;
             if above == 0 {
-                self.stages.push(StageRecord {
-                    stage: "discharge".into(),
-                    end_time_s: self.sim.time(),
-                    work: self.sim.contact_work(),
-                    reason: format!("funnel empty after {t:.3} s"),
-                });
+                self.end_stage("discharge", format!("funnel empty after {t:.3} s"));
                 outcome = None;
                 break;
             }
@@ -526,12 +527,10 @@ impl<'a> SceneRun<'a> {
                     left * 1e3,
                     100.0 * left / total
                 ));
-                self.stages.push(StageRecord {
-                    stage: "discharge".into(),
-                    end_time_s: self.sim.time(),
-                    work: self.sim.contact_work(),
-                    reason: format!("flow ended after {t:.3} s with {:.3} g held up", left * 1e3),
-                });
+                self.end_stage(
+                    "discharge",
+                    format!("flow ended after {t:.3} s with {:.3} g held up", left * 1e3),
+                );
                 outcome = None;
                 break;
             }
@@ -541,12 +540,7 @@ impl<'a> SceneRun<'a> {
                     "the heap reached the outlet after {t:.3} s and stopped the flow with {:.3} g in the funnel; raise funnel.outlet_height_mm to let it all out",
                     left * 1e3
                 ));
-                self.stages.push(StageRecord {
-                    stage: "discharge".into(),
-                    end_time_s: self.sim.time(),
-                    work: self.sim.contact_work(),
-                    reason: "heap reached the outlet".into(),
-                });
+                self.end_stage("discharge", "heap reached the outlet");
                 outcome = None;
                 break;
             }
@@ -558,12 +552,7 @@ impl<'a> SceneRun<'a> {
                     100.0 * left / total,
                     t
                 );
-                self.stages.push(StageRecord {
-                    stage: "discharge".into(),
-                    end_time_s: self.sim.time(),
-                    work: self.sim.contact_work(),
-                    reason: why.clone(),
-                });
+                self.end_stage("discharge", why.clone());
                 outcome = Some(why);
                 break;
             }
@@ -574,12 +563,7 @@ impl<'a> SceneRun<'a> {
                     left * 1e3,
                     100.0 * left / total
                 );
-                self.stages.push(StageRecord {
-                    stage: "discharge".into(),
-                    end_time_s: self.sim.time(),
-                    work: self.sim.contact_work(),
-                    reason: why.clone(),
-                });
+                self.end_stage("discharge", why.clone());
                 outcome = Some(why);
                 break;
             }
@@ -591,12 +575,7 @@ impl<'a> SceneRun<'a> {
     /// Let the heap come to rest.
     pub fn settle_heap(&mut self) -> Result<(), SceneError> {
         let reason = self.settle("heap", 0.05, self.s.stages.heap_cap_s)?;
-        self.stages.push(StageRecord {
-            stage: "heap".into(),
-            end_time_s: self.sim.time(),
-            work: self.sim.contact_work(),
-            reason,
-        });
+        self.end_stage("heap", reason);
         self.snapshot("heap")
     }
 
