@@ -158,17 +158,19 @@ pub fn confirm(
         Ok(rec)
     };
     // The runs are independent (each has its own seed), so a simulator
-    // that may run several at once runs them on the pool's threads, as the
-    // campaign does; the records are the same, in the same order.
-    let runs: Vec<RunRecord> = if sim.parallel_runs() {
-        use rayon::prelude::*;
-        (0..n_runs)
-            .into_par_iter()
-            .map(run)
-            .collect::<Result<_, _>>()?
+    // that may run several at once runs as many at a time as the campaign
+    // does, one per core; the records are the same, in the same order. (Not
+    // on rayon's pool: a DEM run waiting on its own pool there lets the
+    // worker start the next run, and all of them would share the cores.)
+    let workers = if sim.parallel_runs() {
+        rayon::current_num_threads().clamp(1, n_runs)
     } else {
-        (0..n_runs).map(run).collect::<Result<_, _>>()?
+        1
     };
+    let indices: Vec<usize> = (0..n_runs).collect();
+    let mut done = crate::util::workers::run_all(&indices, workers, run);
+    done.sort_by_key(|(k, _)| *k);
+    let runs: Vec<RunRecord> = done.into_iter().map(|(_, r)| r).collect::<Result<_, _>>()?;
     let done: Vec<&RunRecord> = runs
         .iter()
         .filter(|r| r.result.status == Status::Done)

@@ -3,7 +3,7 @@
 //! any other process on the same store.
 
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use super::{PipelineError, Result};
 
@@ -13,6 +13,7 @@ use crate::sim::Simulator;
 use crate::store::claim::{self, Taken};
 use crate::store::{RunRecord, Store};
 use crate::study::Study;
+use crate::util::workers;
 
 /// Stored records of the points, in design order (None: not run yet).
 /// A stored record for a different point is an error: the design changed
@@ -150,7 +151,7 @@ pub fn simulate(
     } else {
         1
     };
-    let mut done = run_all(&pending, workers, |i| attempt(i, false));
+    let mut done = workers::run_all(&pending, workers, |i| attempt(i, false));
     let busy: Vec<usize> = done
         .iter()
         .filter(|(_, o)| matches!(o, Some(Outcome::Busy)))
@@ -161,7 +162,7 @@ pub fn simulate(
             "{} point(s) are being run by another process on this store; waiting for them",
             busy.len()
         ));
-        done.extend(run_all(&busy, workers, |i| attempt(i, true)));
+        done.extend(workers::run_all(&busy, workers, |i| attempt(i, true)));
     }
     obs.event(Event::StageFinished {
         stage: "simulate".into(),
@@ -183,30 +184,4 @@ pub fn simulate(
 /// a record is not equal to itself as a number.
 fn same_record(now: &RunRecord, before: Option<&RunRecord>) -> bool {
     before.is_some_and(|b| serde_json::to_string(now).ok() == serde_json::to_string(b).ok())
-}
-
-/// `f` on every index, `workers` at a time, in any order.
-///
-/// Parallel runs go on plain threads pulling from a shared counter, one run
-/// per thread at a time: a simulator that uses a rayon pool of its own
-/// inside a run must not be called from a rayon worker, which would start
-/// further runs while it waits and interleave them all.
-fn run_all<T: Send>(
-    indices: &[usize],
-    workers: usize,
-    f: impl Fn(usize) -> T + Sync,
-) -> Vec<(usize, T)> {
-    let next = AtomicUsize::new(0);
-    let out = Mutex::new(Vec::with_capacity(indices.len()));
-    std::thread::scope(|scope| {
-        for _ in 0..workers.max(1) {
-            scope.spawn(|| {
-                while let Some(&i) = indices.get(next.fetch_add(1, Ordering::SeqCst)) {
-                    let r = f(i);
-                    out.lock().expect("no poisoned lock").push((i, r));
-                }
-            });
-        }
-    });
-    out.into_inner().expect("no poisoned lock")
 }
