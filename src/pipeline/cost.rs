@@ -91,6 +91,7 @@ pub fn estimate(
     let pending_ps: f64 = pending_each.iter().sum();
     let longest_pending_s = pending_each.iter().fold(0.0_f64, |a, &b| a.max(b)) / rate;
     let run_s = pending_ps / rate;
+    let pending_s: Vec<f64> = pending_each.iter().map(|p| p / rate).collect();
     Some(CampaignCost {
         pending_runs: pending.len(),
         pending_particle_steps: pending_ps,
@@ -102,9 +103,25 @@ pub fn estimate(
         workers,
         threads_per_run,
         pending_cpu_h: run_s * threads_per_run as f64 / 3600.0,
-        pending_wall_s: run_s / workers.min(pending.len().max(1)) as f64,
+        pending_wall_s: makespan(&pending_s, workers),
         longest_pending_s,
     })
+}
+
+/// When the last of runs taking `run_s` (in queue order) ends, with
+/// `workers` of them at a time, each worker taking the next run in the
+/// queue when its own ends, as the simulate stage's workers do. Three equal
+/// runs on two workers take two runs' time, not one and a half.
+fn makespan(run_s: &[f64], workers: usize) -> f64 {
+    let mut free = vec![0.0_f64; workers.max(1)];
+    for &s in run_s {
+        let first = free
+            .iter_mut()
+            .min_by(|a, b| a.total_cmp(b))
+            .expect("at least one worker");
+        *first += s;
+    }
+    free.into_iter().fold(0.0, f64::max)
 }
 
 fn median(v: &mut [f64]) -> Option<f64> {
@@ -188,6 +205,20 @@ impl CampaignCost {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn the_wall_time_is_when_the_last_worker_ends() {
+        use super::makespan;
+        assert_eq!(makespan(&[10.0; 3], 2), 20.0);
+        assert_eq!(makespan(&[10.0; 10], 2), 50.0);
+        assert_eq!(makespan(&[10.0; 3], 1), 30.0);
+        assert_eq!(makespan(&[], 2), 0.0);
+        // Queue order: a long run started first overlaps the short ones,
+        // started last it runs alone after them.
+        assert_eq!(makespan(&[30.0, 1.0, 1.0, 1.0], 2), 30.0);
+        assert_eq!(makespan(&[1.0, 1.0, 1.0, 30.0], 2), 31.0);
+        assert_eq!(makespan(&[30.0, 1.0, 1.0], 4), 30.0);
+    }
+
     #[test]
     fn slurm_limits_carry_the_margin_and_a_floor() {
         assert_eq!(super::slurm_time_limit(100.0, 1), "00:10:00");
