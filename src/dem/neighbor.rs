@@ -4,7 +4,7 @@
 //! old list to the new one by matching pairs, so it survives rebuilds.
 //!
 //! The particles (in cell order, so spatially compact runs) are cut into
-//! blocks of given shares of the work, a multiple of the thread count. A
+//! blocks of given shares of the work, one per thread or a multiple. A
 //! pair whose members share a block is summed straight into both particles
 //! by that block's unit; a pair that crosses into a later block ("cross
 //! pair") is evaluated by both blocks: the first member's block sums it into
@@ -177,22 +177,26 @@ impl CellGrid {
     }
 }
 
-/// Particles per block: small enough that a block's particles stay in a
-/// core's cache from its pairs to its pass, large enough that few pairs
-/// cross between blocks (each crossing pair is evaluated twice).
-pub const BLOCK_PARTICLES: usize = 1000;
+/// Particles per block at most, before the count is rounded up to the
+/// threads. Each pair that crosses between blocks is evaluated twice, so the
+/// fewest blocks pay: a funnel run of 3 000 grains on one thread evaluated
+/// 6 % fewer pairs as one block than as three of 1 000 and ran 3 % faster,
+/// and a 20 000-grain bed 17 % fewer (`repose bench`, its "in the near
+/// lists" count). Blocks of 400 ran 7 % slower: a block that stays in a
+/// core's cache from its pairs to its pass does not pay for its crossings.
+/// Above this size a block is cut for the sake of a bed that outgrows the
+/// shared cache (60 000 grains ran faster in blocks of 4 000 than whole).
+pub const BLOCK_PARTICLES: usize = 10_000;
 
 /// Blocks for `n` particles on `threads` threads: n / BLOCK_PARTICLES
-/// rounded up, and then up to a multiple of the threads, so each gets an
-/// equal share. The sums do not depend on the cut (step/), so neither does
-/// the trajectory.
+/// rounded up, at least one per thread, and then up to a multiple of the
+/// threads, so each gets an equal share. The sums do not depend on the cut
+/// (step/), so neither does the trajectory.
 pub fn block_count(n: usize, threads: usize) -> usize {
-    let nb = n.div_ceil(BLOCK_PARTICLES).max(1);
-    if nb > 1 {
-        nb.next_multiple_of(threads.max(1))
-    } else {
-        nb
-    }
+    let threads = threads.max(1);
+    n.div_ceil(BLOCK_PARTICLES)
+        .max(threads)
+        .next_multiple_of(threads)
 }
 
 impl Neighbors {
@@ -436,7 +440,11 @@ impl Neighbors {
                 self.block_start.push(i as u32);
             }
         }
-        self.block_start.push(n as u32);
+        // The last block ends at n, unless a cut already fell there (then
+        // fewer blocks than asked, none of them empty).
+        if self.block_start.len() == 1 || *self.block_start.last().unwrap() < n as u32 {
+            self.block_start.push(n as u32);
+        }
         self.block_work.clear();
         for w in self.block_start.windows(2) {
             self.block_work
@@ -502,5 +510,21 @@ impl Neighbors {
             self.mirror_touch.push(self.touch[k as usize]);
         }
         debug_assert!(slots as usize <= m);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn one_block_per_thread_until_the_blocks_grow_large() {
+        assert_eq!(block_count(3_000, 1), 1);
+        assert_eq!(block_count(3_000, 2), 2);
+        assert_eq!(block_count(19_377, 1), 2);
+        assert_eq!(block_count(19_377, 2), 2);
+        assert_eq!(block_count(64_000, 2), 8);
+        assert_eq!(block_count(64_000, 3), 9);
+        assert_eq!(block_count(0, 2), 2);
     }
 }

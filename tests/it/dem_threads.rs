@@ -1,14 +1,16 @@
 //! Same seed, 1, 2 and 3 threads: the final state is identical bit for bit
 //! (forces per pair in parallel, summed per particle in one order that does
-//! not depend on where the blocks are cut: here 3, 4 and 3 blocks, their
+//! not depend on where the blocks are cut: here one block on one thread,
+//! against two and three blocks, whose pairs cross between them, their
 //! boundaries moved by the threads' measured speed).
 
 use crate::common::{OneMaterial, coeffs, with_floor};
 use repose::dem::*;
 
 /// 2600 grains packed low in a container so that contacts (pairs, floor,
-/// side wall, a disk stopper) form at once; enough grains for three blocks
-/// of the force sum, so pairs that cross between blocks are exercised.
+/// side wall, a disk stopper) form at once; with two and three threads the
+/// force sum is cut into as many blocks, so pairs that cross between
+/// blocks are exercised against the uncut sum of one thread.
 fn scene(cohesion: bool, seed: u64) -> Simulation {
     let world = OneMaterial {
         gravity: Vec3::new(0.0, 0.0, -9.81),
@@ -64,7 +66,7 @@ fn run(threads: usize, cohesion: bool) -> (Vec<u64>, Vec<Vec3>, Vec<Vec3>, Vec<V
         sim.set_wall_enabled(WallId(2), false);
         sim.step(1500).unwrap();
         assert!(sim.contact_count() > 0 && sim.wall_contact_count() > 0);
-        assert!(sim.block_count() >= 2, "{} blocks", sim.block_count());
+        assert_eq!(sim.block_count(), threads, "one block per thread");
         let mut order: Vec<usize> = (0..sim.len()).collect();
         order.sort_by_key(|&i| sim.ids()[i]);
         (
