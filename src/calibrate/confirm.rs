@@ -158,19 +158,21 @@ pub fn confirm(
         Ok(rec)
     };
     // The runs are independent (each has its own seed), so a simulator
-    // that may run several at once runs as many at a time as the campaign
-    // does, one per core; the records are the same, in the same order. (Not
-    // on rayon's pool: a DEM run waiting on its own pool there lets the
-    // worker start the next run, and all of them would share the cores.)
-    let workers = if sim.parallel_runs() {
-        rayon::current_num_threads().clamp(1, n_runs)
+    // that may run several at once runs them on rayon's pool; the records
+    // are the same, in the same order. A DEM run waiting on its own pool
+    // lets the worker start the next run, so all the confirming runs share
+    // the cores at once. For these few runs that ends sooner than whole
+    // rounds: the quickstart's three on two cores end after about 1.5 runs'
+    // time shared, after 2 runs' time two at a time.
+    let runs: Vec<RunRecord> = if sim.parallel_runs() {
+        use rayon::prelude::*;
+        (0..n_runs)
+            .into_par_iter()
+            .map(run)
+            .collect::<Result<_, _>>()?
     } else {
-        1
+        (0..n_runs).map(run).collect::<Result<_, _>>()?
     };
-    let indices: Vec<usize> = (0..n_runs).collect();
-    let mut done = crate::util::workers::run_all(&indices, workers, run);
-    done.sort_by_key(|(k, _)| *k);
-    let runs: Vec<RunRecord> = done.into_iter().map(|(_, r)| r).collect::<Result<_, _>>()?;
     let done: Vec<&RunRecord> = runs
         .iter()
         .filter(|r| r.result.status == Status::Done)
