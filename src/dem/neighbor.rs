@@ -185,7 +185,8 @@ impl CellGrid {
 /// lists" count). Blocks of 400 ran 7 % slower: a block that stays in a
 /// core's cache from its pairs to its pass does not pay for its crossings.
 /// Above this size a block is cut for the sake of a bed that outgrows the
-/// shared cache (60 000 grains ran faster in blocks of 4 000 than whole).
+/// shared cache (one run each: 60 000 grains took 3.6 s in blocks of 4 000
+/// and 4.3 s whole).
 pub const BLOCK_PARTICLES: usize = 10_000;
 
 /// Blocks for `n` particles on `threads` threads: n / BLOCK_PARTICLES
