@@ -437,15 +437,13 @@ impl Neighbors {
             while i < n && work(i) < goal {
                 i += 1;
             }
-            if i > *self.block_start.last().unwrap() as usize {
+            // A cut inside the particles only (fewer blocks than asked,
+            // none of them empty): the last block always ends at n.
+            if i > *self.block_start.last().unwrap() as usize && i < n {
                 self.block_start.push(i as u32);
             }
         }
-        // The last block ends at n, unless a cut already fell there (then
-        // fewer blocks than asked, none of them empty).
-        if self.block_start.len() == 1 || *self.block_start.last().unwrap() < n as u32 {
-            self.block_start.push(n as u32);
-        }
+        self.block_start.push(n as u32);
         self.block_work.clear();
         for w in self.block_start.windows(2) {
             self.block_work
@@ -527,5 +525,23 @@ mod tests {
         assert_eq!(block_count(64_000, 2), 8);
         assert_eq!(block_count(64_000, 3), 9);
         assert_eq!(block_count(0, 2), 2);
+    }
+
+    #[test]
+    fn a_cut_never_leaves_an_empty_block() {
+        // No pairs; all the work in the last particle, so the share's goal
+        // is only reached at the end: one block, not a second one empty.
+        let n = 3;
+        let mut nl = Neighbors {
+            first_start: vec![0; n + 1],
+            ..Neighbors::default()
+        };
+        nl.cut_blocks(n, 2, &[], |i| if i == n - 1 { 100 } else { 0 });
+        assert_eq!(nl.block_start, vec![0, 3]);
+        // Work spread evenly: the two blocks asked for.
+        nl.first_start = vec![0; n + 2];
+        nl.cut_blocks(n + 1, 2, &[], |_| 10);
+        assert_eq!(nl.block_start.len(), 3);
+        assert!(nl.block_start.windows(2).all(|w| w[0] < w[1]));
     }
 }
