@@ -89,9 +89,9 @@ pub fn estimate(
         .map(|p| p * scale)
         .collect();
     let pending_ps: f64 = pending_each.iter().sum();
-    let longest_pending_s = pending_each.iter().fold(0.0_f64, |a, &b| a.max(b)) / rate;
-    let run_s = pending_ps / rate;
     let pending_s: Vec<f64> = pending_each.iter().map(|p| p / rate).collect();
+    let longest_pending_s = pending_s.iter().fold(0.0_f64, |a, &b| a.max(b));
+    let run_s = pending_ps / rate;
     Some(CampaignCost {
         pending_runs: pending.len(),
         pending_particle_steps: pending_ps,
