@@ -3,7 +3,7 @@
 //! any other process on the same store.
 
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 
 use super::{PipelineError, Result};
 
@@ -13,7 +13,6 @@ use crate::sim::Simulator;
 use crate::store::claim::{self, Taken};
 use crate::store::{RunRecord, Store};
 use crate::study::Study;
-use crate::util::workers;
 
 /// Stored records of the points, in design order (None: not run yet).
 /// A stored record for a different point is an error: the design changed
@@ -151,7 +150,7 @@ pub fn simulate(
     } else {
         1
     };
-    let mut done = workers::run_all(&pending, workers, |i| attempt(i, false));
+    let mut done = run_all(&pending, workers, |i| attempt(i, false));
     let busy: Vec<usize> = done
         .iter()
         .filter(|(_, o)| matches!(o, Some(Outcome::Busy)))
@@ -162,7 +161,7 @@ pub fn simulate(
             "{} point(s) are being run by another process on this store; waiting for them",
             busy.len()
         ));
-        done.extend(workers::run_all(&busy, workers, |i| attempt(i, true)));
+        done.extend(run_all(&busy, workers, |i| attempt(i, true)));
     }
     obs.event(Event::StageFinished {
         stage: "simulate".into(),
@@ -184,4 +183,57 @@ pub fn simulate(
 /// a record is not equal to itself as a number.
 fn same_record(now: &RunRecord, before: Option<&RunRecord>) -> bool {
     before.is_some_and(|b| serde_json::to_string(now).ok() == serde_json::to_string(b).ok())
+}
+
+/// `f` on every index, `workers` at a time, in any order.
+///
+/// Parallel runs go on plain threads pulling from a shared counter, one run
+/// per thread at a time: a simulator that uses a rayon pool of its own
+/// inside a run must not be called from a rayon worker, which would start
+/// further runs while it waits and interleave them all.
+fn run_all<T: Send>(
+    indices: &[usize],
+    workers: usize,
+    f: impl Fn(usize) -> T + Sync,
+) -> Vec<(usize, T)> {
+    let next = AtomicUsize::new(0);
+    let out = Mutex::new(Vec::with_capacity(indices.len()));
+    std::thread::scope(|scope| {
+        for _ in 0..workers.max(1) {
+            scope.spawn(|| {
+                while let Some(&i) = indices.get(next.fetch_add(1, Ordering::SeqCst)) {
+                    let r = f(i);
+                    out.lock().expect("no poisoned lock").push((i, r));
+                }
+            });
+        }
+    });
+    out.into_inner().expect("no poisoned lock")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::run_all;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    use std::time::Duration;
+
+    #[test]
+    fn no_more_than_the_workers_run_at_once_and_every_index_runs_once() {
+        let (now, most) = (AtomicUsize::new(0), AtomicUsize::new(0));
+        let indices: Vec<usize> = (0..7).collect();
+        let mut out = run_all(&indices, 2, |i| {
+            let n = now.fetch_add(1, Ordering::SeqCst) + 1;
+            most.fetch_max(n, Ordering::SeqCst);
+            std::thread::sleep(Duration::from_millis(20));
+            now.fetch_sub(1, Ordering::SeqCst);
+            i * 10
+        });
+        out.sort();
+        assert_eq!(out, (0..7).map(|i| (i, i * 10)).collect::<Vec<_>>());
+        let most = most.load(Ordering::SeqCst);
+        assert!(
+            (1..=2).contains(&most),
+            "{most} runs at once on two workers"
+        );
+    }
 }

@@ -1,7 +1,6 @@
 //! Small things every layer uses, at the bottom of the layers: atomic
 //! writes, a stable fingerprint, who this process is, the one seeding function, small statistics, NaN in JSON, and
-//! the located-error interface a configuration file offers its stages, and
-//! the workers that keep a set number of runs going.
+//! the located-error interface a configuration file offers its stages.
 
 pub mod atomic;
 pub mod digest;
@@ -10,4 +9,3 @@ pub mod seed;
 pub mod serde_nan;
 pub mod source;
 pub mod stats;
-pub mod workers;
