@@ -87,6 +87,25 @@ pub fn rayleigh_time(radius: f64, density: f64, young: f64, poisson: f64) -> f64
     std::f64::consts::PI * radius * (density / g).sqrt() / (0.1631 * poisson + 0.8766)
 }
 
+/// How much the contacts' viscous damping shortens the stable time step:
+/// 1 for elastic contacts (e = 1), 0.37 at e = 0.051 (the book's model
+/// chapter, "Time step").
+///
+/// A contact's stiffest mode is the tangential spring, which moves both
+/// grains' translation and rotation: for solid spheres its effective mass is
+/// m*/3.5 (1/m_eff = (1 + 5/2)(1/m_1 + 1/m_2)), so it oscillates about 1.7
+/// times faster than the normal spring, and with g_t = -2 sqrt(5/6) beta
+/// sqrt(S_t m*) its damping ratio is z = sqrt(5/6 * 7/2) |beta(e)|. The
+/// tangential dashpot sees the mid-step velocity (step/integrate.rs), and
+/// velocity Verlet with a dashpot on the mid-step velocity is stable for
+/// x'' = -w^2 x - 2 z w x' while w dt < 2 (sqrt(1 + z^2) - z): the factor is
+/// sqrt(1 + z^2) - z. (The normal dashpot, on the predicted velocity, has a
+/// lower limit for its z, but its spring is the slower one and never binds.)
+pub fn damped_step_factor(e: f64) -> f64 {
+    let z = (35.0f64 / 12.0).sqrt() * damping_beta(e).abs();
+    (1.0 + z * z).sqrt() - z
+}
+
 impl Material {
     pub(crate) fn validate(&self, id: MaterialId) -> Result<(), MaterialError> {
         let bad = |what: &str| {
@@ -229,6 +248,42 @@ mod tests {
         assert_eq!(damping_beta(1.0), 0.0);
         // ln(0.5)/sqrt(ln(0.5)^2+pi^2) by hand: -0.693147/3.217150 = -0.215453
         assert!((damping_beta(0.5) + 0.215453).abs() < 1e-6);
+    }
+
+    /// Velocity Verlet on x'' = -x - 2 z v with the dashpot on the
+    /// mid-step velocity, as the tangential spring is integrated: |x| + |v|
+    /// after 2 000 steps of `h` from x = 1 at rest.
+    fn mid_step_dashpot_amplitude(h: f64, z: f64) -> f64 {
+        let (mut x, mut v) = (1.0f64, 0.0f64);
+        let mut a = -x;
+        for _ in 0..2000 {
+            let vh = v + 0.5 * h * a;
+            x += h * vh;
+            a = -x - 2.0 * z * vh;
+            v = vh + 0.5 * h * a;
+        }
+        x.abs() + v.abs()
+    }
+
+    #[test]
+    fn the_damped_step_factor_is_the_integrators_stability_limit() {
+        assert_eq!(damped_step_factor(1.0), 1.0);
+        // By hand: beta(0.051) = -2.975930/4.327327 = -0.687706,
+        // z = 1.707825 * 0.687706 = 1.174482, sqrt(1 + z^2) - z = 0.368051.
+        assert!((damped_step_factor(0.051) - 0.368051).abs() < 1e-5);
+        // Each restitution's factor puts the undamped limit w dt = 2 where
+        // the scheme turns unstable: 2 % below it decays, 2 % above grows.
+        for e in [0.9, 0.6, 0.3255, 0.1, 0.051] {
+            let f = damped_step_factor(e);
+            let z = (35.0f64 / 12.0).sqrt() * damping_beta(e).abs();
+            assert!(
+                mid_step_dashpot_amplitude(2.0 * f * 0.98, z) < 1e-6,
+                "e {e}"
+            );
+            assert!(mid_step_dashpot_amplitude(2.0 * f * 1.02, z) > 1e6, "e {e}");
+        }
+        // Less restitution, more damping, a shorter step.
+        assert!(damped_step_factor(0.3) < damped_step_factor(0.6));
     }
 
     #[test]

@@ -90,7 +90,8 @@ pub use insert::{
     grains_for_mass,
 };
 pub use material::{
-    Material, MaterialError, MaterialId, PairCoeffs, PairTable, damping_beta, rayleigh_time,
+    Material, MaterialError, MaterialId, PairCoeffs, PairTable, damped_step_factor, damping_beta,
+    rayleigh_time,
 };
 pub use particles::Vec3;
 pub use simulation::{

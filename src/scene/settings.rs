@@ -295,6 +295,16 @@ pub struct TimeSettings {
     /// (the published study used less than 0.2). The step is then shortened
     /// slightly so that 1 ms is a whole number of steps (exact sampling).
     pub step_fraction: f64,
+    /// Scale the step by the stability factor of the grains' contact
+    /// damping (`dem::damped_step_factor` of the particle–particle
+    /// restitution): `step_fraction` is then the fraction for elastic
+    /// contacts, and the step shrinks as the restitution falls (0.37× at
+    /// e 0.051, 0.58× at 0.3255, 0.76× at 0.6). A fixed fraction small
+    /// enough for the lowest restitution of a study's range is twice too
+    /// small at its top. (Written only when set, so that the set-up
+    /// fingerprints of the scenes without it, and their stored runs, stay.)
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub damped_step: bool,
     /// Verlet skin as a multiple of the mean grain diameter.
     pub skin_diameters: f64,
     /// Largest overlap allowed as a fraction of the radius before the run
@@ -315,6 +325,7 @@ impl Default for TimeSettings {
     fn default() -> Self {
         TimeSettings {
             step_fraction: 0.2,
+            damped_step: false,
             skin_diameters: 0.4,
             max_overlap_ratio: 0.25,
             energy_growth: 1.0,
@@ -646,7 +657,8 @@ impl SceneSettings {
     }
 
     /// The time step (s) and the steps in 1 ms: a fraction of the Rayleigh
-    /// time of the smallest grain, shortened so that 1 ms is a whole number
+    /// time of the smallest grain (times the damping's stability factor
+    /// with `time.damped_step`), shortened so that 1 ms is a whole number
     /// of steps (exact sampling). Every simulator of the scene uses it.
     pub fn time_step(&self) -> (f64, u64) {
         let p = &self.powder;
@@ -656,7 +668,14 @@ impl SceneSettings {
             p.young_pa,
             p.poisson,
         );
-        let steps_per_ms = (1e-3 / (self.time.step_fraction * tr)).ceil().max(1.0) as u64;
+        let damping = if self.time.damped_step {
+            crate::dem::damped_step_factor(self.particle_particle.restitution)
+        } else {
+            1.0
+        };
+        let steps_per_ms = (1e-3 / (self.time.step_fraction * damping * tr))
+            .ceil()
+            .max(1.0) as u64;
         (1e-3 / steps_per_ms as f64, steps_per_ms)
     }
 
@@ -1109,6 +1128,34 @@ mod tests {
         let fl = s.particle_floor.resolve(&s.particle_particle);
         assert_eq!(fl.sliding_friction, 0.48);
         assert_eq!(fl.rolling_friction, 0.4);
+    }
+
+    #[test]
+    fn the_damped_step_follows_the_grains_restitution() {
+        let mut s = SceneSettings::default();
+        s.time.step_fraction = 0.4;
+        s.time.damped_step = true;
+        let p = &s.powder;
+        let tr =
+            crate::dem::rayleigh_time(s.grain_radius(), p.density_kg_m3, p.young_pa, p.poisson);
+        for e in [0.051, 0.3255, 0.6] {
+            s.particle_particle.restitution = e;
+            let (dt, per_ms) = s.time_step();
+            // The fraction times the factor, shortened to whole steps per ms.
+            let want = 0.4 * crate::dem::damped_step_factor(e) * tr;
+            assert!(
+                dt <= want && dt > want * (1.0 - 1.0 / per_ms as f64),
+                "e {e}: {dt} {want}"
+            );
+            assert!((dt * per_ms as f64 - 1e-3).abs() < 1e-15);
+        }
+        // The walls' restitution does not enter: the grains' contacts carry
+        // the packed bed.
+        s.particle_wall.restitution = 0.01;
+        s.particle_particle.restitution = 0.6;
+        let with_soft_walls = s.time_step().0;
+        s.particle_wall.restitution = 0.9;
+        assert_eq!(s.time_step().0, with_soft_walls);
     }
 
     #[test]
