@@ -82,6 +82,11 @@ pub struct SceneKnobs {
     pub step_fraction: f64,
     pub settle_ke_j_per_kg: f64,
     pub fill_solid_fraction: f64,
+    /// The step follows the grains' damping (`scene.time.damped_step`):
+    /// each point runs at `step_fraction` times the factor of its
+    /// restitution, which its design row carries as its step.
+    #[serde(default)]
+    pub damped_step: bool,
 }
 
 impl SceneKnobs {
@@ -94,6 +99,16 @@ impl SceneKnobs {
             step_fraction: base.time.step_fraction,
             settle_ke_j_per_kg: base.stages.settle_ke_j_per_kg,
             fill_solid_fraction: base.fill.solid_fraction,
+            damped_step: base.time.damped_step,
+        }
+    }
+
+    /// The step fraction a run at restitution `e` takes.
+    pub fn step_at(&self, e: f64) -> f64 {
+        if self.damped_step {
+            self.step_fraction * crate::dem::damped_step_factor(e)
+        } else {
+            self.step_fraction
         }
     }
 
@@ -115,7 +130,9 @@ impl SceneKnobs {
         for (k, v) in self.parameters() {
             p.set(k, v).map_err(super::TradeoffError::Scene)?;
         }
-        p.apply(base).map_err(super::TradeoffError::Scene)
+        let mut s = p.apply(base).map_err(super::TradeoffError::Scene)?;
+        s.time.damped_step = self.damped_step;
+        Ok(s)
     }
 }
 
@@ -226,6 +243,15 @@ pub fn settings(base: &SceneSettings) -> Vec<Setting> {
         k.step_fraction = 0.15;
         k.mass_g = r.mass_g * 2.0;
     });
+    // The fast preset with the step following the grains' damping: 0.4 of
+    // the Rayleigh time for elastic contacts, 0.147 at e 0.051 (where 0.15
+    // is stable and 0.2 is not), 0.23 at 0.3255 and 0.31 at 0.6.
+    add("Y/5 d x1.25 damped step 0.4", Combined, &|k| {
+        k.youngs_modulus = r.youngs_modulus / 5.0;
+        k.d_um = r.d_um * 1.25;
+        k.step_fraction = 0.4;
+        k.damped_step = true;
+    });
     out
 }
 
@@ -272,7 +298,13 @@ pub fn design_csv(settings: &[Setting]) -> String {
                     p.mu_r,
                     p.e
                 );
-                for (_, v) in set.knobs.parameters() {
+                for (k, v) in set.knobs.parameters() {
+                    // The design table carries the step each run takes.
+                    let v = if k == "step_fraction" {
+                        set.knobs.step_at(p.e)
+                    } else {
+                        v
+                    };
                     let _ = write!(s, ",{v}");
                 }
                 s.push('\n');
@@ -355,6 +387,42 @@ mod tests {
         for set in &s {
             set.knobs.scene(&base).unwrap();
         }
+    }
+
+    #[test]
+    fn a_damped_settings_rows_run_at_its_presets_step() {
+        // The trade's rows carry a fixed step per point; each must give the
+        // step the damped preset it chose (studies/scene-fast.toml) takes
+        // there.
+        let path = |f: &str| std::path::PathBuf::from("studies").join(f);
+        let base = SceneSettings::from_toml_file(&path("scene-5g.toml")).unwrap();
+        let preset = SceneSettings::from_toml_file(&path("scene-fast.toml")).unwrap();
+        assert!(preset.time.damped_step);
+        let all = settings(&base);
+        let set = all
+            .iter()
+            .find(|s| s.knobs.damped_step && s.knobs == SceneKnobs::of(&preset))
+            .expect("the trade's fast pick is one of its settings");
+        let csv = design_csv(std::slice::from_ref(set));
+        let mut lines = csv.lines();
+        let head: Vec<&str> = lines.next().unwrap().split(',').skip(1).collect();
+        let mut steps = Vec::new();
+        for (line, p) in lines.zip(POINTS) {
+            let mut row = crate::scene::SceneParams::new();
+            for (k, v) in head.iter().zip(line.split(',').skip(1)) {
+                row.set(k, v.parse().unwrap()).unwrap();
+            }
+            let run = row.apply(&base).unwrap();
+            let mut at = crate::scene::SceneParams::new();
+            for (k, v) in [("mu_s", p.mu_s), ("mu_r", p.mu_r), ("e", p.e)] {
+                at.set(k, v).unwrap();
+            }
+            let want = at.apply(&preset).unwrap().time_step();
+            assert_eq!(run.time_step(), want, "point {}", p.name);
+            steps.push(run.time.step_fraction);
+        }
+        // C (e 0.3255), H (0.6), L (0.051): a longer step at more restitution.
+        assert!(steps[2] < steps[0] && steps[0] < steps[1], "{steps:?}");
     }
 
     #[test]

@@ -266,6 +266,7 @@ mod tests {
                 step_fraction: 0.2,
                 settle_ke_j_per_kg: 2e-5,
                 fill_solid_fraction: 0.2,
+                damped_step: false,
             },
             seeds,
         }
