@@ -10,6 +10,7 @@ mod calibrate_refine;
 mod calibrate_spherolac;
 mod calibrate_synthetic;
 mod charts_render;
+mod committed_stores;
 mod cost_model;
 mod dem_campaign_kill;
 mod dem_cohesion;
