@@ -13,7 +13,9 @@ pub fn file(rel: &str) -> Option<&'static str> {
         "quickstart-scene.toml" => Some(include_str!("../../studies/quickstart-scene.toml")),
         "scene-5g.toml" => Some(include_str!("../../studies/scene-5g.toml")),
         "scene-5g-fast.toml" => Some(include_str!("../../studies/scene-5g-fast.toml")),
-        "scene-fast.toml" => Some(include_str!("../../studies/scene-fast.toml")),
+        "scene-5g-fast-damped.toml" => {
+            Some(include_str!("../../studies/scene-5g-fast-damped.toml"))
+        }
         "../data/spherolac100_table3.csv" => {
             Some(include_str!("../../data/spherolac100_table3.csv"))
         }
@@ -32,7 +34,7 @@ pub fn materialise() -> std::io::Result<PathBuf> {
         "quickstart-scene.toml",
         "scene-5g.toml",
         "scene-5g-fast.toml",
-        "scene-fast.toml",
+        "scene-5g-fast-damped.toml",
     ];
     for name in PRESETS {
         let text = file(name).expect("listed above");

@@ -252,6 +252,12 @@ pub fn settings(base: &SceneSettings) -> Vec<Setting> {
         k.step_fraction = 0.4;
         k.damped_step = true;
     });
+    // It passed the fast rule on two seeds with its flank 0.04° inside the
+    // 1° bound at C: a third seed, as the reference has, before the rule's
+    // pick rests on it (appended: its rows come last).
+    if let Some(last) = out.last_mut() {
+        last.seeds = 3;
+    }
     out
 }
 
@@ -392,17 +398,17 @@ mod tests {
     #[test]
     fn a_damped_settings_rows_run_at_its_presets_step() {
         // The trade's rows carry a fixed step per point; each must give the
-        // step the damped preset it chose (studies/scene-fast.toml) takes
-        // there.
+        // step the damped preset takes there (studies/scene-5g-fast-damped.toml,
+        // the quickstart's scene).
         let path = |f: &str| std::path::PathBuf::from("studies").join(f);
         let base = SceneSettings::from_toml_file(&path("scene-5g.toml")).unwrap();
-        let preset = SceneSettings::from_toml_file(&path("scene-fast.toml")).unwrap();
+        let preset = SceneSettings::from_toml_file(&path("scene-5g-fast-damped.toml")).unwrap();
         assert!(preset.time.damped_step);
         let all = settings(&base);
         let set = all
             .iter()
             .find(|s| s.knobs.damped_step && s.knobs == SceneKnobs::of(&preset))
-            .expect("the trade's fast pick is one of its settings");
+            .expect("the damped preset is one of the trade's settings");
         let csv = design_csv(std::slice::from_ref(set));
         let mut lines = csv.lines();
         let head: Vec<&str> = lines.next().unwrap().split(',').skip(1).collect();
