@@ -245,19 +245,21 @@ pub fn settings(base: &SceneSettings) -> Vec<Setting> {
     });
     // The fast preset with the step following the grains' damping: 0.4 of
     // the Rayleigh time for elastic contacts, 0.147 at e 0.051 (where 0.15
-    // is stable and 0.2 is not), 0.23 at 0.3255 and 0.31 at 0.6.
-    add("Y/5 d x1.25 damped step 0.4", Combined, &|k| {
-        k.youngs_modulus = r.youngs_modulus / 5.0;
-        k.d_um = r.d_um * 1.25;
-        k.step_fraction = 0.4;
-        k.damped_step = true;
+    // is stable and 0.2 is not), 0.23 at 0.3255 and 0.31 at 0.6
+    // (studies/scene-5g-fast-damped.toml). Three seeds, as the reference
+    // has: on two it passed the fast rule with its flank 0.04° inside the
+    // 1° bound at C, and a verdict that close needs more.
+    let mut damped = r;
+    damped.youngs_modulus = r.youngs_modulus / 5.0;
+    damped.d_um = r.d_um * 1.25;
+    damped.step_fraction = 0.4;
+    damped.damped_step = true;
+    out.push(Setting {
+        name: "Y/5 d x1.25 damped step 0.4".into(),
+        knob: Combined,
+        knobs: damped,
+        seeds: 3,
     });
-    // It passed the fast rule on two seeds with its flank 0.04° inside the
-    // 1° bound at C: a third seed, as the reference has, before the rule's
-    // pick rests on it (appended: its rows come last).
-    if let Some(last) = out.last_mut() {
-        last.seeds = 3;
-    }
     out
 }
 
