@@ -102,8 +102,14 @@ pub fn rayleigh_time(radius: f64, density: f64, young: f64, poisson: f64) -> f64
 /// sqrt(1 + z^2) - z. (The normal dashpot, on the predicted velocity, has a
 /// lower limit for its z, but its spring is the slower one and never binds.)
 pub fn damped_step_factor(e: f64) -> f64 {
-    let z = (35.0f64 / 12.0).sqrt() * damping_beta(e).abs();
+    let z = tangential_damping_ratio(e);
     (1.0 + z * z).sqrt() - z
+}
+
+/// The damping ratio of the tangential spring with both grains' rotation,
+/// sqrt(5/6 * 7/2) |beta(e)| (see [`damped_step_factor`]).
+pub fn tangential_damping_ratio(e: f64) -> f64 {
+    (35.0f64 / 12.0).sqrt() * damping_beta(e).abs()
 }
 
 impl Material {
@@ -275,7 +281,7 @@ mod tests {
         // the scheme turns unstable: 2 % below it decays, 2 % above grows.
         for e in [0.9, 0.6, 0.3255, 0.1, 0.051] {
             let f = damped_step_factor(e);
-            let z = (35.0f64 / 12.0).sqrt() * damping_beta(e).abs();
+            let z = tangential_damping_ratio(e);
             assert!(
                 mid_step_dashpot_amplitude(2.0 * f * 0.98, z) < 1e-6,
                 "e {e}"

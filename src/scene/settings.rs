@@ -321,6 +321,19 @@ pub struct TimeSettings {
     pub energy_growth_cohesive: f64,
 }
 
+impl TimeSettings {
+    /// The fraction of the Rayleigh time a scene whose grains have
+    /// restitution `e` steps at: `step_fraction`, times the damping's
+    /// stability factor with `damped_step`.
+    pub fn fraction_at(&self, e: f64) -> f64 {
+        if self.damped_step {
+            self.step_fraction * crate::dem::damped_step_factor(e)
+        } else {
+            self.step_fraction
+        }
+    }
+}
+
 impl Default for TimeSettings {
     fn default() -> Self {
         TimeSettings {
@@ -668,14 +681,8 @@ impl SceneSettings {
             p.young_pa,
             p.poisson,
         );
-        let damping = if self.time.damped_step {
-            crate::dem::damped_step_factor(self.particle_particle.restitution)
-        } else {
-            1.0
-        };
-        let steps_per_ms = (1e-3 / (self.time.step_fraction * damping * tr))
-            .ceil()
-            .max(1.0) as u64;
+        let fraction = self.time.fraction_at(self.particle_particle.restitution);
+        let steps_per_ms = (1e-3 / (fraction * tr)).ceil().max(1.0) as u64;
         (1e-3 / steps_per_ms as f64, steps_per_ms)
     }
 

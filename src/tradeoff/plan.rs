@@ -103,12 +103,19 @@ impl SceneKnobs {
         }
     }
 
-    /// The step fraction a run at restitution `e` takes.
-    pub fn step_at(&self, e: f64) -> f64 {
-        if self.damped_step {
-            self.step_fraction * crate::dem::damped_step_factor(e)
-        } else {
-            self.step_fraction
+    /// The knobs of a run at restitution `e`: a damped step resolved into
+    /// the fixed step that run takes (the scene's own rule,
+    /// `TimeSettings::fraction_at`), so a design row holds it as a number.
+    pub fn at(&self, e: f64) -> SceneKnobs {
+        let time = crate::scene::settings::TimeSettings {
+            step_fraction: self.step_fraction,
+            damped_step: self.damped_step,
+            ..Default::default()
+        };
+        SceneKnobs {
+            step_fraction: time.fraction_at(e),
+            damped_step: false,
+            ..*self
         }
     }
 
@@ -306,13 +313,7 @@ pub fn design_csv(settings: &[Setting]) -> String {
                     p.mu_r,
                     p.e
                 );
-                for (k, v) in set.knobs.parameters() {
-                    // The design table carries the step each run takes.
-                    let v = if k == "step_fraction" {
-                        set.knobs.step_at(p.e)
-                    } else {
-                        v
-                    };
+                for (_, v) in set.knobs.at(p.e).parameters() {
                     let _ = write!(s, ",{v}");
                 }
                 s.push('\n');
@@ -409,7 +410,7 @@ mod tests {
         let all = settings(&base);
         let set = all
             .iter()
-            .find(|s| s.knobs.damped_step && s.knobs == SceneKnobs::of(&preset))
+            .find(|s| s.knobs == SceneKnobs::of(&preset))
             .expect("the damped preset is one of the trade's settings");
         let csv = design_csv(std::slice::from_ref(set));
         let mut lines = csv.lines();
