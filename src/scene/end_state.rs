@@ -123,7 +123,9 @@ pub fn funnel_common_top(s: &SceneSettings) -> f64 {
 /// the same volume for every run of a scene, as the published study
 /// measured "in the funnel". The grains cannot cross the walls and the
 /// stopper, so the solid volume is exactly the grains' parts below the top
-/// plane. `Err` when the settled bed's surface dips below that plane.
+/// plane. With `measure.porosity_funnel_radius_mm` it is a post-processor's
+/// clip instead: the whole grains whose centres lie in that cylinder, over
+/// its volume. `Err` when the settled bed's surface dips below the top.
 pub fn funnel_porosity(
     s: &SceneSettings,
     positions: &[[f64; 3]],
@@ -154,8 +156,23 @@ pub fn funnel_porosity(
         .filter(|(p, _)| p[2] > g.z_outlet)
         .map(|(p, r)| (*p, *r))
         .unzip();
-    let solid = measure::solid_below(&inside, &rad, top);
-    let volume = g.funnel_volume_below(top);
+    let (solid, volume) = match s.measure.porosity_funnel_radius_mm {
+        None => (
+            measure::solid_below(&inside, &rad, top),
+            g.funnel_volume_below(top),
+        ),
+        // A clip of the grains' centres, whole grains counted.
+        Some(r_mm) => {
+            let r = 1e-3 * r_mm;
+            let solid = inside
+                .iter()
+                .zip(&rad)
+                .filter(|(p, _)| p[2] <= top && p[0].hypot(p[1]) <= r)
+                .map(|(_, r)| 4.0 / 3.0 * std::f64::consts::PI * r.powi(3))
+                .sum();
+            (solid, std::f64::consts::PI * r * r * (top - g.z_outlet))
+        }
+    };
     let cut = inside
         .iter()
         .zip(&rad)
@@ -430,4 +447,68 @@ pub fn discharge_end(
         "blocked: {left} of {filled} grains ({:.0} %) still in the funnel when the discharge stopped (the powder arched over the outlet)",
         100.0 * left as f64 / filled.max(1) as f64
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A column of grains on the axis, resting on the stopper, and a
+    /// surface of grains above the common volume: the exact measure takes
+    /// the part of the column below the top, the clip its whole grains
+    /// whose centres lie below it.
+    #[test]
+    fn the_common_volume_exactly_and_as_a_clip() {
+        let mut s = SceneSettings::default();
+        let g = s.geometry();
+        let r = s.grain_radius();
+        let top_mm = 2.5;
+        s.measure.porosity_funnel_height_mm = Some(top_mm);
+        let top = g.z_outlet + 1e-3 * top_mm;
+        let mut pos: Vec<[f64; 3]> = (0..40)
+            .map(|k| [0.0, 0.0, g.z_outlet + r + 2.0 * r * k as f64])
+            .collect();
+        // A flat layer across the cone high above the top: the surface.
+        let z_s = g.z_cone_bottom + 0.01;
+        let reach = g.cone_radius_at(z_s) - 2.0 * r;
+        let mut x = -reach;
+        while x <= reach {
+            let mut y = -reach;
+            while y <= reach {
+                if x.hypot(y) <= reach {
+                    pos.push([x, y, z_s]);
+                }
+                y += 1.5 * r;
+            }
+            x += 1.5 * r;
+        }
+        let rad = vec![r; pos.len()];
+        let v = |r: f64| 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+        // 2.5 mm holds three whole grains of 690 µm and 0.43 mm of the
+        // fourth (a cap of height h: π h² (3R − h) / 3).
+        let h = 2.5e-3 - 3.0 * 2.0 * r;
+        let solid = 3.0 * v(r) + std::f64::consts::PI * h * h * (3.0 * r - h) / 3.0;
+        let exact = funnel_porosity(&s, &pos, &rad).unwrap();
+        let want = 100.0 * (1.0 - solid / g.funnel_volume_below(top));
+        assert!(
+            (exact.measurement.porosity_pct - want).abs() < 1e-9,
+            "{exact:?} {want}"
+        );
+        // The clip counts the fourth grain whole (its centre at 2.41 mm).
+        s.measure.porosity_funnel_radius_mm = Some(3.0);
+        let clip = funnel_porosity(&s, &pos, &rad).unwrap();
+        let cyl = std::f64::consts::PI * 9e-6 * 2.5e-3;
+        let want = 100.0 * (1.0 - 4.0 * v(r) / cyl);
+        assert!(
+            (clip.measurement.porosity_pct - want).abs() < 1e-9,
+            "{clip:?} {want}"
+        );
+        // A top above the bed's surface is refused.
+        s.measure.porosity_funnel_height_mm = Some(25.0);
+        assert!(
+            funnel_porosity(&s, &pos, &rad)
+                .unwrap_err()
+                .contains("dips")
+        );
+    }
 }

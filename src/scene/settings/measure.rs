@@ -26,6 +26,16 @@ pub struct MeasureSettings {
     /// 0.70, denser than any settled bed of spheres, so below its surface.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub porosity_funnel_height_mm: Option<f64>,
+    /// Measure the common volume as a post-processor clips it instead: the
+    /// grains whose centres lie in a vertical cylinder of this radius, mm,
+    /// on the axis from the stopper up to the common volume's top, their
+    /// whole volume over the cylinder's. A radius larger than the outlet's
+    /// counts a margin around the pipe's wall as volume, as a clip drawn
+    /// on the funnel's nominal drawing over a faceted mesh does. Left out,
+    /// the common volume is the funnel's inside to its walls, measured
+    /// exactly.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub porosity_funnel_radius_mm: Option<f64>,
 }
 
 /// The default number of side views.
@@ -44,6 +54,7 @@ impl Default for MeasureSettings {
             porosity_cv: ControlVolumeSettings::default(),
             side_views: SIDE_VIEWS,
             porosity_funnel_height_mm: None,
+            porosity_funnel_radius_mm: None,
         }
     }
 }

@@ -243,6 +243,13 @@ impl SceneSettings {
                 "scene.measure.porosity_funnel_height_mm = {h} must be a positive height above the outlet, mm (or leave it out for the height of the powder at random close packing)"
             ));
         }
+        if let Some(r) = m.porosity_funnel_radius_mm
+            && !(r.is_finite() && r > 0.0)
+        {
+            e.push(format!(
+                "scene.measure.porosity_funnel_radius_mm = {r} must be a positive radius, mm (or leave it out to measure the funnel's inside to its walls)"
+            ));
+        }
         if m.aor_min_heap_diameters.is_nan() || m.aor_min_heap_diameters < 0.0 {
             e.push("scene.measure.aor_min_heap_diameters must be 0 or more".to_string());
         }
