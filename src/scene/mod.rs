@@ -138,6 +138,9 @@ pub struct SceneOutcome {
     /// Everything a reader of the results should know (heap at the wall, no
     /// heap, stage caps reached, ...).
     pub warnings: Vec<String>,
+    /// Why each response asked for has no value, by name (the reader's
+    /// reason for that response, not the run's last warning).
+    pub missing: BTreeMap<String, String>,
     /// Samples every 1 ms after opening (the flow uses every 25th).
     pub series: Vec<SeriesRow>,
     /// How each stage ended.
@@ -191,15 +194,21 @@ pub fn run_scene(
     let mut run = stages::SceneRun::build(&s, progress)?;
     run.fill(seed)?;
     let mut responses = BTreeMap::new();
+    let mut missing = BTreeMap::new();
     // A response asked for goes into the map, or its reason into the
-    // warnings; one not asked for is dropped.
+    // missing ones and the warnings; one not asked for is dropped.
     let mut keep = |measured: Vec<end_state::Measured>, warnings: &mut Vec<String>| {
         for (name, v) in measured {
             match v {
                 Ok(v) if want(name) => {
                     responses.insert(name.to_string(), v);
                 }
-                Err(why) if want(name) && !warnings.contains(&why) => warnings.push(why),
+                Err(why) if want(name) => {
+                    if !warnings.contains(&why) {
+                        warnings.push(why.clone());
+                    }
+                    missing.insert(name.to_string(), why);
+                }
                 _ => {}
             }
         }
@@ -248,6 +257,7 @@ pub fn run_scene(
         wall_seconds,
         blocked,
         warnings: run.warnings,
+        missing,
         series,
         stages: run.stages,
         grains: run.sim.len(),

@@ -207,15 +207,15 @@ impl Simulator for DemSimulator {
                             responses.insert(r.clone(), *v);
                         }
                         None => {
-                            let why =
-                                out.blocked
-                                    .clone()
-                                    .map(|b| format!("run failed: {b}"))
-                                    .unwrap_or_else(|| {
-                                        out.warnings.last().cloned().unwrap_or_else(|| {
-                                            "the scene did not measure it".into()
-                                        })
-                                    });
+                            let why = match (&out.blocked, out.missing.get(r)) {
+                                (Some(b), _) => format!("run failed: {b}"),
+                                (None, Some(why)) => why.clone(),
+                                (None, None) => out
+                                    .warnings
+                                    .last()
+                                    .cloned()
+                                    .unwrap_or_else(|| "the scene did not measure it".into()),
+                            };
                             missing.insert(r.clone(), why);
                         }
                     }

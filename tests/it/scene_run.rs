@@ -289,3 +289,23 @@ fn quick_preset_one_run() {
     );
     println!("flow {:?}", o.flow);
 }
+
+#[test]
+fn each_missing_response_keeps_its_own_reason() {
+    // Two responses missing for two reasons: the common volume's top above
+    // the bed, and a container so narrow that the heap's toe reaches its
+    // wall. Each keeps its reason, not the run's last warning.
+    let mut s = tiny();
+    s.container.diameter_mm = 32.0;
+    s.measure.porosity_funnel_height_mm = Some(19.0);
+    let o = run_scene(&s, &SceneParams::new(), &all(), 7, None).unwrap();
+    assert!(o.blocked.is_none(), "{:?} {:?}", o.blocked, o.warnings);
+    let funnel = &o.missing["porosity_funnel_pct"];
+    assert!(
+        funnel.starts_with("funnel porosity not measured"),
+        "{funnel}"
+    );
+    let aor = &o.missing["aor_deg"];
+    assert!(aor.contains("container wall"), "{aor}");
+    assert!(!o.missing.contains_key("porosity_pct"), "{:?}", o.missing);
+}
