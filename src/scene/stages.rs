@@ -173,11 +173,13 @@ impl<'a> SceneRun<'a> {
         // pour lands on its floor instead of falling for ever.
         let floor = Wall::plane(Vec3::zeros(), Vec3::z()).map_err(|e| SceneError::Dem(e.into()))?;
         sim.add_wall(floor, FLOOR).map_err(SceneError::Dem)?;
-        let wall = Wall::cylinder(
+        // Its wall's top is a rim grains can land on (a grain bouncing
+        // off the heap may).
+        let wall = Wall::rim(
             Vec3::zeros(),
             Vec3::z(),
             g.container_radius,
-            Some((0.0, g.container_wall_height)),
+            (0.0, g.container_wall_height),
         )
         .map_err(|e| SceneError::Dem(e.into()))?;
         sim.add_wall(wall, WALL).map_err(SceneError::Dem)?;

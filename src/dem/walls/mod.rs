@@ -110,6 +110,22 @@ impl Wall {
         radius: f64,
         span: Option<(f64, f64)>,
     ) -> Result<Self, WallError> {
+        Wall::tube(point, axis, radius, span, false)
+    }
+
+    /// A bounded cylinder from `lo` to `hi` along the axis whose upper end
+    /// is a free edge grains can land on: a dish's wall.
+    pub fn rim(point: Vec3, axis: Vec3, radius: f64, span: (f64, f64)) -> Result<Self, WallError> {
+        Wall::tube(point, axis, radius, Some(span), true)
+    }
+
+    fn tube(
+        point: Vec3,
+        axis: Vec3,
+        radius: f64,
+        span: Option<(f64, f64)>,
+        rim: bool,
+    ) -> Result<Self, WallError> {
         if !(radius > 0.0 && radius.is_finite()) {
             return Err(WallError("cylinder radius must be positive".into()));
         }
@@ -123,6 +139,7 @@ impl Wall {
             axis: unit(axis, "cylinder axis")?,
             radius,
             span,
+            rim,
         }))
     }
 
