@@ -114,21 +114,20 @@ impl Geometry {
                 (self.z_cone_top, self.r_top),
             ]
         };
-        let pt = |z: f64, r: f64, k: usize| {
-            let a = std::f64::consts::TAU * k as f64 / facets as f64;
-            [r * a.cos(), r * a.sin(), z]
-        };
-        let mut out = Vec::with_capacity(2 * facets * (rings.len() - 1));
-        for w in rings.windows(2) {
-            let ((z0, r0), (z1, r1)) = (w[0], w[1]);
-            for k in 0..facets {
-                let (a, b) = (pt(z0, r0, k), pt(z0, r0, k + 1));
-                let (c, d) = (pt(z1, r1, k + 1), pt(z1, r1, k));
-                out.push([a, b, c]);
-                out.push([a, c, d]);
-            }
-        }
-        out
+        band_triangles(&rings, facets)
+    }
+    /// The container's side wall, a cylinder of `container_radius` from the
+    /// floor to `container_wall_height`, as triangles, `facets` around
+    /// (vertices on the true surface): the mesh LIGGGHTS is given for a
+    /// wall that ends at its rim.
+    pub fn container_wall_triangles(&self, facets: usize) -> Vec<[[f64; 3]; 3]> {
+        band_triangles(
+            &[
+                (0.0, self.container_radius),
+                (self.container_wall_height, self.container_radius),
+            ],
+            facets,
+        )
     }
     /// Inner volume of pipe and cone, m³.
     pub fn funnel_volume(&self) -> f64 {
@@ -170,6 +169,32 @@ impl Geometry {
 /// `walls = "mesh"`): the polygon's flats sit 0.12 % of the radius inside
 /// the circle, under a tenth of a grain at the quick scene's funnel top.
 pub const FUNNEL_FACETS: usize = 64;
+
+/// Facets around the container's side wall mesh (LIGGGHTS' STL of a wall
+/// that ends at its rim): twice the funnel's, as the dish is wider; the
+/// flats sit 0.03 % of the radius inside the circle, 7.5 µm in a 50 mm
+/// dish, where the heap's toe may lean on it.
+pub const CONTAINER_FACETS: usize = 128;
+
+/// The surface of revolution through the `(z, radius)` rings, bottom to
+/// top, as triangles, `facets` around (vertices on the rings).
+fn band_triangles(rings: &[(f64, f64)], facets: usize) -> Vec<[[f64; 3]; 3]> {
+    let pt = |z: f64, r: f64, k: usize| {
+        let a = std::f64::consts::TAU * k as f64 / facets as f64;
+        [r * a.cos(), r * a.sin(), z]
+    };
+    let mut out = Vec::with_capacity(2 * facets * rings.len().saturating_sub(1));
+    for w in rings.windows(2) {
+        let ((z0, r0), (z1, r1)) = (w[0], w[1]);
+        for k in 0..facets {
+            let (a, b) = (pt(z0, r0, k), pt(z0, r0, k + 1));
+            let (c, d) = (pt(z1, r1, k + 1), pt(z1, r1, k));
+            out.push([a, b, c]);
+            out.push([a, c, d]);
+        }
+    }
+    out
+}
 
 #[cfg(test)]
 mod tests {
@@ -218,5 +243,25 @@ mod tests {
         // Without a pipe, the cone alone.
         s.funnel.pipe_length_mm = 0.0;
         assert_eq!(s.geometry().funnel_triangles(8).len(), 16);
+    }
+
+    #[test]
+    fn the_dish_wall_mesh_stands_on_the_floor_up_to_the_rim() {
+        let mut s = SceneSettings::default();
+        s.container.wall_height_mm = 5.0;
+        let g = s.geometry();
+        let tris = g.container_wall_triangles(CONTAINER_FACETS);
+        assert_eq!(tris.len(), 2 * CONTAINER_FACETS);
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for v in tris.iter().flatten() {
+            let r = v[0].hypot(v[1]);
+            assert!(
+                (r - g.container_radius).abs() < 1e-12,
+                "vertex off the wall: r {r}"
+            );
+            lo = lo.min(v[2]);
+            hi = hi.max(v[2]);
+        }
+        assert_eq!((lo, hi), (0.0, 5e-3));
     }
 }

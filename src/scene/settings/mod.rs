@@ -21,7 +21,9 @@ mod powder;
 mod protocol;
 mod validate;
 
-pub use apparatus::{ContainerSettings, FUNNEL_FACETS, FunnelSettings, FunnelWalls, Geometry};
+pub use apparatus::{
+    CONTAINER_FACETS, ContainerSettings, FUNNEL_FACETS, FunnelSettings, FunnelWalls, Geometry,
+};
 pub use measure::{ControlVolumeKind, ControlVolumeSettings, MeasureSettings};
 pub use output::OutputSettings;
 pub use powder::{FloorPairSettings, PairSettings, PowderSettings};
