@@ -198,7 +198,10 @@ impl External {
             ));
         }
         let scene = match &sec.output {
-            OutputSection::LiggghtsDump(_) => Some(liggghts::SceneContext::from_setup(setup)?),
+            OutputSection::LiggghtsDump(_) => Some(liggghts::SceneContext::from_setup(
+                setup,
+                template.as_ref().map(|(_, text)| text.as_str()),
+            )?),
             _ => None,
         };
         if let OutputSection::LogPatterns { patterns, .. } = &sec.output {
