@@ -36,6 +36,93 @@ fn have(tool: &str) -> bool {
     found
 }
 
+/// Runs every point of a study file of the repository and returns their
+/// records, each asserted done.
+fn run_study(file: &str) -> Vec<repose::store::RunRecord> {
+    let path = format!("{}/studies/{file}", env!("CARGO_MANIFEST_DIR"));
+    let study = Study::load(std::path::Path::new(&path)).unwrap_or_else(|e| panic!("{e}"));
+    let sim = pipeline::build_simulator(&study).unwrap_or_else(|e| panic!("{e:#}"));
+    let points = pipeline::design_points(&study).unwrap();
+    let d = tempfile::tempdir().unwrap();
+    let store = Store::open(d.path()).unwrap();
+    let opts = SimulateOptions {
+        retry_failed: false,
+    };
+    pipeline::simulate(
+        &study,
+        sim.as_ref(),
+        &points,
+        &store,
+        &opts,
+        &repose::observe::Silent,
+    )
+    .unwrap()
+    .into_iter()
+    .map(Option::unwrap)
+    .inspect(|r| {
+        eprintln!(
+            "run {} {:?}: {:?} missing {:?} in {:.1} s ({:?})",
+            r.run, r.values, r.result.responses, r.result.missing, r.result.wall_s, r.result.notes
+        );
+        assert_eq!(r.result.status, Status::Done, "{:?}", r.result.failure);
+    })
+    .collect()
+}
+
+/// The published protocol (templates/liggghts/in.aor-published) on 0.3 g
+/// of the fast published scene (studies/liggghts-published-small.toml):
+/// LIGGGHTS runs it through and repose measures the published responses
+/// from its dumps. Bounds, not recorded numbers: the bed in the outlet pipe
+/// lies between the densest packing of spheres in a narrow pipe and a loose
+/// one (the clip of whole grains in 3 mm of a 7 mm pipe: 30–70 %); the flow
+/// over the whole discharge is at most the 0.3 g inserted per 25 ms; the
+/// grains fall 60 mm, so their kinetic energy is positive and below that
+/// of the whole powder falling the whole way each 25 ms; the angle of the
+/// small heap lies between 0° (no heap) and 60°.
+#[test]
+fn liggghts_runs_the_published_protocol() {
+    if !have("liggghts") {
+        return;
+    }
+    let recs = run_study("liggghts-published-small.toml");
+    let r = &recs[0].result;
+    let phi = r.responses["porosity_funnel_pct"];
+    assert!((30.0..=70.0).contains(&phi), "porosity {phi} %");
+    let mdot = r.responses["mdot_total_g_per_25ms"];
+    assert!(mdot > 0.0 && mdot <= 0.3 + 1e-9, "mass flow {mdot} g/25 ms");
+    // 0.3 g falling 60 mm: 0.18 mJ; NA-TKE is a mean energy over the
+    // discharge time, in mJ/s.
+    let na = r.responses["na_tke_total_mj_per_s"];
+    assert!(na > 0.0 && na < 0.18 / 0.025, "NA-TKE {na} mJ/s");
+    let a = r.responses["aor_side_deg"];
+    assert!((0.0..=60.0).contains(&a), "side-view angle {a}°");
+}
+
+/// The first template runs the first protocol only: the published scene
+/// through it is refused where the study is loaded, naming the setting and
+/// the template that runs it. (No LIGGGHTS needed.)
+#[test]
+fn the_first_template_refuses_the_published_protocol() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let d = tempfile::tempdir().unwrap();
+    let study = d.path().join("study.toml");
+    std::fs::write(
+        &study,
+        format!(
+            "[study]\nname = \"refused\"\n\n[simulator]\nkind = \"external\"\ncommand = [\"liggghts\", \"-in\", \"{{{{input}}}}\"]\ntemplate = \"{root}/templates/liggghts/in.aor\"\n[simulator.output]\nkind = \"liggghts_dump\"\n\n[scene]\npreset = \"{root}/studies/scene-published-fast.toml\"\n\n[[factors]]\nname = \"mu_s\"\nlow = 0.1\nhigh = 0.85\n\n[design]\nkind = \"table\"\npoints = [[0.5]]\n\n[[responses]]\nname = \"aor_side_deg\"\n"
+        ),
+    )
+    .unwrap();
+    let study = Study::load(&study).unwrap_or_else(|e| panic!("{e}"));
+    let e = match pipeline::build_simulator(&study) {
+        Ok(_) => panic!("the published scene through in.aor was accepted"),
+        Err(e) => format!("{e:#}"),
+    };
+    assert!(e.contains("insertion_s"), "{e}");
+    assert!(e.contains("in.aor-published"), "{e}");
+    assert!(e.contains("study.toml"), "{e}");
+}
+
 #[test]
 fn liggghts_runs_a_small_design() {
     if !have("liggghts") {
