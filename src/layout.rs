@@ -125,6 +125,21 @@ impl OutputLayout {
     pub fn report(&self) -> PathBuf {
         self.root.join("report.md")
     }
+    /// Every folder repose makes under the root, parents first.
+    pub fn folders(&self) -> Vec<PathBuf> {
+        vec![
+            self.runs_dir(),
+            self.claims_dir(),
+            self.models_dir(),
+            self.tables_dir(),
+            self.charts_dir(),
+            self.calibration_dir(),
+            self.confirm_dir(),
+            self.refine_dir(),
+            self.uncertainty_dir(),
+            self.slurm_dir(),
+        ]
+    }
 }
 
 #[cfg(test)]

@@ -103,7 +103,9 @@ impl Confirmation {
 }
 
 fn stored(path: &Path) -> Option<RunRecord> {
-    let text = std::fs::read_to_string(path).ok()?;
+    // A link planted at the name is no record: the run is made again and
+    // its record replaces the link.
+    let text = crate::util::atomic::read_plain(path).ok()?;
     let rec: RunRecord = serde_json::from_str(&text).ok()?;
     (rec.schema == RUN_SCHEMA).then_some(rec)
 }
@@ -142,6 +144,7 @@ pub fn confirm(
             return Ok(rec);
         }
         let work = layout.confirm_work_dir(k);
+        crate::store::unlink_planted(&work);
         let label = format!("confirm-{}", k + 1);
         let req = RunRequest {
             index,

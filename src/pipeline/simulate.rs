@@ -125,7 +125,7 @@ pub fn simulate(
                 (r, " by another process")
             }
             _ => {
-                let work = store.work_dir(i);
+                let work = store.run_dir(i);
                 let req = requests.request(i, &points[i], &work);
                 let rec = crate::store::run_point(sim, &req);
                 if let Err(e) = store.save(&rec) {

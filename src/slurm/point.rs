@@ -80,7 +80,7 @@ pub fn run_point(
     {
         return Ok(Outcome::AlreadyDone);
     }
-    let work = store.work_dir(index);
+    let work = store.run_dir(index);
     let req = requests.request(index, &points[index], &work);
     let mut rec = crate::store::run_point(sim, &req);
     if attempt > 1 {

@@ -14,6 +14,11 @@
 //! (another process may have opened the file just before it was removed),
 //! so a taker checks, once it holds the lock, that the file it locked is
 //! still the one at the marker's path, and starts again if not.
+//!
+//! A marker's name is fixed and known, so on a store several users share
+//! one of them could plant a link there. A marker is therefore created
+//! exclusively or opened as it is, never through a symbolic link, and
+//! rewritten only when it is a plain file with one name.
 
 use std::fs::{File, OpenOptions, TryLockError};
 use std::io::{Seek, Write};
@@ -151,13 +156,10 @@ fn claim(path: &Path, attempt: u32, wait: bool) -> std::io::Result<Taken> {
         std::fs::create_dir_all(dir).map_err(named)?;
     }
     loop {
-        let mut file = OpenOptions::new()
-            .read(true)
-            .write(true)
-            .create(true)
-            .truncate(false)
-            .open(path)
-            .map_err(named)?;
+        let Some(mut file) = open_marker(path).map_err(named)? else {
+            // Its holder removed it between our two opens: try again.
+            continue;
+        };
         if wait {
             file.lock().map_err(named)?;
         } else {
@@ -178,6 +180,10 @@ fn claim(path: &Path, attempt: u32, wait: bool) -> std::io::Result<Taken> {
             let _ = file.unlock();
             continue;
         }
+        if let Err(e) = plain_file(&file) {
+            let _ = file.unlock();
+            return Err(named(e));
+        }
         file.set_len(0).map_err(named)?;
         file.rewind().map_err(named)?;
         file.write_all(Marker::me(attempt).text().as_bytes())
@@ -187,6 +193,63 @@ fn claim(path: &Path, attempt: u32, wait: bool) -> std::io::Result<Taken> {
             file,
             path: path.to_path_buf(),
         }));
+    }
+}
+
+/// Open the marker at `path`: created new if there is none, else the one
+/// there, never through a symbolic link (a link planted at the fixed,
+/// known name of a claim would have the marker's text written into any
+/// file its planter chose). `None` when the marker vanished between the
+/// exclusive create and the open of the existing one.
+fn open_marker(path: &Path) -> std::io::Result<Option<File>> {
+    let mut fresh = OpenOptions::new();
+    fresh.read(true).write(true).create_new(true);
+    crate::util::atomic::no_follow(&mut fresh);
+    match fresh.open(path) {
+        Ok(f) => return Ok(Some(f)),
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
+        Err(e) => return Err(e),
+    }
+    let mut existing = OpenOptions::new();
+    existing.read(true).write(true);
+    crate::util::atomic::no_follow(&mut existing);
+    match existing.open(path) {
+        Ok(f) => Ok(Some(f)),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+        Err(e) if crate::util::atomic::is_link_refused(&e) => Err(std::io::Error::new(
+            e.kind(),
+            "a symbolic link, not a claim repose made: nothing was written through it; remove the link to run the point",
+        )),
+        Err(e) => Err(e),
+    }
+}
+
+/// A marker is ours to rewrite only if it is a plain file with one name: a
+/// hard link planted at the claim's name would otherwise have another
+/// file's contents truncated.
+fn plain_file(file: &File) -> std::io::Result<()> {
+    let meta = file.metadata()?;
+    #[cfg(unix)]
+    let links = {
+        use std::os::unix::fs::MetadataExt;
+        meta.nlink()
+    };
+    #[cfg(not(unix))]
+    let links = 1;
+    if meta.is_file() && links == 1 {
+        Ok(())
+    } else {
+        Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!(
+                "not a claim repose made (a {} with {links} names): nothing was written to it; remove it to run the point",
+                if meta.is_file() {
+                    "file"
+                } else {
+                    "special file"
+                }
+            ),
+        ))
     }
 }
 
@@ -274,5 +337,28 @@ mod tests {
         let m = Marker::me(4);
         assert_eq!(Marker::parse(&m.text()), Some(m));
         assert_eq!(Marker::parse("pid=3\n"), None);
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_link_planted_at_a_claim_is_refused_and_its_target_untouched() {
+        let dir = tempfile::tempdir().unwrap();
+        let victim = dir.path().join("victim.txt");
+        std::fs::write(&victim, "theirs").unwrap();
+        let path = marker_path(&dir.path().join("store"), 0);
+        std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+        std::os::unix::fs::symlink(&victim, &path).unwrap();
+        let e = try_claim(&path, 1).unwrap_err().to_string();
+        assert!(
+            e.contains("point-0001") && e.contains("symbolic link"),
+            "{e}"
+        );
+        assert_eq!(std::fs::read_to_string(&victim).unwrap(), "theirs");
+        // A hard link is a second name of the victim: refused too.
+        std::fs::remove_file(&path).unwrap();
+        std::fs::hard_link(&victim, &path).unwrap();
+        let e = wait_claim(&path, 1).unwrap_err().to_string();
+        assert!(e.contains("2 names"), "{e}");
+        assert_eq!(std::fs::read_to_string(&victim).unwrap(), "theirs");
     }
 }

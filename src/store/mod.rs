@@ -84,6 +84,31 @@ pub enum StoreError {
     },
 }
 
+/// A folder of the store that is a symbolic link is refused: every write
+/// through it would land outside the store (another user's folder, on a
+/// store several share). The output folder itself may be a link: the user
+/// chose it.
+fn refuse_link(folder: &Path) -> std::io::Result<()> {
+    match std::fs::symlink_metadata(folder) {
+        Ok(m) if m.file_type().is_symlink() => Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            format!(
+                "{} is a symbolic link: repose writes only into folders it made, so that nothing lands outside the store; replace the link with a folder (move its contents in)",
+                folder.display()
+            ),
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// Remove a symbolic link at `path` (the link itself: what it names is
+/// left as it is). A run's folder is the store's to make.
+pub fn unlink_planted(path: &Path) {
+    if std::fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink()) {
+        let _ = std::fs::remove_file(path);
+    }
+}
+
 /// The store of one study's output folder.
 pub struct Store {
     layout: OutputLayout,
@@ -94,6 +119,9 @@ impl Store {
     /// killed writer left there.
     pub fn open(out: &Path) -> std::io::Result<Store> {
         let layout = OutputLayout::new(out);
+        for folder in layout.folders() {
+            refuse_link(&folder)?;
+        }
         let runs = layout.runs_dir();
         std::fs::create_dir_all(&runs)
             .map_err(|e| std::io::Error::new(e.kind(), format!("{}: {e}", runs.display())))?;
@@ -120,6 +148,15 @@ impl Store {
         self.layout.point_dir(index)
     }
 
+    /// [`Self::work_dir`] for a run about to start: a link planted at its
+    /// name is removed first (the link, not what it names), so the run
+    /// writes into the store and nowhere else.
+    pub fn run_dir(&self, index: usize) -> PathBuf {
+        let dir = self.work_dir(index);
+        unlink_planted(&dir);
+        dir
+    }
+
     /// Save a finished point, atomically.
     pub fn save(&self, rec: &RunRecord) -> std::io::Result<()> {
         let text = serde_json::to_string_pretty(rec).map_err(std::io::Error::other)?;
@@ -132,7 +169,7 @@ impl Store {
     pub fn load(&self, index: usize) -> Result<Option<RunRecord>, StoreError> {
         let path = self.point_path(index);
         let at = || path.display().to_string();
-        match std::fs::read_to_string(&path) {
+        match crate::util::atomic::read_plain(&path) {
             Ok(text) => {
                 let rec: RunRecord =
                     serde_json::from_str(&text).map_err(|e| StoreError::Unreadable {

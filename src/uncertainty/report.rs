@@ -209,7 +209,10 @@ impl UncertaintyReport {
         let mut written = Vec::new();
         for (name, text) in files {
             let path = dir.join(name);
-            std::fs::write(&path, text).map_err(|e| io(&path, e.to_string()))?;
+            // Atomic, as every file of the store: a link planted at a
+            // chart's name is replaced, never written through.
+            crate::util::atomic::write_atomic(&path, text.as_bytes())
+                .map_err(|e| io(&path, e.to_string()))?;
             written.push(path);
         }
         Ok(written)

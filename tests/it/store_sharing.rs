@@ -124,3 +124,163 @@ fn a_killed_campaign_loses_nothing_and_the_next_run_takes_over() {
     assert!(ok, "{t}");
     assert_eq!(table_without_wall(&out), table_without_wall(&out2));
 }
+
+/// Every file under `root`, relative to it, in order.
+#[cfg(unix)]
+fn files_under(root: &Path) -> Vec<std::path::PathBuf> {
+    let mut found = Vec::new();
+    let mut dirs = vec![root.to_path_buf()];
+    while let Some(d) = dirs.pop() {
+        for e in std::fs::read_dir(&d).unwrap().flatten() {
+            let p = e.path();
+            if e.file_type().unwrap().is_dir() {
+                dirs.push(p);
+            } else {
+                found.push(p.strip_prefix(root).unwrap().to_path_buf());
+            }
+        }
+    }
+    found.sort();
+    found
+}
+
+/// `repose run STUDY --out OUT --quiet`: its exit code and what it said.
+#[cfg(unix)]
+fn run_to_end(study: &Path, out: &Path) -> (i32, String) {
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_repose"))
+        .arg("run")
+        .arg(study)
+        .arg("--out")
+        .arg(out)
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    (
+        o.status.code().unwrap_or(-1),
+        format!(
+            "{}{}",
+            String::from_utf8_lossy(&o.stdout),
+            String::from_utf8_lossy(&o.stderr)
+        ),
+    )
+}
+
+/// On a store several users share, one of them may plant a symbolic link
+/// at a name repose is about to write (a record, a model, a chart, the
+/// report, a claim, a folder) to have it overwrite a file of theirs
+/// choosing. A first run of a replayed study shows every name the store
+/// writes; a second, into a store with a link planted at each of those
+/// names, must replace the links and leave every target as it was. A link
+/// at a record's or a claim's name, or a folder of the store that is a
+/// link, is refused, naming it, and nothing goes through it.
+#[cfg(unix)]
+#[test]
+fn links_planted_at_every_name_the_store_writes_are_never_written_through() {
+    use std::os::unix::fs::symlink;
+    let d = tempfile::tempdir().unwrap();
+    let mut csv = String::from("a,y\n");
+    for i in 0..6 {
+        let a = i as f64 / 5.0;
+        csv.push_str(&format!(
+            "{a},{}\n",
+            20.0 + 10.0 * a + 0.01 * (i % 3) as f64
+        ));
+    }
+    std::fs::write(d.path().join("runs.csv"), csv).unwrap();
+    let study = d.path().join("study.toml");
+    std::fs::write(
+        &study,
+        r#"[study]
+name = "planted-links"
+[simulator]
+kind = "replay"
+table = "runs.csv"
+[[factors]]
+name = "a"
+low = 0.0
+high = 1.0
+[design]
+kind = "table"
+points = [[0.0], [0.2], [0.4], [0.6], [0.8], [1.0]]
+[[responses]]
+name = "y"
+[fit]
+model = "linear"
+bootstrap = false
+[calibration]
+targets = [{ response = "y", value = 25.0, tolerance = 0.2 }]
+confirm_runs = 1
+"#,
+    )
+    .unwrap();
+    let (code, t) = run_to_end(&study, &d.path().join("first"));
+    let names = files_under(&d.path().join("first"));
+    assert!(
+        names.len() >= 10
+            && names.iter().any(|n| n.starts_with("runs"))
+            && names.iter().any(|n| n.starts_with("models"))
+            && names.iter().any(|n| n.starts_with("charts"))
+            && names.iter().any(|n| n.starts_with("calibration")),
+        "the first run wrote the whole store ({code}): {names:?}\n{t}"
+    );
+
+    // Every name but the records' (refused below) is a link to a victim.
+    let victims = d.path().join("victims");
+    std::fs::create_dir(&victims).unwrap();
+    let theirs = |k: usize| format!("theirs {k}\n");
+    let out = d.path().join("out");
+    let mut planted = Vec::new();
+    for (k, n) in names.iter().enumerate() {
+        let record = n.starts_with("runs") && n.extension().is_some_and(|x| x == "json");
+        if record {
+            continue;
+        }
+        let v = victims.join(format!("v{k}"));
+        std::fs::write(&v, theirs(k)).unwrap();
+        std::fs::create_dir_all(out.join(n).parent().unwrap()).unwrap();
+        symlink(&v, out.join(n)).unwrap();
+        planted.push((k, n.clone()));
+    }
+    assert!(planted.len() >= 8, "{planted:?}");
+    let (again, t) = run_to_end(&study, &out);
+    assert_eq!(again, code, "{t}");
+    for (k, n) in &planted {
+        assert_eq!(
+            std::fs::read_to_string(victims.join(format!("v{k}"))).unwrap(),
+            theirs(*k),
+            "written through the link at {}",
+            n.display()
+        );
+        let m = std::fs::symlink_metadata(out.join(n)).unwrap();
+        assert!(m.is_file(), "{} is repose's own file now", n.display());
+    }
+    assert_eq!(files_under(&out), names, "the same names, nothing more");
+
+    let victim = victims.join("record");
+    std::fs::write(&victim, "theirs\n").unwrap();
+    let refused = |out: &Path, name: &str| {
+        let (code, t) = run_to_end(&study, out);
+        assert_eq!(code, 1, "{t}");
+        assert!(t.contains(name) && t.contains("symbolic link"), "{t}");
+        assert!(!t.contains("panicked"), "{t}");
+        assert_eq!(std::fs::read_to_string(&victim).unwrap(), "theirs\n");
+    };
+    // At a record's name: refused, not read (its text is not quoted).
+    let at_record = d.path().join("at-record");
+    std::fs::create_dir_all(at_record.join("runs")).unwrap();
+    symlink(&victim, at_record.join("runs/point-0001.json")).unwrap();
+    refused(&at_record, "point-0001.json");
+    // At a claim's name.
+    let at_claim = d.path().join("at-claim");
+    std::fs::create_dir_all(at_claim.join("runs/claims")).unwrap();
+    symlink(&victim, at_claim.join("runs/claims/point-0002")).unwrap();
+    refused(&at_claim, "point-0002");
+    // A folder of the store.
+    let at_folder = d.path().join("at-folder");
+    std::fs::create_dir_all(&at_folder).unwrap();
+    let elsewhere = d.path().join("elsewhere");
+    std::fs::create_dir(&elsewhere).unwrap();
+    symlink(&elsewhere, at_folder.join("runs")).unwrap();
+    refused(&at_folder, "runs");
+    assert_eq!(std::fs::read_dir(&elsewhere).unwrap().count(), 0);
+}
