@@ -324,3 +324,80 @@ patterns = { aor_deg = "no place" }"#,
     let e = format!("{:#}", pipeline::build_simulator(&st).err().unwrap());
     assert!(e.contains("exactly one `{}`"), "{e}");
 }
+
+/// `repose check` on the study in `dir`: its exit code and what it said.
+fn check(dir: &Path) -> (Option<i32>, String) {
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_repose"))
+        .arg("check")
+        .arg(dir.join("study.toml"))
+        .output()
+        .unwrap();
+    (
+        o.status.code(),
+        format!(
+            "{}{}",
+            String::from_utf8_lossy(&o.stdout),
+            String::from_utf8_lossy(&o.stderr)
+        ),
+    )
+}
+
+/// The program's input, output and log are files of its run folder: a name
+/// that leaves it (`../x`, an absolute path, a folder) would have every
+/// parallel run write one outside file or read an old output as each run's
+/// result. `repose check` refuses it at the key, by line and column; and a
+/// time limit past what a `Duration` holds (1e20 s) is refused, not a
+/// panic.
+#[test]
+fn names_outside_the_run_folder_and_huge_time_limits_are_refused_at_check() {
+    let d = tempfile::tempdir().unwrap();
+    std::fs::write(d.path().join("in.tmpl"), "a {{mu_s}}\n").unwrap();
+    let cases = [
+        (
+            "command = [\"sh\", \"x\"]\n[simulator.output]\nkind = \"csv\"\nfile = \"../o.csv\"",
+            "output.file = \"../o.csv\"",
+        ),
+        (
+            "command = [\"sh\", \"x\"]\nlog = \"/tmp/run.log\"\n[simulator.output]\nkind = \"csv\"\nfile = \"o.csv\"",
+            "log = \"/tmp/run.log\"",
+        ),
+        (
+            "command = [\"sh\", \"x\"]\ntemplate = \"in.tmpl\"\ninput = \"..\"\n[simulator.output]\nkind = \"csv\"\nfile = \"o.csv\"",
+            "input = \"..\"",
+        ),
+        (
+            "command = [\"sh\", \"x\"]\n[simulator.output]\nkind = \"key_value\"\nfile = \"\"",
+            "output.file = \"\"",
+        ),
+        (
+            "command = [\"sh\", \"x\"]\ntime_limit_s = 1e20\n[simulator.output]\nkind = \"csv\"\nfile = \"o.csv\"",
+            "time_limit_s = 100000000000000000000",
+        ),
+    ];
+    for (simulator, said) in cases {
+        let _ = study(d.path(), simulator, "");
+        let (code, t) = check(d.path());
+        assert_eq!(code, Some(1), "{simulator}: {t}");
+        assert!(t.contains(said), "{simulator}: {t}");
+        assert!(!t.contains("panicked"), "{t}");
+        // study.toml:LINE:COL
+        let at = t.split("study.toml:").nth(1).unwrap_or("");
+        let mut n = at.split(':');
+        assert!(
+            n.next().is_some_and(|l| l.parse::<usize>().is_ok())
+                && n.next().is_some_and(|c| c
+                    .split(|ch: char| !ch.is_ascii_digit())
+                    .next()
+                    .is_some_and(|c| c.parse::<usize>().is_ok())),
+            "located by line and column: {t}"
+        );
+    }
+    // A plain name passes.
+    let _ = study(
+        d.path(),
+        "command = [\"sh\", \"x\"]\ntime_limit_s = 60\n[simulator.output]\nkind = \"csv\"\nfile = \"o.csv\"",
+        "",
+    );
+    let (code, t) = check(d.path());
+    assert_eq!(code, Some(0), "{t}");
+}

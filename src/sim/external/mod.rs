@@ -87,6 +87,71 @@ pub enum OutputSection {
 /// The captured standard output and error of a run.
 pub const OUTPUT_LOG: &str = "output.log";
 
+/// The longest time limit a run may be given: a year (a longer one is a
+/// typing error, and past about 1.8e19 s no `Duration` holds it).
+pub const MAX_TIME_LIMIT_S: f64 = 3.2e7;
+
+/// Is `name` a plain file name, one that stays in the run folder? Not
+/// empty, no folder separator, not `.` or `..`, so not absolute either.
+pub fn plain_file_name(name: &str) -> Result<(), String> {
+    if name.is_empty() {
+        return Err("is empty".into());
+    }
+    if name.contains('/') || name.contains('\\') {
+        return Err("has a folder separator in it".into());
+    }
+    if name == "." || name == ".." {
+        return Err("names a folder, not a file".into());
+    }
+    if name.chars().any(char::is_control) {
+        return Err("holds a control character".into());
+    }
+    Ok(())
+}
+
+/// The input, the output files and the log are files of the run folder:
+/// a name that leaves it (`../x`, `/tmp/x`) would have every parallel run
+/// write one outside file, take an output from before the run for each
+/// run's result, or quote an unrelated file into the records.
+fn check_run_folder_names(setup: &Setup<'_>, sec: &ExternalSection) -> Result<(), String> {
+    let mut names: Vec<(Vec<&str>, &str)> = Vec::new();
+    if let Some(i) = &sec.input {
+        names.push((vec!["simulator", "input"], i));
+    }
+    if let Some(l) = &sec.log {
+        names.push((vec!["simulator", "log"], l));
+    }
+    match &sec.output {
+        OutputSection::Csv { file } | OutputSection::KeyValue { file } => {
+            names.push((vec!["simulator", "output", "file"], file));
+        }
+        OutputSection::LogPatterns { file, .. } => {
+            if let Some(f) = file {
+                names.push((vec!["simulator", "output", "file"], f));
+            }
+        }
+        OutputSection::LiggghtsDump(d) => {
+            names.push((
+                vec!["simulator", "output", "porosity_dump"],
+                &d.porosity_dump,
+            ));
+            names.push((vec!["simulator", "output", "heap_dump"], &d.heap_dump));
+            names.push((vec!["simulator", "output", "flow_file"], &d.flow_file));
+        }
+    }
+    for (path, name) in names {
+        if let Err(why) = plain_file_name(name) {
+            let key = path[1..].join(".");
+            return Err(setup.source.located(
+                &path,
+                &format!("{key} = \"{name}\" {why}: it must name a file in the run folder"),
+                "give a plain file name such as \"out.txt\"; the program runs in its own run folder, which {{run_dir}} names",
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// The external-program simulator.
 pub struct External {
     program: String,
@@ -153,13 +218,21 @@ impl External {
             ));
         }
         let limit = sec.time_limit_s.unwrap_or(3600.0);
-        if !(limit.is_finite() && limit > 0.0) {
-            return Err(at(
-                &format!("time_limit_s = {limit} must be a positive number of seconds"),
-                "time_limit_s",
-                "give the longest a run may take, in seconds",
-            ));
-        }
+        // A limit beyond what a `Duration` holds (about 1.8e19 s) would
+        // panic when made into one; no run is meant to take centuries.
+        let time_limit = match Duration::try_from_secs_f64(limit) {
+            Ok(d) if limit > 0.0 && limit <= MAX_TIME_LIMIT_S => d,
+            _ => {
+                return Err(at(
+                    &format!(
+                        "time_limit_s = {limit} must be a positive number of seconds, at most {MAX_TIME_LIMIT_S:e}"
+                    ),
+                    "time_limit_s",
+                    "give the longest a run may take, in seconds",
+                ));
+            }
+        };
+        check_run_folder_names(setup, &sec)?;
         let mut constants = BTreeMap::new();
         for (k, v) in &sec.constants {
             let text = constant_text(v).map_err(|e| {
@@ -277,7 +350,7 @@ impl External {
             args: sec.command[1..].to_vec(),
             template,
             var_args: sec.var_args,
-            time_limit: Duration::from_secs_f64(limit),
+            time_limit,
             log: sec.log,
             stochastic: sec.stochastic.unwrap_or(true),
             parallel: sec.parallel_runs.unwrap_or(true),
