@@ -22,6 +22,11 @@ use crate::factor::Scale;
 
 pub const MODEL_SCHEMA: &str = "repose.model/1";
 
+/// No coefficient or RMSE of a model of bounded responses
+/// ([`crate::sim::PHYSICAL_BOUND`]) on standardised factors comes near
+/// this; a model file holding one is damaged or edited.
+pub const MODEL_BOUND: f64 = 1e15;
+
 /// How a factor enters the model: z = (model value − mean)/sd.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct FactorScaling {
@@ -313,7 +318,15 @@ impl FittedModel {
         Ok(self.factors.iter().map(|f| values[&f.name]).collect())
     }
 
+    /// Write the model, unless [`Self::validate`] refuses it: a model file
+    /// that `load` would call damaged is never written.
     pub fn save(&self, path: &Path) -> std::io::Result<()> {
+        self.validate().map_err(|(key, why)| {
+            std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!("{}: not written: {key}: {why}", path.display()),
+            )
+        })?;
         let text = serde_json::to_string_pretty(self).map_err(std::io::Error::other)?;
         crate::util::atomic::write_atomic(path, text.as_bytes())
     }
@@ -364,6 +377,15 @@ impl FittedModel {
                     ),
                 ));
             }
+            if f.low >= f.high {
+                return Err((
+                    "factors",
+                    format!(
+                        "factor `{}` has the range {} to {}: low must be below high",
+                        f.name, f.low, f.high
+                    ),
+                ));
+            }
         }
         if p == 0 {
             return Err(("terms", "the model has no terms".into()));
@@ -385,6 +407,15 @@ impl FittedModel {
                     format!("term `{}` has a non-finite coefficient", t.name),
                 ));
             }
+            if t.estimate_std.abs() > MODEL_BOUND {
+                return Err((
+                    "terms",
+                    format!(
+                        "term `{}` has the coefficient {:e}, beyond any fit of a measured response (|c| > {MODEL_BOUND:e})",
+                        t.name, t.estimate_std
+                    ),
+                ));
+            }
         }
         if self.cov_unscaled.len() != p || self.cov_unscaled.iter().any(|r| r.len() != p) {
             return Err((
@@ -402,6 +433,15 @@ impl FittedModel {
                 "cov_unscaled holds a non-finite value".into(),
             ));
         }
+        if let Some(i) = (0..p).find(|&i| self.cov_unscaled[i][i] < 0.0) {
+            return Err((
+                "cov_unscaled",
+                format!(
+                    "cov_unscaled has the negative variance {} for term `{}`: its intervals would be NaN",
+                    self.cov_unscaled[i][i], self.terms[i].name
+                ),
+            ));
+        }
         if !(self.df_resid.is_finite() && self.df_resid >= 1.0) {
             return Err((
                 "df_resid",
@@ -411,7 +451,7 @@ impl FittedModel {
                 ),
             ));
         }
-        if !(self.rmse.is_finite() && self.rmse >= 0.0) {
+        if !(self.rmse.is_finite() && (0.0..=MODEL_BOUND).contains(&self.rmse)) {
             return Err(("rmse", format!("rmse is {}", self.rmse)));
         }
         if let Some(b) = &self.bootstrap

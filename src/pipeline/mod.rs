@@ -406,7 +406,16 @@ pub fn fit_all(
     for name in names {
         let data = response_data(study, &name, points, records);
         let opts = fit_options(study, &name, overrides)?;
-        match fit_response(&data, &opts) {
+        // A fit whose numbers are not finite is said, never written: the
+        // commands that read a model would call it damaged.
+        let fitted = fit_response(&data, &opts)
+            .map_err(|e| e.to_string())
+            .and_then(|m| {
+                m.validate().map(|()| m).map_err(|(key, why)| {
+                    format!("the fit gave an unusable model ({key}: {why}); no model is written")
+                })
+            });
+        match fitted {
             Ok(m) => {
                 m.save(&layout.model(&name)).map_err(|e| {
                     std::io::Error::new(e.kind(), format!("saving the model of {name}: {e}"))
@@ -435,8 +444,8 @@ pub fn fit_all(
                 results.push((name, Ok(m)));
             }
             Err(e) => {
-                out_rows.push(FitSummaryRow::failed(&name, &e.to_string()));
-                results.push((name, Err(e.to_string())));
+                out_rows.push(FitSummaryRow::failed(&name, &e));
+                results.push((name, Err(e)));
             }
         }
     }

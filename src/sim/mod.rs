@@ -97,9 +97,40 @@ impl RunResult {
         }
     }
 
-    /// The value of a response or the reason it has none.
+    /// A run that gave a value beyond any physical bound
+    /// ([`PHYSICAL_BOUND`]) failed: such a number is a fault of the program
+    /// or of the table (a unit slip, an uninitialised variable), and as a
+    /// model input it would swamp every other run (a fit of 1e308 has a
+    /// NaN RMSE). The other values and the cost are kept for the record.
+    pub fn bounded(mut self) -> Self {
+        if self.status != Status::Done {
+            return self;
+        }
+        let Some((name, v)) = self
+            .responses
+            .iter()
+            .find(|(_, v)| beyond_bound(**v))
+            .map(|(k, v)| (k.clone(), *v))
+        else {
+            return self;
+        };
+        let reason = beyond_bound_reason(&name, v);
+        self.status = Status::Failed;
+        for r in self.responses.keys() {
+            self.missing
+                .insert(r.clone(), format!("run failed: {reason}"));
+        }
+        self.responses.clear();
+        self.failure = Some(reason);
+        self
+    }
+
+    /// The value of a response or the reason it has none. A value beyond
+    /// the physical bound (a record made before runs were bounded) is no
+    /// value.
     pub fn value(&self, response: &str) -> Result<f64, String> {
         match self.responses.get(response) {
+            Some(v) if beyond_bound(*v) => Err(beyond_bound_reason(response, *v)),
             Some(v) => Ok(*v),
             None => Err(self
                 .missing
@@ -109,6 +140,23 @@ impl RunResult {
                 .unwrap_or_else(|| "the simulator gave no value".into())),
         }
     }
+}
+
+/// No measured response of a powder comes near this in magnitude, in any
+/// unit repose's studies use (degrees, percent, g/s, mJ); a value past it
+/// is a fault, not a measurement.
+pub const PHYSICAL_BOUND: f64 = 1e12;
+
+/// Is `v` a finite number past [`PHYSICAL_BOUND`]? (A non-finite value is
+/// a missing one, said elsewhere.)
+pub fn beyond_bound(v: f64) -> bool {
+    v.is_finite() && v.abs() > PHYSICAL_BOUND
+}
+
+fn beyond_bound_reason(response: &str, v: f64) -> String {
+    format!(
+        "{response} = {v:e} is beyond any physical value (|x| > {PHYSICAL_BOUND:e}): a fault of the program or the table, not a measurement; check its units and output"
+    )
 }
 
 /// A simulator: turns a design point into responses.

@@ -54,7 +54,7 @@ pub fn run_point(sim: &dyn crate::sim::Simulator, req: &crate::sim::RunRequest<'
         seed: req.seed,
         simulator: sim.describe(),
         setup: sim.setup_fingerprint(),
-        result: sim.run(req),
+        result: sim.run(req).bounded(),
     }
 }
 

@@ -401,3 +401,32 @@ fn names_outside_the_run_folder_and_huge_time_limits_are_refused_at_check() {
     let (code, t) = check(d.path());
     assert_eq!(code, Some(0), "{t}");
 }
+
+/// A value past any physical bound (1e300: an uninitialised variable, a
+/// unit slip) makes the run a failed one with its reason, never a value a
+/// model is fitted to.
+#[test]
+fn a_value_beyond_any_physical_bound_fails_the_run() {
+    let d = tempfile::tempdir().unwrap();
+    let st = study(
+        d.path(),
+        r#"command = ["sh", "../../../sim.sh", "{{index}}"]
+[simulator.output]
+kind = "key_value"
+file = "responses.txt""#,
+        "if [ \"$1\" = 1 ]; then v=1e300; else v=-2e12; fi\nprintf 'aor_deg = 30\\nextra = %s\\n' \"$v\" > responses.txt\n",
+    );
+    let recs = run_all(&st, &d.path().join("out"));
+    for r in &recs {
+        assert_eq!(r.result.status, Status::Failed, "{:?}", r.result);
+        let why = r.result.failure.as_deref().unwrap();
+        assert!(
+            why.contains("extra") && why.contains("beyond any physical value"),
+            "{why}"
+        );
+        assert!(
+            r.result.value("aor_deg").is_err(),
+            "no value of a failed run"
+        );
+    }
+}

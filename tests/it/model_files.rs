@@ -77,7 +77,7 @@ fn damaged_model_files_get_a_located_error_and_never_a_panic() {
     assert!(ok && so.starts_with("y = "), "{so}{se}");
 
     type Damage = fn(&mut serde_json::Value);
-    let cases: [(&str, Damage, &str); 5] = [
+    let cases: [(&str, Damage, &str); 7] = [
         (
             "cov_unscaled",
             |m| {
@@ -100,6 +100,16 @@ fn damaged_model_files_get_a_located_error_and_never_a_panic() {
             "factors",
             |m| m["factors"][0]["sd"] = 0.0.into(),
             "sd 0 ≤ 0",
+        ),
+        (
+            "cov_unscaled",
+            |m| m["cov_unscaled"][1][1] = (-1.0).into(),
+            "negative variance",
+        ),
+        (
+            "terms",
+            |m| m["terms"][0]["estimate_std"] = 1e300.into(),
+            "beyond any fit",
         ),
     ];
     for (key, damage, why) in cases {
@@ -156,4 +166,24 @@ fn points_outside_the_fitted_range_are_flagged_as_extrapolation() {
 
 fn model_path(d: &tempfile::TempDir) -> PathBuf {
     fitted_model(d.path())
+}
+
+/// A model whose statistics are not finite (a NaN RMSE, as a fit of
+/// responses near 1e308 gave) is never written: `predict` would call the
+/// file damaged. Saving it is an error naming the file and the key.
+#[test]
+fn a_model_with_a_nan_statistic_is_never_written() {
+    let d = tempfile::tempdir().unwrap();
+    let good = repose::fit::FittedModel::load(&fitted_model(d.path())).unwrap();
+    let mut bad = good.clone();
+    bad.rmse = f64::NAN;
+    let path = d.path().join("nan.json");
+    let e = bad.save(&path).unwrap_err().to_string();
+    assert!(e.contains("nan.json") && e.contains("rmse"), "{e}");
+    assert!(!path.exists(), "nothing written");
+    let mut bad = good.clone();
+    bad.cov_unscaled[0][0] = f64::NAN;
+    assert!(bad.save(&path).is_err() && !path.exists());
+    good.save(&path).unwrap();
+    assert!(repose::fit::FittedModel::load(&path).is_ok());
 }

@@ -91,7 +91,7 @@ pub fn pareto_graph(input: &ParetoInput) -> Result<String, ChartError> {
     let thr = input.threshold;
 
     // Horizontal layout: the width grows with the number of terms.
-    let y_range = value_range(&bars, thr, input.order);
+    let y_range = style::axis_range(value_range(&bars, thr, input.order));
     let n_y = style::y_label_count(f64::from(PLOT_H));
     let y_area = style::y_label_area_width(y_range, n_y);
     let slot = (900.0 / n as f64).clamp(MIN_SLOT, MAX_SLOT);

@@ -173,7 +173,7 @@ pub fn padded_range(values: impl IntoIterator<Item = f64>, pad: f64) -> (f64, f6
     let span = hi - lo;
     if !span.is_finite() {
         // Values near ±f64::MAX: padding would overflow to infinity.
-        return (lo, hi);
+        return axis_range((lo, hi));
     }
     if span <= f64::EPSILON * lo.abs().max(1.0) * 16.0 {
         // One value: open a window of ±10 % (or ±0.5 around zero).
@@ -181,6 +181,39 @@ pub fn padded_range(values: impl IntoIterator<Item = f64>, pad: f64) -> (f64, f6
         return (lo - half, hi + half);
     }
     (lo - pad * span, hi + pad * span)
+}
+
+/// The largest magnitude an axis end may have: plotters' tick search
+/// divides the range's width by powers of ten until few enough ticks fit,
+/// and a width that overflows to infinity (ends near ±f64::MAX) never
+/// gets there.
+pub const AXIS_LIMIT: f64 = 1e300;
+
+/// `r` as an axis plotters can put ticks on in a bounded number of steps,
+/// for any finite (or infinite, or NaN) ends: ends clamped to
+/// ±[`AXIS_LIMIT`], in order, and at least a few ulps apart, so that
+/// neither the width overflows nor its tick step falls below the ends'
+/// precision.
+pub fn axis_range(r: (f64, f64)) -> (f64, f64) {
+    let clamp = |v: f64, fallback: f64| {
+        if v.is_nan() {
+            fallback
+        } else {
+            v.clamp(-AXIS_LIMIT, AXIS_LIMIT)
+        }
+    };
+    let (a, b) = (clamp(r.0, 0.0), clamp(r.1, 1.0));
+    let (lo, hi) = (a.min(b), a.max(b));
+    let least = 1e-9 * lo.abs().max(hi.abs()).max(1e-300);
+    if hi - lo >= least {
+        return (lo, hi);
+    }
+    let mid = 0.5 * lo + 0.5 * hi;
+    let half = (0.1 * mid.abs()).max(0.5 * least).max(1e-300);
+    (
+        clamp(mid - half, -AXIS_LIMIT),
+        clamp(mid + half, AXIS_LIMIT),
+    )
 }
 
 /// Draws `text` centred at the top of `area` in the title style and returns
@@ -398,8 +431,20 @@ pub struct PanelSpec {
     pub min_y_area: u32,
 }
 
+impl PanelSpec {
+    /// The spec with ranges plotters can draw ([`axis_range`]).
+    fn drawable(&self) -> PanelSpec {
+        PanelSpec {
+            x_range: axis_range(self.x_range),
+            y_range: axis_range(self.y_range),
+            ..self.clone()
+        }
+    }
+}
+
 /// The tick labels plotters will draw for `n` key points of `range`.
 fn tick_labels(range: (f64, f64), n: usize, scale: AxisScale) -> Vec<String> {
+    let range = axis_range(range);
     RangedCoordf64::from(range.0..range.1)
         .key_points(n)
         .into_iter()
@@ -482,6 +527,7 @@ pub fn wrap_text(text: &str, px: f64, max: f64) -> Vec<String> {
 /// Lays out a panel `w` × `h`: the x description may take two lines, which
 /// costs plot height, which may change the y ticks and so the y area width.
 fn layout(spec: &PanelSpec, w: u32, h: u32) -> Layout {
+    let spec = &spec.drawable();
     let caption_h = if spec.caption.is_some() {
         line_height(LABEL_PX) as u32 + 8
     } else {
@@ -537,6 +583,7 @@ pub fn xy_panel<'a, 'b>(
     spec: &PanelSpec,
 ) -> Result<Panel<'a, 'b>, ChartError> {
     let (w, h) = area.dim_in_pixel();
+    let spec = &spec.drawable();
     let lay = layout(spec, w, h);
     let (n_y, plot_w) = (lay.n_y, lay.plot_w);
 
@@ -622,6 +669,12 @@ pub fn xy_panel<'a, 'b>(
 /// 1-2-5 steps, else round steps in natural units; thinned until the labels
 /// keep 16 px apart.
 pub fn log_ticks(r: (f64, f64), length: f64) -> Vec<f64> {
+    // log10 of any positive f64 lies within ±324: wider ends (or NaN) would
+    // have the decades below counted through the whole of i32.
+    let r = (r.0.clamp(-400.0, 400.0), r.1.clamp(-400.0, 400.0));
+    if r.0.is_nan() || r.1.is_nan() {
+        return vec![];
+    }
     let (lo, hi) = (r.0.min(r.1), r.0.max(r.1));
     let fits = |t: &[f64]| {
         let widest = t
@@ -662,6 +715,7 @@ pub fn log_ticks(r: (f64, f64), length: f64) -> Vec<f64> {
     }
     // Less than a factor of 5 wide: round values in natural units.
     let natural = (10f64.powf(lo), 10f64.powf(hi));
+    let natural = axis_range(natural);
     for n in (2..=8).rev() {
         let t: Vec<f64> = RangedCoordf64::from(natural.0..natural.1)
             .key_points(n)
@@ -787,5 +841,36 @@ mod tests {
     fn gaps_split_lines() {
         let s = finite_segments([(0.0, 1.0), (1.0, f64::NAN), (2.0, 3.0), (3.0, 4.0)]);
         assert_eq!(s, vec![vec![(0.0, 1.0)], vec![(2.0, 3.0), (3.0, 4.0)]]);
+    }
+
+    /// Every range a chart may be asked to draw gets its ticks in bounded
+    /// time: plotters' tick search never ended on a width that overflows
+    /// (ends near ±f64::MAX, as from a response of 1e308).
+    #[test]
+    fn ticks_are_bounded_for_any_range() {
+        let ranges = [
+            (-f64::MAX, f64::MAX),
+            (0.0, 1e308),
+            (1e308, 1e308),
+            (1e20, 1e20 + 1.0),
+            (-1e-300, 1e-300),
+            (5e-324, 1e-323),
+            (f64::NAN, 1.0),
+            (f64::NEG_INFINITY, f64::INFINITY),
+            (3.0, 3.0),
+        ];
+        // Before, the first range never returned: the test hung.
+        for r in ranges {
+            let a = axis_range(r);
+            assert!(
+                a.0.is_finite() && a.1.is_finite() && a.0 < a.1,
+                "{r:?} -> {a:?}"
+            );
+            for n in 2..=8 {
+                assert!(tick_labels(r, n, AxisScale::Linear).len() <= 4 * n, "{r:?}");
+            }
+            let _ = log_ticks(r, 400.0);
+            let _ = padded_range([r.0, r.1], 0.05);
+        }
     }
 }
