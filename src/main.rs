@@ -54,14 +54,9 @@ enum Command {
 }
 
 fn main() {
-    // Rust ignores SIGPIPE, so printing into a closed pipe (`repose run |
-    // head -1`) would panic; the default action ends the process quietly.
-    #[cfg(unix)]
-    // SAFETY: called first in main, before any thread starts; it only
-    // resets one signal's disposition to the system default.
-    unsafe {
-        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
-    }
+    // SIGPIPE stays ignored (Rust's default): a write into a closed pipe
+    // (`repose run | head -1`) is an error that cli::say notes and the
+    // command outlives, so a campaign is not killed halfway by its reader.
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run(a) => cli::run::run(a),
@@ -82,8 +77,12 @@ fn main() {
         Command::Measure(a) => cli::measure::run(a),
         Command::LearningCurve(a) => cli::learning::run(a),
     };
-    if let Err(e) = result {
-        eprintln!("error: {e:#}");
-        std::process::exit(1);
-    }
+    let code = match result {
+        Ok(()) => 0,
+        Err(e) => {
+            repose::say_err!("error: {e:#}");
+            1
+        }
+    };
+    repose::cli::say::exit(code);
 }

@@ -215,17 +215,19 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
         }
         if !args.json {
             for r in rows.iter().filter(|r| r.threads == t) {
-                eprintln!(
+                crate::say_err!(
                     "done: {} threads {} ({:.2} s)",
-                    r.scene, r.threads, r.seconds
+                    r.scene,
+                    r.threads,
+                    r.seconds
                 );
             }
         }
     }
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&rows)?);
+        crate::say!("{}", serde_json::to_string_pretty(&rows)?);
     } else {
-        println!(
+        crate::say!(
             "{:<10} {:<22} {:>7} {:>9} {:>7} {:>9} {:>14} {:>9} {:>9} {:>9}",
             "scene",
             "model",
@@ -241,7 +243,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
         // cont/p: contacts per particle at the end; pairs/ps: near-list
         // pairs per particle-step over the timed steps.
         for r in &rows {
-            println!(
+            crate::say!(
                 "{:<10} {:<22} {:>7} {:>9} {:>7} {:>9.3} {:>14.4e} {:>9.0} {:>9.2} {:>9.2}",
                 r.scene,
                 r.model,
@@ -256,7 +258,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
             );
         }
         for r in &rows {
-            println!(
+            crate::say!(
                 "{} {}: {}",
                 r.scene,
                 r.threads,
@@ -282,9 +284,10 @@ fn run_funnels(funnels: &[FunnelScene], threads: &[usize], json: bool) -> anyhow
         let mut runs: Vec<FunnelTiming> = Vec::new();
         for &t in threads {
             let r = time_funnel(&settings, t, 1).with_context(|| format!("{name}, {t} threads"))?;
-            eprintln!(
+            crate::say_err!(
                 "done: {name} threads {t} ({:.1} s, {:.3e} particle-steps/s)",
-                r.seconds, r.particle_steps_per_s
+                r.seconds,
+                r.particle_steps_per_s
             );
             runs.push(r);
         }
@@ -300,7 +303,7 @@ fn run_funnels(funnels: &[FunnelScene], threads: &[usize], json: bool) -> anyhow
         }
     }
     if json {
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        crate::say!("{}", serde_json::to_string_pretty(&out)?);
     }
     Ok(())
 }
@@ -311,13 +314,20 @@ fn print_funnel(scene: &FunnelScene, runs: &[FunnelTiming], same: bool) {
         FunnelWalls::Mesh => ", funnel as a triangle mesh",
         FunnelWalls::Primitive => "",
     };
-    println!(
+    crate::say!(
         "{} ({}{walls}, centre point, seed 1)",
-        scene.name, scene.preset
+        scene.name,
+        scene.preset
     );
-    println!(
+    crate::say!(
         "{:>7} {:>7} {:>11} {:>9} {:>12} {:>7}  {:<36} end state",
-        "threads", "grains", "p-steps", "seconds", "p-steps/s", "speedup", "stages (s)"
+        "threads",
+        "grains",
+        "p-steps",
+        "seconds",
+        "p-steps/s",
+        "speedup",
+        "stages (s)"
     );
     for r in runs {
         let stages: Vec<String> = r
@@ -330,7 +340,7 @@ fn print_funnel(scene: &FunnelScene, runs: &[FunnelTiming], same: bool) {
             .filter_map(|k| r.end_state.get(*k).map(|v| format!("{k} {v:.3}")))
             .collect();
         let speedup = one.map_or("–".to_string(), |s| format!("{:.2}", s / r.seconds));
-        println!(
+        crate::say!(
             "{:>7} {:>7} {:>11.4e} {:>9.1} {:>12.4e} {:>7}  {:<36} {}{}",
             r.threads,
             r.grains,
@@ -346,9 +356,9 @@ fn print_funnel(scene: &FunnelScene, runs: &[FunnelTiming], same: bool) {
         );
     }
     if let Some(r) = runs.first() {
-        println!("{}", work_line(&r.per_particle_step));
+        crate::say!("{}", work_line(&r.per_particle_step));
         for s in &r.stage_work {
-            println!(
+            crate::say!(
                 "  {:<9} {:.3e} particle-steps at {:.3e}/s; {}",
                 s.stage,
                 s.particle_steps as f64,
@@ -357,7 +367,7 @@ fn print_funnel(scene: &FunnelScene, runs: &[FunnelTiming], same: bool) {
             );
         }
     }
-    println!(
+    crate::say!(
         "same end state, bit for bit, at every thread count: {}",
         if same { "yes" } else { "NO" }
     );

@@ -40,15 +40,15 @@ pub fn run(args: CalibrateArgs) -> Result<()> {
         match pipeline::build_simulator(&study) {
             Ok(s) => Some(s),
             Err(e) => {
-                eprintln!("cannot confirm: {e:#}");
+                crate::say_err!("cannot confirm: {e:#}");
                 None
             }
         }
     };
     let obs = super::observer::Console::new(args.quiet);
     let report = crate::pipeline::calibrate(&study, &models, sim.as_deref(), &out, &obs)?;
-    print!("{}", report.summary());
-    println!(
+    crate::say_raw!("{}", report.summary());
+    crate::say!(
         "calibration written under {} ({:.2} s)",
         crate::layout::OutputLayout::new(out)
             .calibration_dir()

@@ -15,7 +15,7 @@ pub fn run(args: CheckArgs) -> Result<()> {
     let points = crate::pipeline::design_points(&study)?;
     let sim = crate::pipeline::build_simulator(&study)?;
     crate::pipeline::uncertainty::check(&study)?;
-    println!(
+    crate::say!(
         "{}: ok — {} factors, {} design points, {} responses; simulator: {}",
         study.display_name(),
         study.factors.len(),
@@ -26,7 +26,7 @@ pub fn run(args: CheckArgs) -> Result<()> {
     if study.scene.is_none()
         && matches!(&study.simulator, crate::study::SimulatorSpec::Other { kind, .. } if kind == "dem")
     {
-        println!(
+        crate::say!(
             "note: the study has no [scene]: it runs the built-in default scene (5 g of powder at 690 µm); give [scene] preset = \"...\" to choose one"
         );
     }
@@ -34,7 +34,7 @@ pub fn run(args: CheckArgs) -> Result<()> {
     if let Some(c) = crate::pipeline::cost::estimate(&study, sim.as_ref(), &points, &nothing_stored)
     {
         for l in c.lines() {
-            println!("{l}");
+            crate::say!("{l}");
         }
     }
     Ok(())

@@ -81,6 +81,6 @@ pub fn run(args: CompareArgs) -> Result<()> {
             serde_json::to_string_pretty(&c)?,
         )?;
     }
-    println!("{md}");
+    crate::say!("{md}");
     Ok(())
 }

@@ -27,9 +27,9 @@ pub fn run(args: DesignArgs) -> Result<()> {
     let t0 = std::time::Instant::now();
     let points = pipeline::design_points(&study)?;
     let report = pipeline::write_design_files(&study, &out, &points)?;
-    println!("{}", summary(&report));
+    crate::say!("{}", summary(&report));
     let layout = crate::layout::OutputLayout::new(&out);
-    println!(
+    crate::say!(
         "wrote {} and {} ({:.2} s)",
         layout.design_csv().display(),
         layout.design_report().display(),

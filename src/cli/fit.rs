@@ -44,7 +44,7 @@ pub fn run(args: FitArgs) -> Result<()> {
     };
     let obs = super::observer::Console::new(false);
     let fits = pipeline::fit_all(&study, &out, &points, &records, &overrides, &obs)?;
-    print!("{}", pipeline::fits_table(&fits));
-    println!("models and tables written under {}", out.display());
+    crate::say_raw!("{}", pipeline::fits_table(&fits));
+    crate::say!("models and tables written under {}", out.display());
     Ok(())
 }

@@ -139,7 +139,7 @@ pub fn run(a: LearningArgs) -> Result<()> {
     let c = learning_curve(&study, &spec, &scratch);
     let _ = std::fs::remove_dir_all(&scratch);
     let c = c?;
-    println!("{}", summary(&c));
+    crate::say!("{}", summary(&c));
     let json = a.out.with_extension("json");
     write_atomic(&json, serde_json::to_string_pretty(&c)?.as_bytes())?;
     let input = LearningInput {
@@ -157,6 +157,6 @@ pub fn run(a: LearningArgs) -> Result<()> {
     let svg = learning_graph(&input)?;
     let path = a.out.with_extension("svg");
     write_svg(&path, &svg)?;
-    println!("wrote {} and {}", json.display(), path.display());
+    crate::say!("wrote {} and {}", json.display(), path.display());
     Ok(())
 }

@@ -72,7 +72,7 @@ pub fn run(args: MeasureArgs) -> Result<()> {
         args.index.clone()
     };
     let mut table = Vec::new();
-    println!("point\t{}", names.join("\t"));
+    crate::say!("point\t{}", names.join("\t"));
     for n in wanted {
         if n == 0 || n > points.len() {
             bail!("--index {n}: the design has points 1 to {}", points.len());
@@ -88,7 +88,7 @@ pub fn run(args: MeasureArgs) -> Result<()> {
         let measured = match scene::remeasure::remeasure(&s, &store.work_dir(n - 1)) {
             Ok(m) => m,
             Err(why) => {
-                println!("{n}\t{why}");
+                crate::say!("{n}\t{why}");
                 continue;
             }
         };
@@ -110,7 +110,7 @@ pub fn run(args: MeasureArgs) -> Result<()> {
                 },
             )
             .collect();
-        println!("{n}\t{}", cells.join("\t"));
+        crate::say!("{n}\t{}", cells.join("\t"));
         table.push(serde_json::Value::Object(row));
     }
     if let Some(path) = &args.json {

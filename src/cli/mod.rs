@@ -15,6 +15,7 @@ pub mod plot;
 pub mod predict;
 pub mod run;
 pub mod run_point;
+pub mod say;
 pub mod sim;
 pub mod status;
 pub mod submit;

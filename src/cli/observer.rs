@@ -24,7 +24,7 @@ impl Console {
     fn println(&self, line: &str) {
         match self.bar.lock().expect("no poisoned lock").as_ref() {
             Some(pb) => pb.println(line),
-            None => println!("{line}"),
+            None => crate::say!("{line}"),
         }
     }
 }
@@ -57,12 +57,12 @@ impl Observer for Console {
                 if let Some(pb) = self.bar.lock().expect("no poisoned lock").take() {
                     pb.finish_and_clear();
                 }
-                println!("{stage}: {summary}");
+                crate::say!("{stage}: {summary}");
             }
             Event::Message(m) => self.println(m.trim_end()),
             Event::Warning(w) => match self.bar.lock().expect("no poisoned lock").as_ref() {
-                Some(pb) => pb.suspend(|| eprintln!("warning: {w}")),
-                None => eprintln!("warning: {w}"),
+                Some(pb) => pb.suspend(|| crate::say_err!("warning: {w}")),
+                None => crate::say_err!("warning: {w}"),
             },
         }
     }

@@ -26,7 +26,7 @@ pub fn run(args: PlotArgs) -> Result<()> {
     for r in &study.responses {
         let path = layout.model(&r.name);
         if !path.exists() {
-            println!(
+            crate::say!(
                 "{}: no model at {} (run `repose fit` first)",
                 r.name,
                 path.display()
@@ -44,7 +44,7 @@ pub fn run(args: PlotArgs) -> Result<()> {
         )
         .with_context(|| format!("drawing the charts of {}", r.name))?;
         for (chart, why) in &files.not_drawn {
-            println!("{}: {chart} not drawn: {why}", r.name);
+            crate::say!("{}: {chart} not drawn: {why}", r.name);
         }
         n += files.written.len();
     }
@@ -53,6 +53,6 @@ pub fn run(args: PlotArgs) -> Result<()> {
     {
         n += 1;
     }
-    println!("{n} charts written under {}", layout.charts_dir().display());
+    crate::say!("{n} charts written under {}", layout.charts_dir().display());
     Ok(())
 }

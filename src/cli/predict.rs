@@ -60,26 +60,28 @@ pub fn run(args: PredictArgs) -> Result<()> {
         let mut v = serde_json::to_value(&p)?;
         v["extrapolation"] = serde_json::json!(!outside.is_empty());
         v["outside_range"] = serde_json::json!(outside);
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        crate::say!("{}", serde_json::to_string_pretty(&v)?);
     } else {
         if !outside.is_empty() {
-            eprintln!(
+            crate::say_err!(
                 "warning: extrapolation: {} outside the range the model was fitted on; the prediction and its intervals are not supported by runs",
                 outside.join(", ")
             );
         }
         let pct = args.level * 100.0;
-        println!("{} = {:.6} {}", model.response, p.value, model.unit);
-        println!(
+        crate::say!("{} = {:.6} {}", model.response, p.value, model.unit);
+        crate::say!(
             "  {pct:.0} % confidence interval  {:.6} to {:.6}",
-            p.ci.0, p.ci.1
+            p.ci.0,
+            p.ci.1
         );
-        println!(
+        crate::say!(
             "  {pct:.0} % prediction interval  {:.6} to {:.6}",
-            p.pi.0, p.pi.1
+            p.pi.0,
+            p.pi.1
         );
         if let Some(b) = p.bootstrap_ci {
-            println!("  {pct:.0} % bootstrap interval   {:.6} to {:.6}", b.0, b.1);
+            crate::say!("  {pct:.0} % bootstrap interval   {:.6} to {:.6}", b.0, b.1);
         }
     }
     Ok(())

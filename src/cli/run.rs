@@ -30,7 +30,7 @@ pub fn run(args: RunArgs) -> Result<()> {
     let study = super::common::load_study(args.study.as_deref())?;
     let layout = OutputLayout::new(super::common::out_dir(&study, args.out.as_deref()));
     let t0 = std::time::Instant::now();
-    println!("study {} -> {}", study.name, layout.root().display());
+    crate::say!("study {} -> {}", study.name, layout.root().display());
     let opts = RunOptions {
         retry_failed: args.retry_failed,
         simulate_only: args.simulate_only,
@@ -38,7 +38,7 @@ pub fn run(args: RunArgs) -> Result<()> {
     let obs = super::observer::Console::new(args.quiet);
     let outcome = pipeline::run_study(&study, &layout, &opts, &obs)?;
     if let Some(report) = &outcome.report {
-        println!(
+        crate::say!(
             "report: {} ({:.1} s)",
             report.display(),
             t0.elapsed().as_secs_f64()
@@ -52,9 +52,9 @@ pub fn run(args: RunArgs) -> Result<()> {
         pipeline::Verdict::NotConfirmed(e) => format!("not confirmed: {e}"),
     };
     // Everything computed is saved; the code says which stage fell short.
-    eprintln!(
+    crate::say_err!(
         "repose run: {why} (exit code {}; the report says more)",
         verdict.exit_code()
     );
-    std::process::exit(verdict.exit_code());
+    crate::cli::say::exit(verdict.exit_code());
 }

@@ -47,15 +47,15 @@ pub fn run(args: RunPointArgs) -> Result<()> {
         args.attempt,
         args.retry_failed,
     )? {
-        Outcome::AlreadyDone => println!(
+        Outcome::AlreadyDone => crate::say!(
             "point {n}: already done ({})",
             store.point_path(n - 1).display()
         ),
         Outcome::FailedBefore(why) => {
-            println!("point {n}: failed earlier ({why}); --retry-failed runs it again")
+            crate::say!("point {n}: failed earlier ({why}); --retry-failed runs it again")
         }
         Outcome::Ran(rec) => match &rec.result.failure {
-            None => println!(
+            None => crate::say!(
                 "point {n} (run {}): done in {:.2} s: {}",
                 rec.run,
                 rec.result.wall_s,

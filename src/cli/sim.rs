@@ -78,7 +78,7 @@ fn simulate(
     // Event notes go above the bar, or to stderr when it is hidden.
     let say = |msg: String| {
         if quiet {
-            eprintln!("{msg}");
+            crate::say_err!("{msg}");
         } else {
             bar.println(msg);
         }
@@ -140,7 +140,7 @@ fn simulate(
     }
     bar.finish_and_clear();
     let secs = t0.elapsed().as_secs_f64();
-    println!(
+    crate::say!(
         "simulated {:.4} s in {} steps ({}) with {} particles: {:.2} s wall, {:.3e} particle-steps/s; kinetic energy {:.4e} J, max overlap {:.4} R",
         sim.time(),
         sim.steps(),

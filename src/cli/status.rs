@@ -32,7 +32,7 @@ pub fn run(args: StatusArgs) -> Result<()> {
     let records = pipeline::load_records(&study, &points, &store, setup.as_deref())?;
     let st = states(&out, &records);
     let count = |f: fn(&PointState) -> bool| st.iter().filter(|s| f(s)).count();
-    println!(
+    crate::say!(
         "{}: {} points: {} done, {} running, {} queued, {} failed, {} pending",
         study.name,
         points.len(),
@@ -54,13 +54,13 @@ pub fn run(args: StatusArgs) -> Result<()> {
             }
             PointState::Pending => "pending".into(),
         };
-        println!("  point {:>4} (run {run}): {line}", i + 1);
+        crate::say!("  point {:>4} (run {run}): {line}", i + 1);
     }
     if let Some(sim) = &sim
         && let Some(c) = pipeline::cost::estimate(&study, sim.as_ref(), &points, &records)
     {
         for l in c.lines() {
-            println!("{l}");
+            crate::say!("{l}");
         }
     }
     Ok(())

@@ -69,7 +69,7 @@ pub fn run(args: SubmitArgs) -> Result<()> {
         .count();
     let done = st.iter().filter(|s| **s == PointState::Done).count();
     if todo.is_empty() {
-        println!(
+        crate::say!(
             "nothing to submit: {done} of {} points done, {busy} running or queued{}",
             points.len(),
             if args.retry_failed {
@@ -95,7 +95,7 @@ pub fn run(args: SubmitArgs) -> Result<()> {
             let sim = pipeline::build_simulator(&study)?;
             pipeline::cost::estimate(&study, sim.as_ref(), &points, &records).map(|c| {
                 let t = pipeline::cost::slurm_time_limit(c.longest_pending_s, args.retries + 1);
-                println!(
+                crate::say!(
                     "time limit per task: {t} ({}× the longest run expected, {}, for each of {} attempt(s); --time overrides)",
                     pipeline::cost::TIME_MARGIN,
                     pipeline::cost::duration(c.longest_pending_s),
@@ -121,18 +121,18 @@ pub fn run(args: SubmitArgs) -> Result<()> {
         &opts,
     );
     let script = write_script(&out_abs, &text).map_err(anyhow::Error::msg)?;
-    println!(
+    crate::say!(
         "{} pending of {} points ({done} done, {busy} running or queued); script {}",
         todo.len(),
         points.len(),
         script.display()
     );
     if args.dry_run {
-        println!("dry run: submit with `sbatch {}`", script.display());
+        crate::say!("dry run: submit with `sbatch {}`", script.display());
         return Ok(());
     }
     let id = submit(&out_abs, &script).map_err(anyhow::Error::msg)?;
-    println!(
+    crate::say!(
         "submitted job array {id}; `repose status {}` shows progress",
         args.study.display()
     );
@@ -142,7 +142,7 @@ pub fn run(args: SubmitArgs) -> Result<()> {
         let records = pipeline::load_records(&study, &points, &store, setup.as_deref())?;
         let st = states(&out, &records);
         let done = st.iter().filter(|s| **s == PointState::Done).count();
-        println!("job {id} ended: {done} of {} points done", points.len());
+        crate::say!("job {id} ended: {done} of {} points done", points.len());
     }
     Ok(())
 }

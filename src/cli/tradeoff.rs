@@ -125,7 +125,7 @@ fn plan_table(study: &Path) -> anyhow::Result<()> {
     crate::util::atomic::write_atomic(&path, csv.as_bytes())
         .with_context(|| format!("writing {}", path.display()))?;
     let rows = csv.lines().count() - 1;
-    println!(
+    crate::say!(
         "{}: {rows} runs ({} settings at {} points)",
         path.display(),
         settings.len(),
@@ -205,7 +205,7 @@ Made with `repose tradeoff summarise {}` from the runs of `{}` ({} of {} stored)
         Ok(svg) => {
             output::write_chart(&out.join("tradeoff_frontier.svg"), &svg).map_err(|e| anyhow!(e))?
         }
-        Err(e) => println!("frontier chart not drawn: {e}"),
+        Err(e) => crate::say!("frontier chart not drawn: {e}"),
     }
     if let Some(dir) = presets_dir {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
@@ -258,7 +258,7 @@ A study includes it with   [scene]  preset = \"scene-{name}.toml\"",
                 .map_err(|e| anyhow!(e))?;
         }
     }
-    println!("{md}");
+    crate::say!("{md}");
     Ok(())
 }
 
@@ -280,7 +280,7 @@ fn surrogate_trade(out: &Path, data: &Path, seeds: u64) -> anyhow::Result<()> {
         let lo = p + 2;
         let hi = n - 5;
         let sizes: Vec<usize> = (0..5).map(|i| lo + (hi - lo) * i / 4).collect();
-        eprintln!(
+        crate::say_err!(
             "surrogate trade: {} ({n} runs, {p} terms), sizes {sizes:?}",
             t.name
         );
@@ -295,7 +295,7 @@ fn surrogate_trade(out: &Path, data: &Path, seeds: u64) -> anyhow::Result<()> {
     )?;
     let svg = surrogate_chart::trade_svg(&rows, &names).map_err(|e| anyhow!(e))?;
     output::write_chart(&out.join("surrogate_trade.svg"), &svg).map_err(|e| anyhow!(e))?;
-    println!("{md}");
+    crate::say!("{md}");
     Ok(())
 }
 
@@ -355,6 +355,6 @@ fn dem_surrogate_trade(out: &Path, base_path: &Path) -> anyhow::Result<()> {
     let svg = surrogate_chart::trade_svg(&trade.rows, std::slice::from_ref(&plan.name))
         .map_err(|e| anyhow!(e))?;
     output::write_chart(&out.join("dem_surrogate_trade.svg"), &svg).map_err(|e| anyhow!(e))?;
-    println!("{md}");
+    crate::say!("{md}");
     Ok(())
 }

@@ -27,9 +27,9 @@ pub fn run(args: UncertaintyArgs) -> Result<()> {
     let models = super::common::load_models(&study, &out)?;
     let t0 = std::time::Instant::now();
     if let Some((_, section)) = crate::pipeline::uncertainty::run(&study, &models, &out)? {
-        println!("{}", section.body);
+        crate::say!("{}", section.body);
     }
-    println!(
+    crate::say!(
         "uncertainty written under {} ({:.1} s)",
         crate::layout::OutputLayout::new(&out)
             .uncertainty_dir()

@@ -125,3 +125,60 @@ fn run_exit_codes_follow_what_the_stages_achieved() {
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
 }
+
+/// `repose check` and `repose run` with a standard output that cannot be
+/// written: a full device (`/dev/full`, as a full disk) is an error said
+/// on standard error with exit code 1, after every record and the report
+/// are saved; a reader that went away (a closed pipe, `| head`) is no
+/// error: the command ends with its own code and says nothing. Neither
+/// panics (`println!` did, on both).
+#[cfg(unix)]
+#[test]
+fn standard_output_that_cannot_be_written_never_panics() {
+    let d = tempfile::tempdir().unwrap();
+    let calib = "[calibration]\ntargets = [{ response = \"y\", value = 25.0, tolerance = 0.2 }]\nconfirm_runs = 1\n";
+    let path = d.path().join("study.toml");
+    std::fs::write(&path, study(d.path(), "line", calib)).unwrap();
+    let repose = |args: &[&str], out: std::process::Stdio| {
+        let o = Command::new(env!("CARGO_BIN_EXE_repose"))
+            .args(args)
+            .arg(&path)
+            .stdout(out)
+            .output()
+            .unwrap();
+        (
+            o.status.code(),
+            String::from_utf8_lossy(&o.stderr).to_string(),
+        )
+    };
+    let full = || std::process::Stdio::from(std::fs::File::create("/dev/full").unwrap());
+    let closed = || {
+        let (reader, writer) = std::io::pipe().unwrap();
+        drop(reader);
+        std::process::Stdio::from(writer)
+    };
+    let out_full = d.path().join("out-full").display().to_string();
+    let out_closed = d.path().join("out-closed").display().to_string();
+    for (args, out) in [
+        (vec!["check"], None),
+        (vec!["run", "--quiet", "--out", &out_full], Some(&out_full)),
+    ] {
+        let (code, err) = repose(&args, full());
+        assert_eq!(code, Some(1), "{args:?}: {err}");
+        assert!(
+            err.contains("cannot write to standard output") && !err.contains("panicked"),
+            "{args:?}: {err}"
+        );
+        if let Some(out) = out {
+            let out = Path::new(out);
+            assert!(out.join("runs/point-0006.json").exists(), "{err}");
+            assert!(out.join("report.md").exists(), "{err}");
+        }
+    }
+    for args in [vec!["check"], vec!["run", "--quiet", "--out", &out_closed]] {
+        let (code, err) = repose(&args, closed());
+        assert_eq!(code, Some(0), "{args:?}: {err}");
+        assert!(err.trim().is_empty(), "{args:?}: {err}");
+    }
+    assert!(Path::new(&out_closed).join("report.md").exists());
+}
