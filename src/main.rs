@@ -57,6 +57,10 @@ fn main() {
     // SIGPIPE stays ignored (Rust's default): a write into a closed pipe
     // (`repose run | head -1`) is an error that cli::say notes and the
     // command outlives, so a campaign is not killed halfway by its reader.
+    // SIGINT and SIGTERM end the running programs and keep every record.
+    repose::util::interrupt::install(repose::sim::external::process::kill_group, |line| {
+        repose::cli::say::err(format_args!("{line}"))
+    });
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run(a) => cli::run::run(a),

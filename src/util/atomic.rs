@@ -59,6 +59,8 @@ fn write_atomic_with(
         hostname(),
         std::process::id()
     );
+    // A stop signal waits for this write to end (util::interrupt).
+    let _whole = super::interrupt::writing();
     let (tmp, mut f) = create_exclusive(path, &prefix, &mut suffix)?;
     let written = (|| {
         f.write_all(bytes).map_err(|e| named(&tmp, e))?;

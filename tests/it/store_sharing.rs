@@ -284,3 +284,90 @@ confirm_runs = 1
     refused(&at_folder, "runs");
     assert_eq!(std::fs::read_dir(&elsewhere).unwrap().count(), 0);
 }
+
+/// SIGTERM (as `kill` or a batch system's time limit sends it) mid-campaign
+/// ends the external programs' process groups, keeps every finished
+/// record, says so in one line and exits 143; the next run goes on.
+#[cfg(unix)]
+#[test]
+fn sigterm_ends_the_programs_keeps_the_records_and_exits_143() {
+    let d = tempfile::tempdir().unwrap();
+    // Each call notes its process group (the shell's pid: repose starts
+    // every program as the leader of a group of its own), then sleeps
+    // long in a child, as a program's own workers would.
+    let study = write_study(d.path(), 4, 0.0);
+    let slow = "echo \"$2\" >> \"$3\"\necho $$ >> \"$3.groups\"\nif [ \"$2\" -gt 1 ]; then sleep 300; fi\nawk -v m=\"$1\" 'BEGIN{print \"y = \" 10*m}' > r.txt\n";
+    std::fs::write(d.path().join("sim.sh"), slow).unwrap();
+    let out = d.path().join("out");
+    let c = start(&study, &out);
+    let groups = d.path().join("calls.log.groups");
+    // Wait (without a deadline: a hung run shows as the test's own time
+    // limit) until point 1 is saved and a slow point has started.
+    let started = || {
+        std::fs::read_to_string(&groups).is_ok_and(|g| g.lines().count() >= 2)
+            && out.join("runs/point-0001.json").exists()
+    };
+    while !started() {
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let pid = i32::try_from(c.id()).unwrap();
+    // SAFETY: kill(2) on the child this test started.
+    assert_eq!(unsafe { libc::kill(pid, libc::SIGTERM) }, 0);
+    let o = c.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(143), "{err}");
+    let said: Vec<&str> = err.lines().filter(|l| l.contains("SIGTERM")).collect();
+    assert_eq!(said.len(), 1, "{err}");
+    assert!(said[0].contains("every finished run is saved"), "{err}");
+    assert!(out.join("runs/point-0001.json").exists());
+    assert!(!out.join("runs/point-0004.json").exists());
+    // No program of the campaign is left: no live process is in any of
+    // their groups (the members were sent SIGKILL; a zombie not yet reaped
+    // is no program left running).
+    let groups: Vec<i32> = std::fs::read_to_string(&groups)
+        .unwrap()
+        .lines()
+        .map(|g| g.trim().parse().unwrap())
+        .collect();
+    let mut waited = 0;
+    while !live_in_groups(&groups).is_empty() && waited < 100 {
+        std::thread::sleep(std::time::Duration::from_millis(50));
+        waited += 1;
+    }
+    assert_eq!(live_in_groups(&groups), Vec::<String>::new());
+    // The next run keeps the finished record and makes the rest.
+    let kept = std::fs::read_to_string(out.join("runs/point-0001.json")).unwrap();
+    std::fs::write(
+        d.path().join("sim.sh"),
+        "echo \"$2\" >> \"$3\"\nawk -v m=\"$1\" 'BEGIN{print \"y = \" 10*m}' > r.txt\n",
+    )
+    .unwrap();
+    let (ok, t) = finish(start(&study, &out));
+    assert!(ok, "{t}");
+    assert_eq!(
+        std::fs::read_to_string(out.join("runs/point-0001.json")).unwrap(),
+        kept
+    );
+    assert!(out.join("runs/point-0004.json").exists());
+}
+
+/// The live (not zombie) processes whose process group is one of `groups`,
+/// as their /proc/PID/stat lines.
+#[cfg(unix)]
+fn live_in_groups(groups: &[i32]) -> Vec<String> {
+    let mut live = Vec::new();
+    for e in std::fs::read_dir("/proc").unwrap().flatten() {
+        let Ok(stat) = std::fs::read_to_string(e.path().join("stat")) else {
+            continue;
+        };
+        // pid (comm) state ppid pgrp ...: comm may hold spaces.
+        let Some((_, rest)) = stat.rsplit_once(')') else {
+            continue;
+        };
+        let f: Vec<&str> = rest.split_whitespace().collect();
+        if f.len() > 2 && f[0] != "Z" && f[2].parse().is_ok_and(|g: i32| groups.contains(&g)) {
+            live.push(stat.trim().to_string());
+        }
+    }
+    live
+}

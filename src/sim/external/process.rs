@@ -47,6 +47,15 @@ pub fn run(
         .spawn()
         .map_err(|e| format!("cannot start `{program}`: {e}"))?;
     let pgid = child.id();
+    // A stop signal ends the group (util::interrupt); one that came while
+    // the program was starting is ended here.
+    if !crate::util::interrupt::Children::add(pgid) {
+        kill_group(pgid);
+    }
+    let ended = |pgid: u32| {
+        kill_group(pgid);
+        crate::util::interrupt::Children::remove(pgid);
+    };
     // Poll: short sleeps at first (quick programs finish quickly), longer
     // later (a DEM run takes minutes; polling costs nothing then).
     let mut nap = Duration::from_millis(5);
@@ -56,7 +65,7 @@ pub fn run(
                 let wall = t0.elapsed().as_secs_f64();
                 // Children left behind in the group (a background job of a
                 // script) must not outlive the run.
-                kill_group(pgid);
+                ended(pgid);
                 let exit = if status.success() {
                     Exit::Success
                 } else {
@@ -65,10 +74,13 @@ pub fn run(
                 return Ok((exit, wall));
             }
             Ok(None) => {}
-            Err(e) => return Err(format!("cannot wait for `{program}`: {e}")),
+            Err(e) => {
+                ended(pgid);
+                return Err(format!("cannot wait for `{program}`: {e}"));
+            }
         }
         if t0.elapsed() >= limit {
-            kill_group(pgid);
+            ended(pgid);
             let _ = child.wait();
             return Ok((Exit::TimedOut, t0.elapsed().as_secs_f64()));
         }
@@ -80,7 +92,7 @@ pub fn run(
 /// SIGKILL to a process group. The `kill` program (procps, always present
 /// on a Linux system) does this without an unsafe call into libc; a group
 /// that is already gone is not an error.
-fn kill_group(pgid: u32) {
+pub fn kill_group(pgid: u32) {
     let _ = Command::new("kill")
         .args(["-s", "KILL", "--", &format!("-{pgid}")])
         .stdout(Stdio::null())
