@@ -72,9 +72,26 @@ impl Factor {
     }
 
     /// Coded value in −1 … +1 → natural value.
+    ///
+    /// The ends are the declared bounds exactly, and a value inside −1 … +1
+    /// lies inside them: the arithmetic misses by an ulp (0.1 to 0.9 coded
+    /// −1 gave 0.5 − 0.4 = 0.09999999999999998, and a log10 factor's power
+    /// of ten may round either way), and a level just outside the range is
+    /// refused as such by every stage after.
     pub fn from_coded(&self, coded: f64) -> f64 {
+        if coded == -1.0 {
+            return self.low;
+        }
+        if coded == 1.0 {
+            return self.high;
+        }
         let (lo, hi) = self.model_bounds();
-        self.from_model(0.5 * (lo + hi) + 0.5 * coded * (hi - lo))
+        let v = self.from_model(0.5 * (lo + hi) + 0.5 * coded * (hi - lo));
+        if (-1.0..=1.0).contains(&coded) {
+            v.clamp(self.low, self.high)
+        } else {
+            v
+        }
     }
 
     /// The levels, evenly spaced on the factor's scale, coded.
@@ -145,5 +162,30 @@ mod tests {
             assert!((f.from_coded(f.to_coded(x)) - x).abs() < 1e-14);
         }
         assert!((f.to_coded(0.475)).abs() < 1e-12);
+    }
+
+    /// A design's levels lie exactly inside the declared range: a factor
+    /// from 0.1 to 0.9 had the low level 0.09999999999999998, outside its
+    /// own range, refused by every later stage. Over many ranges (seeded,
+    /// linear and log10), the ends are the bounds and no level leaves them.
+    #[test]
+    fn levels_lie_exactly_inside_the_declared_range() {
+        use rand::{RngExt, SeedableRng};
+        // 0.5 (0.1 + 0.9) - 0.5 (0.9 - 0.1) is 0.09999999999999998.
+        let f = Factor::new("mu_r", 0.1, 0.9);
+        assert_eq!(f.natural_levels(), vec![0.1, 0.5, 0.9]);
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(11);
+        for _ in 0..2000 {
+            let low: f64 = rng.random_range(1e-6..10.0);
+            let high = low * rng.random_range(1.001..1e4);
+            for scale in [Scale::Linear, Scale::Log10] {
+                let mut f = Factor::new("x", low, high);
+                f.scale = scale;
+                f.levels = rng.random_range(2..12);
+                let l = f.natural_levels();
+                assert_eq!((l[0], l[l.len() - 1]), (low, high), "{f:?}");
+                assert!(l.iter().all(|v| (low..=high).contains(v)), "{f:?}: {l:?}");
+            }
+        }
     }
 }

@@ -20,6 +20,17 @@ pub(crate) fn read_csv(text: &str) -> Result<Table, String> {
         .iter()
         .map(String::from)
         .collect();
+    // A name given twice is two columns for one quantity: which one a
+    // replay or a design reads would be the first, silently.
+    for (j, h) in headers.iter().enumerate() {
+        if let Some(k) = headers[..j].iter().position(|o| o == h) {
+            return Err(format!(
+                "line 1: column `{h}` appears twice (columns {} and {}); give each column its own name",
+                k + 1,
+                j + 1
+            ));
+        }
+    }
     let mut rows = Vec::new();
     for (i, rec) in r.records().enumerate() {
         let rec = rec.map_err(|e| format!("line {}: {e}", i + 2))?;
@@ -141,4 +152,18 @@ pub fn read_design_table(
         return Err("the table has no runs".into());
     }
     Ok((runs, points))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A column named twice (a replay's `y`, a design's factor) is refused,
+    /// naming both columns: the first would be read, the second ignored.
+    #[test]
+    fn a_column_named_twice_is_refused() {
+        let e = read_csv("a,y,y\n0,1,2\n").err().unwrap();
+        assert!(e.contains("`y` appears twice (columns 2 and 3)"), "{e}");
+        assert!(read_csv("a,y\n0,1\n").is_ok());
+    }
 }

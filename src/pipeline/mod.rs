@@ -7,6 +7,7 @@ pub mod cost;
 mod error;
 pub mod learning;
 mod refine;
+mod scene_ranges;
 mod simulate;
 mod study;
 pub mod uncertainty;
@@ -286,14 +287,20 @@ fn build_inner_simulator(study: &Study) -> Result<Box<dyn Simulator>> {
             .map_err(|e| simulator_error(study, e.to_string()))?;
             Ok(Box::new(r))
         }
-        SimulatorSpec::Other { kind, table } if kind == "dem" => Ok(Box::new(
-            crate::sim::dem::DemSimulator::from_setup(&setup(table))
-                .map_err(|e| simulator_error(study, e.to_string()))?,
-        )),
-        SimulatorSpec::Other { kind, table } if kind == "external" => Ok(Box::new(
-            crate::sim::external::External::from_setup(&setup(table))
-                .map_err(|e| simulator_error(study, e.to_string()))?,
-        )),
+        SimulatorSpec::Other { kind, table } if kind == "dem" => {
+            let sim = crate::sim::dem::DemSimulator::from_setup(&setup(table))
+                .map_err(|e| simulator_error(study, e.to_string()))?;
+            scene_ranges::check(study, &factors).map_err(|e| simulator_error(study, e))?;
+            Ok(Box::new(sim))
+        }
+        SimulatorSpec::Other { kind, table } if kind == "external" => {
+            let sim = crate::sim::external::External::from_setup(&setup(table))
+                .map_err(|e| simulator_error(study, e.to_string()))?;
+            if study.scene.is_some() {
+                scene_ranges::check(study, &factors).map_err(|e| simulator_error(study, e))?;
+            }
+            Ok(Box::new(sim))
+        }
         SimulatorSpec::Other { kind, .. } => Err(simulator_error(
             study,
             format!(

@@ -240,6 +240,18 @@ pub(super) fn calibration_targets(
                 ),
             ));
         }
+        if let Some(k) = c.targets[..i].iter().position(|o| o.response == t.response) {
+            return Err(loc.error(
+                &at("response"),
+                format!(
+                    "response `{}` has a second target (targets {} and {}): a calibration asks one value of each response",
+                    t.response,
+                    k + 1,
+                    i + 1
+                ),
+                "keep one target per response (their mean, with a tolerance that covers both)",
+            ));
+        }
         if !t.value.is_finite() {
             return Err(loc.error(
                 &at("value"),

@@ -4,7 +4,9 @@ use super::*;
 
 /// A sampled design must be able to fit the study's model: more runs than
 /// terms (n = p leaves no residual, so no test, interval or selection).
-/// Tables are taken as they are (a campaign of reference runs has no model).
+/// A full factorial counts its grid and centre points (two factors at two
+/// levels and a centre are 5 runs, short of a quadratic's 6 terms). Tables
+/// are taken as they are (a campaign of reference runs has no model).
 pub(super) fn check_design_size(loc: &Locator<'_>, study: &Study) -> Result<(), StudyError> {
     let DesignSpec::Sampler(spec) = &study.design else {
         return Ok(());
@@ -14,17 +16,33 @@ pub(super) fn check_design_size(loc: &Locator<'_>, study: &Study) -> Result<(), 
             n, center_points, ..
         } => n + center_points.unwrap_or(0),
         crate::design::SamplerSpec::DOptimal { n, .. } => *n,
-        crate::design::SamplerSpec::FullFactorial { .. } => return Ok(()),
+        crate::design::SamplerSpec::FullFactorial { center_points } => {
+            crate::design::factorial::full_factorial_size(&study.factors)
+                .unwrap_or(usize::MAX)
+                .saturating_add(center_points.unwrap_or(0))
+        }
     };
     let p = study.design_terms().len();
+    let key = match spec {
+        crate::design::SamplerSpec::FullFactorial { .. } => "kind",
+        _ => "n",
+    };
     if n <= p {
-        return Err(loc.error(
-            &[Seg::Key("design"), Seg::Key("n")],
-            format!("n = {n} runs cannot fit the study's model of {p} terms"),
-            &format!(
+        let fix = if key == "kind" {
+            format!(
+                "give the factors more levels (3 each for a quadratic) or more center_points, for at least {} runs, or a smaller model ([fit] model or terms)",
+                p + 3
+            )
+        } else {
+            format!(
                 "use n ≥ {} (the terms plus a few runs for the residual), or a smaller model ([fit] model or terms)",
                 p + 3
-            ),
+            )
+        };
+        return Err(loc.error(
+            &[Seg::Key("design"), Seg::Key(key)],
+            format!("n = {n} runs cannot fit the study's model of {p} terms"),
+            &fix,
         ));
     }
     Ok(())

@@ -57,6 +57,22 @@ pub(super) fn validate_factors(
                 "swap the bounds or widen the range; a factor held at one value belongs in [calibration.fixed] or the scene, not in [[factors]]",
             ));
         }
+        // Coded as 2 (x - mid) / width, a range a few ulps wide has no
+        // level between its ends and a model on it divides by rounding
+        // noise: a slip (0.3 and 0.30000000000000004), not a range.
+        let narrow = |lo: f64, hi: f64| hi - lo <= 1e-9 * lo.abs().max(hi.abs());
+        let too_narrow = narrow(f.low, f.high)
+            || (f.scale == Scale::Log10 && f.low > 0.0 && narrow(f.low.log10(), f.high.log10()));
+        if too_narrow {
+            return Err(loc.error(
+                &at("high"),
+                format!(
+                    "factor `{}`: the range {} to {} is too narrow to vary (less than a billionth of its values)",
+                    f.name, f.low, f.high
+                ),
+                "widen the range; a factor held at one value belongs in [calibration.fixed] or the scene, not in [[factors]]",
+            ));
+        }
         if f.scale == Scale::Log10 && f.low <= 0.0 {
             return Err(loc.error(
                 &at("low"),

@@ -242,6 +242,18 @@ impl Study {
                 "use letters, digits, `-` and `_` (it names the output folder)",
             ));
         }
+        // The name is a folder's (out/<name>) and a prefix of files and
+        // batch jobs: most file systems take at most 255 bytes a name.
+        if study.name.len() > MAX_STUDY_NAME {
+            return Err(loc.error(
+                &[Seg::Key("study"), Seg::Key("name")],
+                format!(
+                    "study name is {} bytes long, more than the {MAX_STUDY_NAME} a file name may take here",
+                    study.name.len()
+                ),
+                &format!("use a name of at most {MAX_STUDY_NAME} characters; the description can say more"),
+            ));
+        }
         study.factors = validate_factors(&loc, &raw.factors)?;
         let names = study.factor_names();
         study.simulator = validate_simulator(&loc, &raw.simulator)?;
@@ -445,6 +457,10 @@ fn printable(
 /// of more DEM runs than this is a mistake, and an allocation for one
 /// could abort the process.
 pub const MAX_DESIGN_RUNS: usize = 100_000;
+/// The longest study name: it names the output folder and prefixes the
+/// files in it (`<name>.toml`, a batch job's name), within the 255 bytes
+/// most file systems give a name.
+pub const MAX_STUDY_NAME: usize = 200;
 /// Optimiser iterations and random starts a sampler may take.
 pub const MAX_SAMPLER_EFFORT: usize = 100_000;
 /// Bootstrap resamples a fit (or an uncertainty stage) may draw.
