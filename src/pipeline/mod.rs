@@ -7,6 +7,7 @@ pub mod cost;
 mod error;
 pub mod learning;
 mod refine;
+mod scene_ranges;
 mod simulate;
 mod study;
 pub mod uncertainty;
@@ -286,14 +287,20 @@ fn build_inner_simulator(study: &Study) -> Result<Box<dyn Simulator>> {
             .map_err(|e| simulator_error(study, e.to_string()))?;
             Ok(Box::new(r))
         }
-        SimulatorSpec::Other { kind, table } if kind == "dem" => Ok(Box::new(
-            crate::sim::dem::DemSimulator::from_setup(&setup(table))
-                .map_err(|e| simulator_error(study, e.to_string()))?,
-        )),
-        SimulatorSpec::Other { kind, table } if kind == "external" => Ok(Box::new(
-            crate::sim::external::External::from_setup(&setup(table))
-                .map_err(|e| simulator_error(study, e.to_string()))?,
-        )),
+        SimulatorSpec::Other { kind, table } if kind == "dem" => {
+            let sim = crate::sim::dem::DemSimulator::from_setup(&setup(table))
+                .map_err(|e| simulator_error(study, e.to_string()))?;
+            scene_ranges::check(study, &factors).map_err(|e| simulator_error(study, e))?;
+            Ok(Box::new(sim))
+        }
+        SimulatorSpec::Other { kind, table } if kind == "external" => {
+            let sim = crate::sim::external::External::from_setup(&setup(table))
+                .map_err(|e| simulator_error(study, e.to_string()))?;
+            if study.scene.is_some() {
+                scene_ranges::check(study, &factors).map_err(|e| simulator_error(study, e))?;
+            }
+            Ok(Box::new(sim))
+        }
         SimulatorSpec::Other { kind, .. } => Err(simulator_error(
             study,
             format!(
@@ -406,7 +413,16 @@ pub fn fit_all(
     for name in names {
         let data = response_data(study, &name, points, records);
         let opts = fit_options(study, &name, overrides)?;
-        match fit_response(&data, &opts) {
+        // A fit whose numbers are not finite is said, never written: the
+        // commands that read a model would call it damaged.
+        let fitted = fit_response(&data, &opts)
+            .map_err(|e| e.to_string())
+            .and_then(|m| {
+                m.validate().map(|()| m).map_err(|(key, why)| {
+                    format!("the fit gave an unusable model ({key}: {why}); no model is written")
+                })
+            });
+        match fitted {
             Ok(m) => {
                 m.save(&layout.model(&name)).map_err(|e| {
                     std::io::Error::new(e.kind(), format!("saving the model of {name}: {e}"))
@@ -435,8 +451,8 @@ pub fn fit_all(
                 results.push((name, Ok(m)));
             }
             Err(e) => {
-                out_rows.push(FitSummaryRow::failed(&name, &e.to_string()));
-                results.push((name, Err(e.to_string())));
+                out_rows.push(FitSummaryRow::failed(&name, &e));
+                results.push((name, Err(e)));
             }
         }
     }
