@@ -28,6 +28,10 @@ const STORES: &[(&str, &str)] = &[
         "studies/inhalac251-calibrate-wide.toml",
         "figures/inhalac251-calibrate-wide",
     ),
+    (
+        "studies/published-table3-fast.toml",
+        "figures/published-scene/published-table3-fast",
+    ),
 ];
 
 #[test]

@@ -381,7 +381,9 @@ fn names_outside_the_run_folder_and_huge_time_limits_are_refused_at_check() {
         assert!(t.contains(said), "{simulator}: {t}");
         assert!(!t.contains("panicked"), "{t}");
         // study.toml:LINE:COL
-        let at = t.split("study.toml:").nth(1).unwrap_or("");
+        // (the last location: the simulator's message is itself prefixed
+        // by the file's name)
+        let at = t.rsplit("study.toml:").next().unwrap_or("");
         let mut n = at.split(':');
         assert!(
             n.next().is_some_and(|l| l.parse::<usize>().is_ok())

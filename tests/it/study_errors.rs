@@ -228,6 +228,7 @@ grains = 300
 name = "mu_s"
 low = 0.2
 high = 0.8
+levels = 5
 
 [design]
 kind = "full_factorial"
