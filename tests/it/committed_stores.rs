@@ -32,6 +32,10 @@ const STORES: &[(&str, &str)] = &[
         "studies/published-table3-fast.toml",
         "figures/published-scene/published-table3-fast",
     ),
+    (
+        "studies/published-validation-fast.toml",
+        "figures/published-scene/published-validation-fast",
+    ),
 ];
 
 #[test]
