@@ -343,13 +343,15 @@ impl<'a> SceneRun<'a> {
     fn stream(&mut self, radius: RadiusDist, seed: u64) -> Result<f64, SceneError> {
         let s = self.s;
         let g = self.g;
-        let cloud = s.pour_cloud();
         let slab = match s.fill.insert_into {
-            InsertInto::Above => Region::Cylinder {
-                base: [0.0, 0.0, cloud.z_min],
-                radius: cloud.radius,
-                height: 8.0 * radius.max(),
-            },
+            InsertInto::Above => {
+                let (radius, z_min, z_max) = s.stream_slab();
+                Region::Cylinder {
+                    base: [0.0, 0.0, z_min],
+                    radius,
+                    height: z_max - z_min,
+                }
+            }
             // The cone a grain clear of its wall (measured across: the
             // wall is inclined, so the radius shrinks by more than a grain).
             InsertInto::Funnel => {
@@ -586,7 +588,7 @@ impl<'a> SceneRun<'a> {
         let mut k = 0usize;
         // With `record_landing` the record goes on after the funnel is empty
         // for the free fall from the outlet to the floor.
-        let fall_s = (2.0 * g.z_outlet / 9.81).sqrt();
+        let fall_s = s.landing_fall_s();
         let mut empty_at: Option<f64> = None;
         loop {
             self.step_ms(1, "discharge")?;

@@ -152,21 +152,16 @@ pub(super) fn validate_match(
             "name the recorded campaign's CSV table, relative to the study file",
         )
     })?;
-    let mut rdr = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .from_reader(text.as_bytes());
-    let headers: Vec<String> = rdr
-        .headers()
-        .map_err(|e| {
-            loc.error(
-                &at("table"),
-                format!("{}: {e}", m.table),
-                "give a CSV table with a header row",
-            )
-        })?
-        .iter()
-        .map(str::to_string)
-        .collect();
+    // The design's and the replay's reader: a column named twice is
+    // refused there, so which of two the match reads is never a guess.
+    let table = crate::design::table::read_csv(&text).map_err(|e| {
+        loc.error(
+            &at("table"),
+            format!("{}: {e}", m.table),
+            "give a CSV table with a header row, each column named once",
+        )
+    })?;
+    let headers = &table.headers;
     let column = |name: &str, key: &'static str| -> Result<usize, StudyError> {
         headers.iter().position(|h| h == name).ok_or_else(|| {
             loc.error(
@@ -304,15 +299,9 @@ pub(super) fn validate_match(
         })
         .collect();
     let mut rows = Vec::new();
-    for (line, rec) in rdr.records().enumerate() {
-        let rec = rec.map_err(|e| {
-            loc.error(
-                &at("table"),
-                format!("{}: {e}", m.table),
-                "fix the CSV table",
-            )
-        })?;
-        let run = rec.get(run_col).unwrap_or("").to_string();
+    for (line, rec) in table.rows.iter().enumerate() {
+        let cell = |k: usize| rec.get(k).map_or("", String::as_str);
+        let run = cell(run_col).to_string();
         if !m.runs.is_empty() && !m.runs.contains(&run) {
             continue;
         }
@@ -340,7 +329,7 @@ pub(super) fn validate_match(
         }
         let mut values = Vec::new();
         for (name, k) in &cond_cols {
-            let cell = rec.get(*k).unwrap_or("");
+            let cell = cell(*k);
             match cell.parse::<f64>() {
                 Ok(v) if v.is_finite() => values.push(v),
                 _ => {
@@ -358,11 +347,7 @@ pub(super) fn validate_match(
         // A recorded response may be absent (a blocked run): no target.
         let recorded = resp_cols
             .iter()
-            .map(|&k| {
-                rec.get(k)
-                    .and_then(|c| c.parse::<f64>().ok())
-                    .filter(|v| v.is_finite())
-            })
+            .map(|&k| cell(k).parse::<f64>().ok().filter(|v| v.is_finite()))
             .collect();
         rows.push(Condition {
             run,

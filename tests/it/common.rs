@@ -165,3 +165,43 @@ pub fn assert_unchanged(records: &[(std::path::PathBuf, String)]) {
         );
     }
 }
+
+/// A replay study named `name` of y = 20 + 10 a (with a little noise) over
+/// a in [0, 1], six points, a linear fit, `extra` appended; its table is
+/// written into `dir` (`y = "blocked"` records every run blocked).
+pub fn replay_line_study(dir: &std::path::Path, name: &str, y: &str, extra: &str) -> String {
+    let mut csv = String::from("a,y\n");
+    for i in 0..6 {
+        let a = i as f64 / 5.0;
+        let v = if y == "blocked" {
+            "blocked".to_string()
+        } else {
+            format!(
+                "{}",
+                20.0 + 10.0 * a + [0.02, -0.01, 0.03, -0.02, 0.0, 0.01][i]
+            )
+        };
+        csv.push_str(&format!("{a},{v}\n"));
+    }
+    std::fs::write(dir.join("runs.csv"), csv).unwrap();
+    format!(
+        r#"[study]
+name = "{name}"
+[simulator]
+kind = "replay"
+table = "runs.csv"
+[[factors]]
+name = "a"
+low = 0.0
+high = 1.0
+[design]
+kind = "table"
+points = [[0.0], [0.2], [0.4], [0.6], [0.8], [1.0]]
+[[responses]]
+name = "y"
+[fit]
+model = "linear"
+bootstrap = false
+{extra}"#
+    )
+}

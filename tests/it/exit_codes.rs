@@ -24,42 +24,9 @@ fn run(dir: &Path, study: &str) -> (i32, String) {
     )
 }
 
-/// A replay study of y = 20 + 10 a over a in [0, 1], with `extra` appended.
+/// The shared replay study of a line, named for these tests.
 fn study(dir: &Path, y: &str, extra: &str) -> String {
-    let mut csv = String::from("a,y\n");
-    for i in 0..6 {
-        let a = i as f64 / 5.0;
-        let v = if y == "blocked" {
-            "blocked".to_string()
-        } else {
-            format!(
-                "{}",
-                20.0 + 10.0 * a + [0.02, -0.01, 0.03, -0.02, 0.0, 0.01][i]
-            )
-        };
-        csv.push_str(&format!("{a},{v}\n"));
-    }
-    std::fs::write(dir.join("runs.csv"), csv).unwrap();
-    format!(
-        r#"[study]
-name = "exit-codes"
-[simulator]
-kind = "replay"
-table = "runs.csv"
-[[factors]]
-name = "a"
-low = 0.0
-high = 1.0
-[design]
-kind = "table"
-points = [[0.0], [0.2], [0.4], [0.6], [0.8], [1.0]]
-[[responses]]
-name = "y"
-[fit]
-model = "linear"
-bootstrap = false
-{extra}"#
-    )
+    crate::common::replay_line_study(dir, "exit-codes", y, extra)
 }
 
 #[test]

@@ -128,35 +128,11 @@ fn liggghts_runs_a_small_design() {
     if !have("liggghts") {
         return;
     }
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/studies/liggghts-small.toml");
-    let study = Study::load(std::path::Path::new(path)).unwrap_or_else(|e| panic!("{e}"));
-    let sim = pipeline::build_simulator(&study).unwrap_or_else(|e| panic!("{e:#}"));
-    let points = pipeline::design_points(&study).unwrap();
-    let d = tempfile::tempdir().unwrap();
-    let store = Store::open(d.path()).unwrap();
-    let opts = SimulateOptions {
-        retry_failed: false,
-    };
-    let recs: Vec<_> = pipeline::simulate(
-        &study,
-        sim.as_ref(),
-        &points,
-        &store,
-        &opts,
-        &repose::observe::Silent,
-    )
-    .unwrap()
-    .into_iter()
-    .map(Option::unwrap)
-    .collect();
+    // Each record printed and asserted done.
+    let recs = run_study("liggghts-small.toml");
     let mut aor = Vec::new();
     let mut porosity = Vec::new();
     for r in &recs {
-        eprintln!(
-            "run {} {:?}: {:?} missing {:?} in {:.1} s ({:?})",
-            r.run, r.values, r.result.responses, r.result.missing, r.result.wall_s, r.result.notes
-        );
-        assert_eq!(r.result.status, Status::Done, "{:?}", r.result.failure);
         let phi = r.result.responses["porosity_pct"];
         assert!((36.0..=55.0).contains(&phi), "porosity {phi} %");
         porosity.push(phi);

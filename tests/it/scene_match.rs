@@ -154,4 +154,13 @@ fn a_match_is_refused_where_it_cannot_be_made() {
         // Located: the file and a line.
         assert!(e.contains("match.toml:"), "{e}");
     }
+    // A recorded table with a column named twice: which one is the record
+    // would be a guess.
+    let p = write(dir.path(), STUDY);
+    // (the header is read, and refused, before any row)
+    let twice = recorded().replacen("y_rec", "y_rec,y_rec", 1);
+    std::fs::write(dir.path().join("recorded.csv"), twice).unwrap();
+    let e = Study::load(&p).unwrap_err().to_string();
+    assert!(e.contains("`y_rec` appears twice"), "{e}");
+    assert!(e.contains("match.toml:"), "{e}");
 }

@@ -178,41 +178,14 @@ fn run_to_end(study: &Path, out: &Path) -> (i32, String) {
 fn links_planted_at_every_name_the_store_writes_are_never_written_through() {
     use std::os::unix::fs::symlink;
     let d = tempfile::tempdir().unwrap();
-    let mut csv = String::from("a,y\n");
-    for i in 0..6 {
-        let a = i as f64 / 5.0;
-        csv.push_str(&format!(
-            "{a},{}\n",
-            20.0 + 10.0 * a + 0.01 * (i % 3) as f64
-        ));
-    }
-    std::fs::write(d.path().join("runs.csv"), csv).unwrap();
     let study = d.path().join("study.toml");
-    std::fs::write(
-        &study,
-        r#"[study]
-name = "planted-links"
-[simulator]
-kind = "replay"
-table = "runs.csv"
-[[factors]]
-name = "a"
-low = 0.0
-high = 1.0
-[design]
-kind = "table"
-points = [[0.0], [0.2], [0.4], [0.6], [0.8], [1.0]]
-[[responses]]
-name = "y"
-[fit]
-model = "linear"
-bootstrap = false
-[calibration]
-targets = [{ response = "y", value = 25.0, tolerance = 0.2 }]
-confirm_runs = 1
-"#,
-    )
-    .unwrap();
+    let text = crate::common::replay_line_study(
+        d.path(),
+        "planted-links",
+        "line",
+        "[calibration]\ntargets = [{ response = \"y\", value = 25.0, tolerance = 0.2 }]\nconfirm_runs = 1\n",
+    );
+    std::fs::write(&study, text).unwrap();
     let (code, t) = run_to_end(&study, &d.path().join("first"));
     let names = files_under(&d.path().join("first"));
     assert!(

@@ -182,6 +182,24 @@ impl SceneSettings {
         }
     }
 
+    /// The slab a fill over time (`fill.insertion_s`) inserts its batches
+    /// into above the funnel: the pour cloud's radius, on the cloud's base,
+    /// eight of the largest grain radii tall (four diameters), as
+    /// (radius, z_min, z_max). repose's fill and the LIGGGHTS template both
+    /// use it.
+    pub fn stream_slab(&self) -> (f64, f64, f64) {
+        let cloud = self.pour_cloud();
+        let r_max = self.grain_radius() * (1.0 + 3.0 * self.powder.polydispersity);
+        (cloud.radius, cloud.z_min, cloud.z_min + 8.0 * r_max)
+    }
+
+    /// The free fall from the outlet to the floor, s: how long the
+    /// discharge goes on recording after the funnel is empty with
+    /// `stages.record_landing`, in repose's runs and LIGGGHTS' records.
+    pub fn landing_fall_s(&self) -> f64 {
+        (2.0 * self.geometry().z_outlet / 9.81).sqrt()
+    }
+
     /// The time step (s) and the steps in 1 ms: a fraction of the Rayleigh
     /// time of the smallest grain (times the damping's stability factor
     /// with `time.damped_step`), shortened so that 1 ms is a whole number

@@ -457,9 +457,10 @@ impl SceneContext {
         v.insert("scene.ins_zhi".into(), num(ins_zhi));
         v.insert("scene.box_xy".into(), num(g.container_radius + 4.0 * r));
         // The fill over time (`stages::SceneRun::stream`): a batch every
-        // 1 ms into a slab of the cloud's radius, 8 grain radii tall on the
-        // cloud's base, the count growing linearly to the powder's.
-        let slab_zhi = cloud.z_min + 8.0 * r;
+        // 1 ms into `SceneSettings::stream_slab` (the cloud's radius and
+        // base, which ins_radius and ins_zlo give), the count growing
+        // linearly to the powder's.
+        let (_, _, slab_zhi) = s.stream_slab();
         let top = if f.stream {
             ins_zhi.max(slab_zhi)
         } else {
@@ -484,7 +485,7 @@ impl SceneContext {
         // that found it empty (at or after the 1 ms row repose would have),
         // so the record reaches where repose's loop ends it.
         let landing_steps = if st.record_landing {
-            ((landing_fall_s(&s) * 1e3 - 1e-6).ceil().max(1.0) * per_ms) as u64
+            ((s.landing_fall_s() * 1e3 - 1e-6).ceil().max(1.0) * per_ms) as u64
         } else {
             0
         };
@@ -534,13 +535,6 @@ impl SceneContext {
             grains,
         })
     }
-}
-
-/// The free fall from the outlet to the floor, s: how long repose's
-/// discharge goes on recording after the funnel is empty with
-/// `stages.record_landing`.
-pub fn landing_fall_s(s: &SceneSettings) -> f64 {
-    (2.0 * s.geometry().z_outlet / 9.81).sqrt()
 }
 
 /// Triangles as an ASCII STL surface named `name`. LIGGGHTS' `primitive`
@@ -656,7 +650,7 @@ pub fn cut_record<'a>(rows: &'a [FlowRow], s: &SceneSettings, filled: usize) -> 
         return rows;
     };
     let end = if s.stages.record_landing {
-        let until = rows[empty].0 + landing_fall_s(s) - 1e-9;
+        let until = rows[empty].0 + s.landing_fall_s() - 1e-9;
         match rows[empty..].iter().position(|r| r.0 >= until) {
             Some(k) => empty + k,
             None => rows.len() - 1,
@@ -976,7 +970,7 @@ mod tests {
     #[test]
     fn the_record_ends_where_repose_ends_it() {
         let mut s = published_fast();
-        let fall = landing_fall_s(&s);
+        let fall = s.landing_fall_s();
         assert!((fall - 0.1106).abs() < 1e-4);
         // 10 grains leave one per ms from 1 ms; the run goes on to 300 ms.
         let rows: Vec<FlowRow> = (0..=300)
