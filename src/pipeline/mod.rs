@@ -311,6 +311,11 @@ fn build_inner_simulator(study: &Study) -> Result<Box<dyn Simulator>> {
 }
 
 fn simulator_error(study: &Study, message: String) -> PipelineError {
+    // A message already located in the study file (`file:line:col: …`)
+    // names the file and line itself; a second prefix would say it twice.
+    if message.starts_with(&format!("{}:", study.display_name())) {
+        return PipelineError::Referenced(message);
+    }
     PipelineError::Section {
         study: study.display_name().to_string(),
         section: "simulator",

@@ -229,12 +229,13 @@ pub fn run_scene(
                 .map(|r| (r.t_s, r.discharged_g, Some(r.ke_translational_j)))
                 .collect();
             let (measured, f) = end_state::discharge_responses(&record);
+            // With no mass out, the flow responses are missing with that
+            // reason (not silently absent), and the run says why.
             if f.is_none() {
                 run.warnings
                     .push("no mass left the funnel: flow not measured".into());
-            } else {
-                keep(measured, &mut run.warnings);
             }
+            keep(measured, &mut run.warnings);
             flow = f;
             if need_aor {
                 run.settle_heap()?;

@@ -4,9 +4,11 @@
 //! give a value or an error, never a panic, and an accepted study must
 //! also get through its simulator's and its stages' checks without one.
 //!
-//! The test suite runs 256 cases of each; a longer search runs the same
-//! code, e.g. `PROPTEST_CASES=200000 cargo test --release --test it
-//! fuzz_inputs`.
+//! The test suite runs 256 cases of each from a fixed seed, so every run
+//! of the suite tries the same inputs; a longer or another search runs the
+//! same code, e.g. `PROPTEST_CASES=200000 PROPTEST_RNG_SEED=7 cargo test
+//! --release --test it fuzz_inputs` (the book's troubleshooting chapter
+//! gives a ten-minute run).
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::PathBuf;
@@ -75,8 +77,27 @@ fn fixtures() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures")
 }
 
+/// The seed of the suite's search, unless `PROPTEST_RNG_SEED` names another.
+const FUZZ_SEED: u64 = 20_200_736;
+
+/// proptest's configuration from the environment (`PROPTEST_CASES`,
+/// default 256; `PROPTEST_RNG_SEED`), seeded by [`FUZZ_SEED`] when no seed
+/// is given, with no failure files written into the tree.
+fn config() -> ProptestConfig {
+    let base = ProptestConfig::default();
+    let rng_seed = match base.rng_seed {
+        proptest::test_runner::RngSeed::Random => proptest::test_runner::RngSeed::Fixed(FUZZ_SEED),
+        given => given,
+    };
+    ProptestConfig {
+        rng_seed,
+        failure_persistence: None,
+        ..base
+    }
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 256, failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(config())]
 
     #[test]
     fn the_study_loader_never_panics(edits in prop::collection::vec((0usize..4000, 0usize..12, 0usize..64), 1..6)) {

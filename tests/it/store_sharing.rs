@@ -264,6 +264,18 @@ fn links_planted_at_every_name_the_store_writes_are_never_written_through() {
 #[cfg(unix)]
 #[test]
 fn sigterm_ends_the_programs_keeps_the_records_and_exits_143() {
+    stop_mid_campaign(libc::SIGTERM, "SIGTERM", 143);
+}
+
+/// Ctrl-C (SIGINT) does the same and exits 130, as a shell reports it.
+#[cfg(unix)]
+#[test]
+fn sigint_ends_the_programs_keeps_the_records_and_exits_130() {
+    stop_mid_campaign(libc::SIGINT, "SIGINT", 130);
+}
+
+#[cfg(unix)]
+fn stop_mid_campaign(signal: i32, name: &str, code: i32) {
     let d = tempfile::tempdir().unwrap();
     // Each call notes its process group (the shell's pid: repose starts
     // every program as the leader of a group of its own), then sleeps
@@ -285,11 +297,11 @@ fn sigterm_ends_the_programs_keeps_the_records_and_exits_143() {
     }
     let pid = i32::try_from(c.id()).unwrap();
     // SAFETY: kill(2) on the child this test started.
-    assert_eq!(unsafe { libc::kill(pid, libc::SIGTERM) }, 0);
+    assert_eq!(unsafe { libc::kill(pid, signal) }, 0);
     let o = c.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(143), "{err}");
-    let said: Vec<&str> = err.lines().filter(|l| l.contains("SIGTERM")).collect();
+    assert_eq!(o.status.code(), Some(code), "{err}");
+    let said: Vec<&str> = err.lines().filter(|l| l.contains(name)).collect();
     assert_eq!(said.len(), 1, "{err}");
     assert!(said[0].contains("every finished run is saved"), "{err}");
     assert!(out.join("runs/point-0001.json").exists());

@@ -252,6 +252,9 @@ name = "flow_g_per_25ms"
         "names the line: {e}"
     );
     assert!(e.contains("mdot_g_per_25ms"), "lists what it measures: {e}");
+    // A located message names the file once, at its start.
+    assert_eq!(e.matches("dem.toml").count(), 1, "{e}");
+    assert!(e.starts_with(&path.display().to_string()), "{e}");
 }
 
 #[test]
