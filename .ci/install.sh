@@ -9,5 +9,10 @@ if ! command -v mdbook >/dev/null 2>&1; then
 fi
 # LIGGGHTS (the external-simulator test) and a single-node Slurm with munge
 # (the job-array test starts the daemons itself through .ci/slurm/start.sh).
+# Headless Chromium: the browser test loads report.html.
+if ! command -v chromium >/dev/null 2>&1; then
+  apt-get update -qq
+  apt-get install -y -qq chromium >/dev/null
+fi
 bash .ci/install-liggghts.sh
 bash .ci/install-slurm.sh

@@ -18,6 +18,7 @@ use serde::{Deserialize, Serialize};
 use crate::fit::FittedModel;
 use crate::sim::{RunRequest, Simulator, Status};
 use crate::store::{RUN_SCHEMA, RunRecord, Store};
+use crate::util::fmt::fmt_num;
 
 /// Index of the first confirmation run: beyond any design, so its seed
 /// differs from every design run's.
@@ -43,15 +44,39 @@ pub struct ConfirmRow {
     pub inside_pi: Option<bool>,
     /// Runs whose value lies inside the prediction interval.
     pub runs_inside_pi: usize,
+    /// The target's tolerance (its scale in the objective: the study's
+    /// tolerance, or the model's RMSE when none is given).
+    #[serde(default)]
+    pub tolerance: Option<f64>,
+    /// How far the mean lies beyond the tolerance, in the response's units
+    /// (0 when it is within).
+    #[serde(default)]
+    pub beyond_tolerance: Option<f64>,
     pub note: String,
+}
+
+impl ConfirmRow {
+    /// Does the runs' mean lie within the target's tolerance?
+    pub fn within_tolerance(&self) -> Option<bool> {
+        self.beyond_tolerance.map(|b| b <= 0.0)
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ConfirmStatus {
-    /// Every target's simulated value lies inside its prediction interval.
-    Confirmed,
-    /// The runs finished and at least one target lies outside its interval.
+    /// Met: every target's mean over the confirming runs lies within the
+    /// target's tolerance.
+    Met,
+    /// Consistent but off target: every mean lies inside its prediction
+    /// interval, so the models describe the simulator there, but at least
+    /// one lies outside its target's tolerance. Records written before the
+    /// grades said "confirmed" for inside the intervals, with no word on
+    /// the tolerance; they read as this weaker grade.
+    #[serde(alias = "confirmed")]
+    OffTarget,
+    /// Not confirmed: a mean lies outside its prediction interval and
+    /// outside its tolerance, or a target has no value.
     NotConfirmed,
     /// No run gave values (the reason says why).
     CannotConfirm,
@@ -80,16 +105,50 @@ impl Confirmation {
         }
     }
 
+    /// Every target's mean lies inside its prediction interval.
+    pub fn inside_intervals(&self) -> bool {
+        !self.rows.is_empty() && self.rows.iter().all(|r| r.inside_pi == Some(true))
+    }
+
+    /// The targets whose mean lies beyond its tolerance, in words
+    /// ("aor_deg 1.70 beyond its tolerance of 1 (mean 34.7 against 33)").
+    pub fn misses(&self) -> Vec<String> {
+        self.rows
+            .iter()
+            .filter_map(|r| {
+                let (b, tol, mean) = (r.beyond_tolerance?, r.tolerance?, r.simulated?);
+                (b > 0.0).then(|| {
+                    format!(
+                        "{} {} beyond its tolerance of {} (mean {} against {})",
+                        r.response,
+                        fmt_num(b),
+                        fmt_num(tol),
+                        fmt_num(mean),
+                        fmt_num(r.target)
+                    )
+                })
+            })
+            .collect()
+    }
+
     pub fn headline(&self) -> String {
+        let n = self.runs.len();
         match self.status {
-            ConfirmStatus::Confirmed => format!(
-                "confirmed: every target's simulated value lies inside its prediction interval ({} run(s))",
-                self.runs.len()
+            ConfirmStatus::Met => format!(
+                "met: every target's mean over the confirming runs lies within its tolerance ({n} run(s))"
             ),
-            ConfirmStatus::NotConfirmed => format!(
-                "not confirmed: a simulated value lies outside its prediction interval ({} run(s))",
-                self.runs.len()
+            ConfirmStatus::OffTarget => format!(
+                "consistent but off target: the runs agree with the models' prediction intervals, but {} ({n} run(s))",
+                self.misses().join("; ")
             ),
+            ConfirmStatus::NotConfirmed => {
+                let mut why = vec!["a mean lies outside its prediction interval".to_string()];
+                why.extend(self.misses());
+                if let Some(r) = &self.reason {
+                    why.push(r.clone());
+                }
+                format!("not confirmed: {} ({n} run(s))", why.join("; "))
+            }
             ConfirmStatus::CannotConfirm => format!(
                 "cannot confirm: {}",
                 self.reason.as_deref().unwrap_or("no run gave values")
@@ -117,6 +176,7 @@ pub fn confirm(
     sim: &dyn Simulator,
     point: &[f64],
     target_models: &[&FittedModel],
+    targets: &[super::objective::ScaledTarget],
     level: f64,
     out: &Path,
 ) -> std::io::Result<Confirmation> {
@@ -185,7 +245,7 @@ pub fn confirm(
         .filter_map(|r| r.result.failure.as_ref().map(|f| format!("{}: {f}", r.run)))
         .collect();
     let mut rows = Vec::new();
-    for (t, m) in cal.targets.iter().zip(target_models) {
+    for (t, m) in targets.iter().zip(target_models) {
         let p = m.predict_with_intervals(point, level);
         let mut values = Vec::new();
         let mut why: BTreeMap<String, String> = BTreeMap::new();
@@ -217,6 +277,8 @@ pub fn confirm(
             deviation_from_target_pct: simulated.map(|s| 100.0 * (s - t.value) / t.value),
             inside_pi: simulated.map(inside),
             runs_inside_pi: values.iter().filter(|v| inside(**v)).count(),
+            tolerance: Some(t.scale),
+            beyond_tolerance: simulated.map(|s| ((s - t.value).abs() - t.scale).max(0.0)),
             values,
             note: note.join("; "),
         });
@@ -228,8 +290,10 @@ pub fn confirm(
             failures.join("; ")
         };
         (ConfirmStatus::CannotConfirm, Some(reason))
+    } else if rows.iter().all(|r| r.within_tolerance() == Some(true)) {
+        (ConfirmStatus::Met, None)
     } else if rows.iter().all(|r| r.inside_pi == Some(true)) {
-        (ConfirmStatus::Confirmed, None)
+        (ConfirmStatus::OffTarget, None)
     } else if rows.iter().any(|r| r.simulated.is_none()) {
         (
             ConfirmStatus::NotConfirmed,

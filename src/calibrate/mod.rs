@@ -161,7 +161,9 @@ pub fn calibrate(
         Some(sim) if !sim.runs_new_points() => Confirmation::not_run(
             "the simulator replays recorded runs and cannot run the answer; confirm it with the program that made them",
         ),
-        Some(sim) => confirm::confirm(input, sim, &x, &target_models, level, out)?,
+        Some(sim) => {
+            confirm::confirm(input, sim, &x, &target_models, &problem.targets, level, out)?
+        }
         None => Confirmation::not_run("no simulator was given (--no-confirm)"),
     };
     let factors = &problem.factors;

@@ -97,7 +97,7 @@ impl StopReason {
     pub fn describe(&self) -> &'static str {
         match self {
             StopReason::Converged => {
-                "converged: one solution region, every interval inside its tolerance, and the confirming runs within every target's tolerance"
+                "converged: one solution region, every interval inside its tolerance, and the confirmation met (every confirming mean within its target's tolerance)"
             }
             StopReason::BudgetSpent => "the run budget is spent",
             StopReason::RoundsDone => "the round limit is reached",
@@ -149,7 +149,9 @@ impl RoundVerdict {
             }
         }
         if !self.confirmed {
-            out.push("confirmation outside the targets' tolerance".into());
+            out.push(
+                "confirmation not met (a confirming mean outside its target's tolerance)".into(),
+            );
         }
         out
     }

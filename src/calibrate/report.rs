@@ -145,6 +145,15 @@ fn g(v: f64) -> String {
 /// A calibrated factor for display: name, value, interval.
 struct ParameterLine(String, f64, Option<(f64, f64)>);
 
+/// "within" or how far beyond the tolerance the runs' mean lies.
+fn tolerance_cell(r: &super::confirm::ConfirmRow) -> String {
+    match r.beyond_tolerance {
+        None => "–".into(),
+        Some(b) if b <= 0.0 => "within".into(),
+        Some(b) => format!("{} beyond", crate::util::fmt::fmt_num(b)),
+    }
+}
+
 fn yes_no(b: Option<bool>) -> &'static str {
     match b {
         Some(true) => "yes",
@@ -220,6 +229,8 @@ impl CalibrationReport {
             "deviation_pct",
             "deviation_from_target_pct",
             "inside_pi",
+            "tolerance",
+            "beyond_tolerance",
             "status",
             "note",
         ])
@@ -238,6 +249,8 @@ impl CalibrationReport {
                 opt(r.deviation_pct),
                 opt(r.deviation_from_target_pct),
                 yes_no(r.inside_pi).to_string(),
+                opt(r.tolerance),
+                opt(r.beyond_tolerance),
                 status.clone(),
                 r.note.clone(),
             ])
@@ -387,12 +400,12 @@ impl CalibrationReport {
         {
             let _ = writeln!(
                 s,
-                "| target | value | predicted | prediction interval | simulated | runs | deviation % | inside |\n|---|---|---|---|---|---|---|---|"
+                "| target | value | predicted | prediction interval | simulated | runs | deviation % | inside the interval | within the tolerance |\n|---|---|---|---|---|---|---|---|---|"
             );
             for r in &self.confirmation.rows {
                 let _ = writeln!(
                     s,
-                    "| {} | {} | {} | {} to {} | {} | {} | {} | {} |",
+                    "| {} | {} | {} | {} to {} | {} | {} | {} | {} | {} |",
                     r.response,
                     r.target,
                     g(r.predicted),
@@ -401,7 +414,8 @@ impl CalibrationReport {
                     r.simulated.map_or("–".into(), g),
                     r.values.len(),
                     r.deviation_pct.map_or("–".into(), |d| format!("{d:+.2}")),
-                    yes_no(r.inside_pi)
+                    yes_no(r.inside_pi),
+                    tolerance_cell(r)
                 );
             }
         }
@@ -478,26 +492,28 @@ impl CalibrationReport {
         if self.confirmation.rows.iter().any(|r| r.simulated.is_some()) {
             let _ = writeln!(
                 out,
-                "{:<18} {:>9} {:>10} {:>22} {:>10} {:>10} {:>7}",
+                "{:<18} {:>9} {:>10} {:>22} {:>10} {:>10} {:>7} {:>10}",
                 "target",
                 "value",
                 "predicted",
                 "prediction interval",
                 "simulated",
                 "dev. %",
-                "inside"
+                "inside",
+                "tolerance"
             );
             for r in &self.confirmation.rows {
                 let _ = writeln!(
                     out,
-                    "{:<18} {:>9} {:>10} {:>22} {:>10} {:>10} {:>7}",
+                    "{:<18} {:>9} {:>10} {:>22} {:>10} {:>10} {:>7} {:>10}",
                     r.response,
                     r.target,
                     g(r.predicted),
                     format!("{} to {}", g(r.pi.0), g(r.pi.1)),
                     r.simulated.map_or("–".into(), g),
                     r.deviation_pct.map_or("–".into(), |d| format!("{d:+.2}")),
-                    yes_no(r.inside_pi)
+                    yes_no(r.inside_pi),
+                    tolerance_cell(r)
                 );
             }
         }

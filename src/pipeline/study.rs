@@ -83,9 +83,18 @@ impl StudyOutcome {
             // reported as unreachable (a warning, and the status in
             // calibration.json).
             Some(Ok(c)) => match c.confirmation.status {
-                ConfirmStatus::Confirmed | ConfirmStatus::NotRun => Verdict::Done,
+                // Consistent but off target is an answer too: the models
+                // describe the simulator at the point, which cannot do
+                // better there; the grade is in the console, the report
+                // and calibration.json.
+                ConfirmStatus::Met | ConfirmStatus::OffTarget | ConfirmStatus::NotRun => {
+                    Verdict::Done
+                }
                 ConfirmStatus::NotConfirmed => Verdict::NotConfirmed(
-                    "a target's simulated value lies outside its prediction interval".into(),
+                    c.confirmation
+                        .headline()
+                        .trim_start_matches("not confirmed: ")
+                        .to_string(),
                 ),
                 ConfirmStatus::CannotConfirm => Verdict::NotConfirmed(
                     c.confirmation

@@ -59,6 +59,12 @@ pub fn write_report(
     }
     let path = layout.report();
     crate::util::atomic::write_atomic(&path, s.as_bytes())?;
+    let title = if study.title.is_empty() {
+        study.name
+    } else {
+        study.title
+    };
+    super::html::write_html(layout.root(), title, &s)?;
     Ok(path)
 }
 

@@ -1,9 +1,10 @@
 //! Small things every layer uses, at the bottom of the layers: atomic
-//! writes, a stable fingerprint, who this process is, what a stop signal ends, the one seeding function, small statistics, NaN in JSON, and
+//! writes, a stable fingerprint, numbers as messages print them, who this process is, what a stop signal ends, the one seeding function, small statistics, NaN in JSON, and
 //! the located-error interface a configuration file offers its stages.
 
 pub mod atomic;
 pub mod digest;
+pub mod fmt;
 pub mod interrupt;
 pub mod process;
 pub mod seed;

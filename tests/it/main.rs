@@ -38,6 +38,7 @@ mod layers;
 mod malformed_corpus;
 mod model_files;
 mod pipeline_resume;
+mod report_browser;
 mod scene_match;
 mod scene_physics;
 mod scene_run;
