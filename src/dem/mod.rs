@@ -72,6 +72,7 @@ pub mod contact;
 mod crew;
 pub mod engine;
 pub mod error;
+pub mod frames;
 pub mod guard;
 pub mod insert;
 pub mod material;
@@ -81,6 +82,7 @@ pub mod setup;
 pub mod simulation;
 mod step;
 pub mod vtk;
+pub mod vtp;
 pub mod walls;
 pub mod world;
 

@@ -458,6 +458,27 @@ impl Simulation {
             })
             .collect()
     }
+    /// Touching contacts of each particle in the last evaluation, in
+    /// particle order: with other grains, and with walls. Counted from the
+    /// pair lists when asked (a frame of a time series), not kept by the
+    /// step.
+    pub fn contacts_per_particle(&self) -> (Vec<u32>, Vec<u32>) {
+        let w = &self.world;
+        let mut grains = vec![0u32; w.p.len()];
+        for (pair, _) in w.nl.pairs.iter().zip(&w.nl.touch).filter(|(_, t)| **t) {
+            grains[pair[0] as usize] += 1;
+            grains[pair[1] as usize] += 1;
+        }
+        let walls = (0..w.p.len())
+            .map(|i| {
+                w.wc[w.wc_start[i] as usize..w.wc_start[i + 1] as usize]
+                    .iter()
+                    .filter(|c| c.touch)
+                    .count() as u32
+            })
+            .collect();
+        (grains, walls)
+    }
     /// Touching (particle id, wall) contacts in the last evaluation.
     pub fn touching_walls(&self) -> Vec<(u64, WallId)> {
         let w = &self.world;
