@@ -5,6 +5,8 @@
 //! discharge (mass every 25 ms, kinetic energy every 1 ms, "blocked" when
 //! nothing leaves while powder remains); settle the heap; measure the angle.
 
+use crate::dem::frames::FrameSeries;
+use crate::dem::vtp::Compression;
 use crate::dem::{
     Guards, InsertTarget, Insertion, Material, PairCoeffs, RadiusDist, Region, SimConfig,
     Simulation, TriMesh, Vec3, Wall, WallId,
@@ -47,6 +49,34 @@ pub(crate) struct SceneRun<'a> {
     pub stages: Vec<StageRecord>,
     pub progress: Option<super::Progress<'a>>,
     vtk_dir: Option<PathBuf>,
+    frames: Option<Frames>,
+}
+
+/// The time series a run writes when `output.frames_every_ms` is set.
+struct Frames {
+    series: FrameSeries,
+    every_ms: u64,
+    /// Milliseconds stepped since the run began (every stage steps whole
+    /// milliseconds), and the millisecond of the last frame.
+    ms: u64,
+    last: Option<u64>,
+}
+
+impl Frames {
+    /// Write a frame unless one was written at this millisecond.
+    fn take(&mut self, sim: &Simulation) -> Result<(), SceneError> {
+        if self.last == Some(self.ms) {
+            return Ok(());
+        }
+        self.last = Some(self.ms);
+        self.series.write(sim).map_err(|e| {
+            SceneError::Io(format!(
+                "frame at {:.3} s into {}: {e}",
+                sim.time(),
+                self.series.dir().display()
+            ))
+        })
+    }
 }
 
 impl<'a> SceneRun<'a> {
@@ -188,6 +218,24 @@ impl<'a> SceneRun<'a> {
             std::fs::create_dir_all(dir)
                 .map_err(|e| SceneError::Io(format!("cannot create {}: {e}", dir.display())))?;
         }
+        let frames = match s.output.frames() {
+            Some((every_ms, dir, zlib)) => Some(Frames {
+                series: FrameSeries::create(
+                    std::path::Path::new(dir),
+                    if zlib {
+                        Compression::Zlib
+                    } else {
+                        Compression::None
+                    },
+                    g.container_radius,
+                )
+                .map_err(|e| SceneError::Io(format!("cannot create {dir}: {e}")))?,
+                every_ms,
+                ms: 0,
+                last: None,
+            }),
+            None => None,
+        };
         Ok(SceneRun {
             s,
             sim,
@@ -199,6 +247,7 @@ impl<'a> SceneRun<'a> {
             stages: Vec::new(),
             progress,
             vtk_dir,
+            frames,
         })
     }
 
@@ -209,12 +258,28 @@ impl<'a> SceneRun<'a> {
     }
 
     fn step_ms(&mut self, ms: u64, stage: &str) -> Result<(), SceneError> {
-        self.sim
-            .step(ms * self.steps_per_ms)
-            .map_err(|f| SceneError::Solver {
-                stage: stage.to_string(),
-                failure: f,
-            })
+        let solver = |f| SceneError::Solver {
+            stage: stage.to_string(),
+            failure: f,
+        };
+        let Some(frames) = &mut self.frames else {
+            return self.sim.step(ms * self.steps_per_ms).map_err(solver);
+        };
+        // With frames: step to each frame's millisecond and take it there
+        // (the first before the first step, once the first grains are in).
+        let mut left = ms;
+        loop {
+            if frames.ms.is_multiple_of(frames.every_ms) {
+                frames.take(&self.sim)?;
+            }
+            if left == 0 {
+                return Ok(());
+            }
+            let n = left.min(frames.every_ms - frames.ms % frames.every_ms);
+            self.sim.step(n * self.steps_per_ms).map_err(solver)?;
+            frames.ms += n;
+            left -= n;
+        }
     }
 
     /// Translational kinetic energy per kilogram of powder.
@@ -223,6 +288,10 @@ impl<'a> SceneRun<'a> {
     }
 
     fn snapshot(&mut self, stage: &str) -> Result<(), SceneError> {
+        // Each stage's end state is a frame of the series too.
+        if let Some(frames) = &mut self.frames {
+            frames.take(&self.sim)?;
+        }
         if let Some(dir) = &self.s.output.dump_dir
             && stage != "discharge"
         {

@@ -127,6 +127,12 @@ impl DemSimulator {
         if self.dumps {
             settings.output.dump_dir = Some(req.work_dir.to_string_lossy().into_owned());
         }
+        // Each run's frames in its own folder (a campaign's runs would
+        // overwrite one shared folder's).
+        if let Some((_, dir, _)) = settings.output.frames() {
+            let dir = req.work_dir.join(dir);
+            settings.output.frames_dir = Some(dir.to_string_lossy().into_owned());
+        }
         let go = || {
             scene::run_scene(&settings, &params, req.responses, req.seed, None)
                 .map_err(|e| e.to_string())
@@ -156,7 +162,12 @@ impl Simulator for DemSimulator {
     /// The scene in force, presets resolved (the thread count and the
     /// output switches do not change a run's numbers).
     fn setup_fingerprint(&self) -> Option<String> {
-        let scene = serde_json::to_string(&self.settings).ok()?;
+        // The frames of a time series change no number either: asking for
+        // them keeps the stored runs (and their fingerprint) as they were.
+        let mut settings = self.settings.clone();
+        let out = &mut settings.output;
+        (out.frames_every_ms, out.frames_dir, out.frames_zlib) = (None, None, None);
+        let scene = serde_json::to_string(&settings).ok()?;
         Some(crate::util::digest::fingerprint(&scene))
     }
 

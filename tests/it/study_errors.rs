@@ -519,3 +519,74 @@ fn a_calibration_reference_names_factors_of_the_study_and_positive_counts() {
         assert_eq!(e.line, line_of(&text, needle), "{reference}: {shown}");
     }
 }
+
+#[test]
+fn a_time_series_every_zero_or_negative_ms_is_refused_at_its_line() {
+    let study = |output: &str| {
+        format!(
+            r#"
+[study]
+name = "frames-typo"
+
+[simulator]
+kind = "dem"
+
+[scene.powder]
+grains = 300
+
+[scene.output]
+{output}
+
+[[factors]]
+name = "mu_s"
+low = 0.2
+high = 0.8
+levels = 5
+
+[design]
+kind = "full_factorial"
+
+[[responses]]
+name = "aor_deg"
+"#
+        )
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let refused = |output: &str, needle: &str, says: &str| {
+        let text = study(output);
+        let path = dir.path().join("frames.toml");
+        std::fs::write(&path, &text).unwrap();
+        let s = Study::load(&path).unwrap();
+        let e = pipeline::build_simulator(&s)
+            .err()
+            .unwrap_or_else(|| panic!("`{output}` is refused before any run"))
+            .to_string();
+        assert!(
+            e.contains(&format!("frames.toml:{}:", line_of(&text, needle))),
+            "`{output}` names its line: {e}"
+        );
+        assert!(e.contains(says), "`{output}`: {e}");
+    };
+    refused("frames_every_ms = 0", "frames_every_ms", "from 1 up");
+    refused(
+        "frames_every_ms = -5",
+        "frames_every_ms",
+        "= -5 must be a whole number",
+    );
+    refused(
+        "frames_every_ms = 2.5",
+        "frames_every_ms",
+        "= 2.5 must be a whole number",
+    );
+    refused("frames_dir = \"f\"", "frames_dir", "frames_every_ms is not");
+    // A good one is taken, and changes no stored run's fingerprint.
+    let fingerprint = |output: &str| {
+        let path = dir.path().join("good.toml");
+        std::fs::write(&path, study(output)).unwrap();
+        pipeline::setup_fingerprint(&Study::load(&path).unwrap()).unwrap()
+    };
+    assert_eq!(
+        fingerprint("frames_every_ms = 10\nframes_zlib = true"),
+        fingerprint("")
+    );
+}

@@ -25,7 +25,7 @@ pub use apparatus::{
     CONTAINER_FACETS, ContainerSettings, FUNNEL_FACETS, FunnelSettings, FunnelWalls, Geometry,
 };
 pub use measure::{ControlVolumeKind, ControlVolumeSettings, MeasureSettings};
-pub use output::OutputSettings;
+pub use output::{FRAMES_DIR, OutputSettings};
 pub use powder::{FloorPairSettings, PairSettings, PowderSettings};
 pub use protocol::{FillMethod, FillSettings, InsertInto, PourCloud, StageSettings, TimeSettings};
 

@@ -18,6 +18,7 @@ impl SceneSettings {
         self.check_contacts(&mut e);
         self.check_time_and_stages(&mut e);
         self.check_measure(&mut e);
+        self.output.check(&mut e);
         if !e.is_empty() {
             return Err(e.join("\n"));
         }
