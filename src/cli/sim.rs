@@ -1,7 +1,9 @@
 //! `repose sim SCENE.toml`: run one DEM simulation described by a set-up
 //! file (see `repose::dem::setup`) with a progress bar.
 
+use crate::dem::frames::FrameSeries;
 use crate::dem::setup::{Event, Setup};
+use crate::dem::vtp::Compression;
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
@@ -17,6 +19,24 @@ pub struct SimArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Write a ParaView time series: the particles every N ms of simulated
+    /// time (and at the end) as VTK XML `.vtp` files with a `series.pvd`
+    /// collection, the walls whenever they change.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    pub frames_every_ms: Option<u64>,
+    /// The series' folder (default: `frames` beside the set-up file).
+    #[arg(long, value_name = "DIR", requires = "frames_every_ms")]
+    pub frames_dir: Option<PathBuf>,
+    /// Deflate the frames' arrays (zlib, as VTK's vtkZLibDataCompressor).
+    #[arg(long, requires = "frames_every_ms")]
+    pub frames_zlib: bool,
+}
+
+/// The time series `repose sim` was asked for.
+struct FramesAsked {
+    every_ms: u64,
+    dir: PathBuf,
+    compression: Compression,
 }
 
 pub fn run(args: SimArgs) -> anyhow::Result<()> {
@@ -31,7 +51,19 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
         builder = builder.num_threads(t);
     }
     let pool = builder.build().context("building the thread pool")?;
-    pool.install(|| simulate(&setup, &args.scene, &base, args.quiet))
+    let frames = args.frames_every_ms.map(|every_ms| FramesAsked {
+        every_ms,
+        dir: args
+            .frames_dir
+            .clone()
+            .unwrap_or_else(|| base.join(crate::scene::settings::FRAMES_DIR)),
+        compression: if args.frames_zlib {
+            Compression::Zlib
+        } else {
+            Compression::None
+        },
+    });
+    pool.install(|| simulate(&setup, &args.scene, &base, args.quiet, frames.as_ref()))
 }
 
 fn simulate(
@@ -39,6 +71,7 @@ fn simulate(
     file: &std::path::Path,
     base: &std::path::Path,
     quiet: bool,
+    frames: Option<&FramesAsked>,
 ) -> anyhow::Result<()> {
     let prep = setup
         .build(base)
@@ -54,6 +87,31 @@ fn simulate(
             .with_context(|| format!("creating {}", d.display()))?;
     }
     let vtk_every = out.vtk_every.map(|t| ((t / dt).round() as u64).max(1));
+    // The step of the k-th frame of the time series: the step nearest
+    // k·N ms, so the frames keep to the millisecond grid whatever dt.
+    let frame_step = |k: u64| -> Option<u64> {
+        frames.map(|f| (k as f64 * f.every_ms as f64 * 1e-3 / dt).round() as u64)
+    };
+    let mut frames_taken = 0u64;
+    let mut series = match frames {
+        Some(f) => Some(
+            FrameSeries::create(&f.dir, f.compression, 0.1)
+                .with_context(|| format!("creating {}", f.dir.display()))?,
+        ),
+        None => None,
+    };
+    // The step of the last frame, so the end state is not taken twice.
+    let mut framed_at: Option<u64> = None;
+    let mut take = |sim: &crate::dem::Simulation, done: u64| -> anyhow::Result<()> {
+        if let Some(s) = &mut series
+            && framed_at != Some(done)
+        {
+            framed_at = Some(done);
+            s.write(sim)
+                .with_context(|| format!("frame at {:.4} s", sim.time()))?;
+        }
+        Ok(())
+    };
     let bar = if quiet {
         ProgressBar::hidden()
     } else {
@@ -113,10 +171,17 @@ fn simulate(
             write_frame(&sim, frame)?;
             frame += 1;
         }
+        while frame_step(frames_taken).is_some_and(|k| k <= done) {
+            take(&sim, done)?;
+            frames_taken += 1;
+        }
         // Step to the next event, frame or 1000 steps, whichever is first.
         let mut n = (total - done).min(1000);
         if let Some(every) = vtk_every {
             n = n.min(every - done % every);
+        }
+        if let Some(k) = frame_step(frames_taken) {
+            n = n.min(k - done);
         }
         if let Some((t, _)) = events.peek() {
             let k = ((t - sim.time()) / dt).round().max(1.0) as u64;
@@ -138,6 +203,8 @@ fn simulate(
     if vtk_every.is_some() {
         write_frame(&sim, frame)?;
     }
+    // The end state (once).
+    take(&sim, done)?;
     bar.finish_and_clear();
     let secs = t0.elapsed().as_secs_f64();
     crate::say!(
