@@ -11,3 +11,5 @@ fi
 # (the job-array test starts the daemons itself through .ci/slurm/start.sh).
 bash .ci/install-liggghts.sh
 bash .ci/install-slurm.sh
+# VTK's own reader for the ParaView time series test (tests/it/vtk_series.rs).
+bash .ci/install-vtk.sh

@@ -52,3 +52,4 @@ mod uncertainty_propagate;
 mod uncertainty_run;
 mod uncertainty_salib;
 mod uncertainty_sobol;
+mod vtk_series;
