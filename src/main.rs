@@ -48,6 +48,8 @@ enum Command {
     Compare(cli::compare::CompareArgs),
     /// Measure a DEM study's stored runs again from the end states they kept.
     Measure(cli::measure::MeasureArgs),
+    /// Draw a stored run's settled heap as SVG (side and top views).
+    Picture(cli::picture::PictureArgs),
     /// Runs to a calibrated answer: one-shot designs against adaptive
     /// refinement, on a replay study's table.
     LearningCurve(cli::learning::LearningArgs),
@@ -79,6 +81,7 @@ fn main() {
         Command::Tradeoff(a) => cli::tradeoff::run(a),
         Command::Compare(a) => cli::compare::run(a),
         Command::Measure(a) => cli::measure::run(a),
+        Command::Picture(a) => cli::picture::run(a),
         Command::LearningCurve(a) => cli::learning::run(a),
     };
     let code = match result {

@@ -11,6 +11,7 @@ pub mod fit;
 pub mod learning;
 pub mod measure;
 pub mod observer;
+pub mod picture;
 pub mod plot;
 pub mod predict;
 pub mod run;

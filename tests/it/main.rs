@@ -34,6 +34,7 @@ mod figures;
 mod fit_extremes;
 mod fit_statsmodels;
 mod fuzz_inputs;
+mod heap_picture;
 mod layers;
 mod malformed_corpus;
 mod model_files;

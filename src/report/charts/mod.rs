@@ -10,6 +10,7 @@
 
 pub mod adjusted;
 pub mod diagnostics;
+pub mod heap;
 pub mod learning;
 pub mod pareto;
 pub mod regions;
