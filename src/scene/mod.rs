@@ -29,7 +29,10 @@
 //!
 //! The run uses the current rayon pool (`pool.install(|| run_scene(..))`).
 //! VTK snapshots go to `settings.output.vtk_dir` when set (the adapter can
-//! point it at the run's folder); the time series goes to
+//! point it at the run's folder); a ParaView time series of the whole run
+//! (`dem::frames`) to `settings.output.frames_dir` when
+//! `output.frames_every_ms` is set (the adapter puts it in the run's
+//! folder); the discharge's time series goes to
 //! `settings.output.time_series_csv` when set, or is written by the caller
 //! with [`SceneOutcome::write_time_series_csv`].
 
