@@ -16,3 +16,5 @@ if ! command -v chromium >/dev/null 2>&1; then
 fi
 bash .ci/install-liggghts.sh
 bash .ci/install-slurm.sh
+# VTK's own reader for the ParaView time series test (tests/it/vtk_series.rs).
+bash .ci/install-vtk.sh
