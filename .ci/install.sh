@@ -7,13 +7,13 @@ export DEBIAN_FRONTEND=noninteractive
 if ! command -v mdbook >/dev/null 2>&1; then
   cargo install mdbook --locked --quiet
 fi
-# LIGGGHTS (the external-simulator test) and a single-node Slurm with munge
-# (the job-array test starts the daemons itself through .ci/slurm/start.sh).
 # Headless Chromium: the browser test loads report.html.
 if ! command -v chromium >/dev/null 2>&1; then
   apt-get update -qq
   apt-get install -y -qq chromium >/dev/null
 fi
+# LIGGGHTS (the external-simulator test) and a single-node Slurm with munge
+# (the job-array test starts the daemons itself through .ci/slurm/start.sh).
 bash .ci/install-liggghts.sh
 bash .ci/install-slurm.sh
 # VTK's own reader for the ParaView time series test (tests/it/vtk_series.rs).
