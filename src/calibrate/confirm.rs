@@ -161,6 +161,33 @@ impl Confirmation {
     }
 }
 
+/// The grade of the compared targets `rows` (`failures`: the failed runs'
+/// reasons): met when every mean lies within its tolerance; consistent but
+/// off target when every mean lies inside its prediction interval but one
+/// misses its tolerance; else not confirmed, or cannot confirm when no run
+/// gave a value.
+pub fn grade(rows: &[ConfirmRow], failures: &[String]) -> (ConfirmStatus, Option<String>) {
+    if rows.iter().all(|r| r.simulated.is_none()) {
+        let reason = if failures.is_empty() {
+            "the runs gave no value for any target".to_string()
+        } else {
+            failures.join("; ")
+        };
+        (ConfirmStatus::CannotConfirm, Some(reason))
+    } else if rows.iter().all(|r| r.within_tolerance() == Some(true)) {
+        (ConfirmStatus::Met, None)
+    } else if rows.iter().all(|r| r.inside_pi == Some(true)) {
+        (ConfirmStatus::OffTarget, None)
+    } else if rows.iter().any(|r| r.simulated.is_none()) {
+        (
+            ConfirmStatus::NotConfirmed,
+            Some("some targets have no simulated value".to_string()),
+        )
+    } else {
+        (ConfirmStatus::NotConfirmed, None)
+    }
+}
+
 fn stored(path: &Path) -> Option<RunRecord> {
     // A link planted at the name is no record: the run is made again and
     // its record replaces the link.
@@ -283,25 +310,7 @@ pub fn confirm(
             note: note.join("; "),
         });
     }
-    let (status, reason) = if rows.iter().all(|r| r.simulated.is_none()) {
-        let reason = if failures.is_empty() {
-            "the runs gave no value for any target".to_string()
-        } else {
-            failures.join("; ")
-        };
-        (ConfirmStatus::CannotConfirm, Some(reason))
-    } else if rows.iter().all(|r| r.within_tolerance() == Some(true)) {
-        (ConfirmStatus::Met, None)
-    } else if rows.iter().all(|r| r.inside_pi == Some(true)) {
-        (ConfirmStatus::OffTarget, None)
-    } else if rows.iter().any(|r| r.simulated.is_none()) {
-        (
-            ConfirmStatus::NotConfirmed,
-            Some("some targets have no simulated value".to_string()),
-        )
-    } else {
-        (ConfirmStatus::NotConfirmed, None)
-    };
+    let (status, reason) = grade(&rows, &failures);
     Ok(Confirmation {
         status,
         reason,
@@ -309,4 +318,87 @@ pub fn confirm(
         runs,
         rows,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A target of 33 ± 1 with prediction interval `pi` and runs' mean `mean`.
+    fn row(pi: (f64, f64), mean: Option<f64>) -> ConfirmRow {
+        let (target, tol) = (33.0, 1.0);
+        ConfirmRow {
+            response: "aor_deg".into(),
+            target,
+            predicted: 0.5 * (pi.0 + pi.1),
+            pi,
+            simulated: mean,
+            values: mean.into_iter().collect(),
+            deviation_pct: None,
+            deviation_from_target_pct: None,
+            inside_pi: mean.map(|m| m >= pi.0 && m <= pi.1),
+            runs_inside_pi: 0,
+            tolerance: Some(tol),
+            beyond_tolerance: mean.map(|m| ((m - target).abs() - tol).max(0.0)),
+            note: String::new(),
+        }
+    }
+
+    fn confirmation(rows: Vec<ConfirmRow>) -> Confirmation {
+        let (status, reason) = grade(&rows, &[]);
+        Confirmation {
+            status,
+            reason,
+            simulator: None,
+            runs: vec![],
+            rows,
+        }
+    }
+
+    #[test]
+    fn within_the_tolerance_is_met_even_outside_a_narrow_interval() {
+        let c = confirmation(vec![row((31.0, 32.0), Some(33.5))]);
+        assert_eq!(c.status, ConfirmStatus::Met);
+        assert!(c.headline().starts_with("met:"), "{}", c.headline());
+    }
+
+    #[test]
+    fn inside_the_interval_but_beyond_the_tolerance_is_off_target_by_how_much() {
+        // The quickstart's case: the runs agree with the models and miss
+        // the angle by 1.7° beyond its tolerance.
+        let c = confirmation(vec![row((33.0, 36.0), Some(35.7))]);
+        assert_eq!(c.status, ConfirmStatus::OffTarget);
+        let h = c.headline();
+        assert!(h.starts_with("consistent but off target"), "{h}");
+        assert!(h.contains("aor_deg 1.7 beyond its tolerance of 1"), "{h}");
+        assert!(c.inside_intervals());
+    }
+
+    #[test]
+    fn outside_the_interval_and_the_tolerance_is_not_confirmed() {
+        let c = confirmation(vec![
+            row((31.0, 35.0), Some(33.2)),
+            row((31.0, 35.0), Some(36.0)),
+        ]);
+        assert_eq!(c.status, ConfirmStatus::NotConfirmed);
+        assert!(
+            c.headline().starts_with("not confirmed"),
+            "{}",
+            c.headline()
+        );
+        let c = confirmation(vec![row((31.0, 35.0), Some(33.2)), row((31.0, 35.0), None)]);
+        assert_eq!(c.status, ConfirmStatus::NotConfirmed);
+        let c = confirmation(vec![row((31.0, 35.0), None)]);
+        assert_eq!(c.status, ConfirmStatus::CannotConfirm);
+    }
+
+    #[test]
+    fn records_from_before_the_grades_read_as_the_weaker_grade() {
+        let s: ConfirmStatus = serde_json::from_str("\"confirmed\"").unwrap();
+        assert_eq!(s, ConfirmStatus::OffTarget);
+        assert_eq!(
+            serde_json::to_string(&ConfirmStatus::Met).unwrap(),
+            "\"met\""
+        );
+    }
 }

@@ -7,8 +7,7 @@
 //! The test suite runs 256 cases of each from a fixed seed, so every run
 //! of the suite tries the same inputs; a longer or another search runs the
 //! same code, e.g. `PROPTEST_CASES=200000 PROPTEST_RNG_SEED=7 cargo test
-//! --release --test it fuzz_inputs` (the book's troubleshooting chapter
-//! gives a ten-minute run).
+//! --release --test it fuzz_inputs` (the book's troubleshooting chapter).
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::PathBuf;
