@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 
 use crate::pipeline::{self, FitOverrides};
 use crate::store::Store;
@@ -46,5 +46,11 @@ pub fn run(args: FitArgs) -> Result<()> {
     let fits = pipeline::fit_all(&study, &out, &points, &records, &overrides, &obs)?;
     crate::say_raw!("{}", pipeline::fits_table(&fits));
     crate::say!("models and tables written under {}", out.display());
+    // The page embeds the charts: written again from report.md as it is.
+    if let Some(page) = crate::report::html::refresh(&out)
+        .with_context(|| format!("writing report.html under {}", out.display()))?
+    {
+        crate::say!("report written again as {}", page.display());
+    }
     Ok(())
 }

@@ -54,5 +54,11 @@ pub fn run(args: PlotArgs) -> Result<()> {
         n += 1;
     }
     crate::say!("{n} charts written under {}", layout.charts_dir().display());
+    // The page embeds the charts: written again from report.md as it is.
+    if let Some(page) = crate::report::html::refresh(&out)
+        .with_context(|| format!("writing report.html under {}", out.display()))?
+    {
+        crate::say!("report written again as {}", page.display());
+    }
     Ok(())
 }

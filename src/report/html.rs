@@ -34,6 +34,24 @@ pub fn write_html(root: &Path, title: &str, markdown: &str) -> std::io::Result<P
     Ok(path)
 }
 
+/// Write `report.html` again from the `report.md` under `root`, as it is
+/// now: `plot` and `fit` redraw charts the page embeds. Nothing when there
+/// is no `report.md` yet (the first `run` writes both).
+pub fn refresh(root: &Path) -> std::io::Result<Option<PathBuf>> {
+    let md = root.join("report.md");
+    let text = match crate::util::atomic::read_plain(&md) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(e),
+    };
+    let title = text
+        .lines()
+        .find_map(|l| l.strip_prefix("# "))
+        .unwrap_or("report")
+        .to_string();
+    write_html(root, &title, &text).map(Some)
+}
+
 /// A heading of the contents list.
 struct Heading {
     level: usize,
@@ -404,6 +422,19 @@ mod tests {
             "against-the-reference-table-9"
         );
         assert_eq!(slug("***"), "section");
+    }
+
+    #[test]
+    fn refresh_renders_the_report_beside_it_and_skips_a_folder_without_one() {
+        let d = folder();
+        assert_eq!(refresh(d.path()).unwrap(), None);
+        std::fs::write(
+            d.path().join("report.md"),
+            "# My study\n\n![a](charts/a.svg)\n",
+        )
+        .unwrap();
+        let page = std::fs::read_to_string(refresh(d.path()).unwrap().unwrap()).unwrap();
+        assert!(page.contains("<title>My study</title>") && page.contains("Figure 1: a"));
     }
 
     #[test]
