@@ -36,6 +36,10 @@ const STORES: &[(&str, &str)] = &[
         "studies/published-validation-fast.toml",
         "figures/published-scene/published-validation-fast",
     ),
+    (
+        "studies/spherolac100-published-fast.toml",
+        "figures/published-scene/spherolac100-published-fast",
+    ),
 ];
 
 #[test]
