@@ -12,6 +12,11 @@ if ! command -v chromium >/dev/null 2>&1; then
   apt-get update -qq
   apt-get install -y -qq chromium >/dev/null
 fi
+# DejaVu Sans: the chart tests measure their text in it.
+if [ ! -f /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf ]; then
+  apt-get update -qq
+  apt-get install -y -qq fonts-dejavu-core >/dev/null
+fi
 # LIGGGHTS (the external-simulator test) and a single-node Slurm with munge
 # (the job-array test starts the daemons itself through .ci/slurm/start.sh).
 bash .ci/install-liggghts.sh

@@ -108,6 +108,10 @@ impl OutputLayout {
     pub fn confirm_work_dir(&self, k: usize) -> PathBuf {
         self.confirm_dir().join(format!("run-{}", k + 1))
     }
+    /// The claim a process holds while it runs confirming run `k`.
+    pub fn confirm_claim(&self, k: usize) -> PathBuf {
+        self.claims_dir().join(format!("confirm-{}", k + 1))
+    }
     /// The adaptive refinement's rounds.
     pub fn refine_dir(&self) -> PathBuf {
         self.root.join("refine")

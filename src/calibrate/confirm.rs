@@ -222,12 +222,20 @@ pub fn confirm(
         let index = CONFIRM_INDEX + k;
         let seed = crate::util::seed::derive(input.seed, index as u64);
         let path = layout.confirm_record(k);
-        if let Some(rec) = stored(&path)
-            && rec.seed == seed
-            && Store::matches(&rec, &names, point)
-            && Store::same_setup(&rec, setup.as_deref())
-            && rec.result.status == Status::Done
-        {
+        let reusable = |rec: &RunRecord| {
+            rec.seed == seed
+                && Store::matches(rec, &names, point)
+                && Store::same_setup(rec, setup.as_deref())
+                && rec.result.status == Status::Done
+        };
+        if let Some(rec) = stored(&path).filter(reusable) {
+            return Ok(rec);
+        }
+        // Claimed as a design point is: two `run`s on one store confirm the
+        // same point, and the second waits for the first's run and reads
+        // its record instead of running into the same folder.
+        let _claim = crate::store::claim::wait_claim(&layout.confirm_claim(k), 1)?;
+        if let Some(rec) = stored(&path).filter(reusable) {
             return Ok(rec);
         }
         let work = layout.confirm_work_dir(k);

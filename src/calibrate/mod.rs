@@ -26,6 +26,7 @@ pub mod confirm;
 mod error;
 pub mod intervals;
 pub mod invert;
+pub mod narrowing;
 pub mod objective;
 pub mod reference;
 pub mod refine;
@@ -145,6 +146,7 @@ pub fn calibrate(
         .map_or(0.95, |b| b.level);
     let (solution_regions, separation) =
         regions_of(input, &fitted, &clusters, &target_models, &all_models);
+    let narrowing = narrowing_of(&fitted);
     let (uncertainty, uncertainty_note) = match bootstrap_inversion(
         &problem,
         &target_models,
@@ -197,6 +199,7 @@ pub fn calibrate(
         solutions,
         regions: solution_regions,
         separation,
+        narrowing,
         level,
         responses,
         uncertainty,
@@ -429,6 +432,29 @@ fn regions_of(
         )
     });
     (described, separation)
+}
+
+/// How much each target narrows the feasible set (two targets or more).
+fn narrowing_of(fitted: &Objective<'_, '_>) -> Option<narrowing::Narrowing> {
+    let problem = fitted.problem;
+    if problem.targets.len() < 2 {
+        return None;
+    }
+    let (factors, free) = (&problem.factors, &problem.free);
+    let met = |u: &[f64]| {
+        let pred = fitted.predictions(&problem.point(u));
+        problem
+            .targets
+            .iter()
+            .zip(&pred)
+            .map(|(t, &p)| t.met(p))
+            .collect()
+    };
+    let targets: Vec<String> = problem.targets.iter().map(|t| t.response.clone()).collect();
+    let names: Vec<String> = free.iter().map(|&i| factors[i].name.clone()).collect();
+    Some(narrowing::narrowing(&targets, &names, &met, &|d, u| {
+        factors[free[d]].from_coded(u)
+    }))
 }
 
 /// Every modelled response at the chosen point `x`, with the fitted

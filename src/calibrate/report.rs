@@ -115,6 +115,9 @@ pub struct CalibrationReport {
     /// pin it down.
     #[serde(default)]
     pub separation: Option<super::regions::Separation>,
+    /// How much each target narrows the feasible set (two targets or more).
+    #[serde(default)]
+    pub narrowing: Option<super::narrowing::Narrowing>,
     pub level: f64,
     pub responses: Vec<ResponseAtPoint>,
     pub uncertainty: Option<BootstrapInversion>,
@@ -393,6 +396,9 @@ impl CalibrationReport {
                     .collect::<Vec<_>>()
                     .join(" | ")
             );
+        }
+        if let Some(n) = &self.narrowing {
+            s.push_str(&n.section());
         }
         let _ = writeln!(s, "\n**Confirmation**: {}.\n", self.confirmation.headline());
         if !self.confirmation.rows.is_empty()

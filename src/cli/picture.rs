@@ -7,9 +7,9 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 
-use crate::report::charts::heap::{FunnelOutline, HeapInput, HeapWalls, heap_picture};
+use crate::report::heap_figure::heap_svg;
+use crate::scene::SceneSettings;
 use crate::scene::remeasure::HEAP_DUMP;
-use crate::scene::{SceneParams, SceneSettings};
 use crate::store::RunRecord;
 use crate::util::source::Source;
 
@@ -54,49 +54,28 @@ pub fn run(args: PictureArgs) -> Result<()> {
         ),
         Err(_) => None,
     };
-    let mut params = SceneParams::new();
-    if let Some(r) = &record {
-        for (k, v) in &r.values {
-            params.set(k, *v).map_err(anyhow::Error::msg)?;
-        }
-    }
-    let s = params.apply(&scene).map_err(anyhow::Error::msg)?;
-    let g = s.geometry();
-    let (pos, rad) = crate::scene::dump::read_dump(&dump).map_err(anyhow::Error::msg)?;
+    let values: Vec<(String, f64)> = record
+        .as_ref()
+        .map(|r| r.values.iter().map(|(k, v)| (k.clone(), *v)).collect())
+        .unwrap_or_default();
     let name = match &record {
         Some(r) => {
-            let values: Vec<String> = r.values.iter().map(|(k, v)| format!("{k} {v}")).collect();
+            let at: Vec<String> = r.values.iter().map(|(k, v)| format!("{k} {v}")).collect();
             format!(
                 "{} (run {}: {})",
                 folder.file_name().unwrap_or_default().to_string_lossy(),
                 r.run,
-                values.join(", ")
+                at.join(", ")
             )
         }
         None => dump.display().to_string(),
     };
-    let input = HeapInput {
-        title: format!("Heap of {name}: {} grains", pos.len()),
-        grains: pos.into_iter().zip(rad).collect(),
-        walls: HeapWalls {
-            container_radius: g.container_radius,
-            container_wall_height: g.container_wall_height,
-            funnel: Some(FunnelOutline {
-                z_outlet: g.z_outlet,
-                z_cone_bottom: g.z_cone_bottom,
-                z_cone_top: g.z_cone_top,
-                r_outlet: g.r_outlet,
-                r_top: g.r_top,
-            }),
-        },
-    };
-    let svg = heap_picture(&input)?;
+    let (svg, grains) = heap_svg(&dump, &scene, &values, &name).map_err(anyhow::Error::msg)?;
     crate::report::charts::write_svg(&args.out, &svg)
         .with_context(|| format!("writing {}", args.out.display()))?;
     crate::say!(
-        "{}: {} ({} kB){}",
+        "{}: heap of {name}, {grains} grains ({} kB){}",
         args.out.display(),
-        input.title,
         svg.len() / 1000,
         if record.is_none() {
             format!(

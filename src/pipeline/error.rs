@@ -45,6 +45,17 @@ pub enum PipelineError {
         point: usize,
         values: Vec<f64>,
     },
+    /// A stored run was made under another study seed than this study gives
+    /// its point: reusing it would mix two seeds' runs under the new one.
+    #[error(
+        "{path} holds point {point} run with seed {stored}, but this study gives it seed {expected}: the study's [study] seed has changed since it was run; put the seed back, or use another --out folder to run the design under the new seed"
+    )]
+    SeedChanged {
+        path: String,
+        point: usize,
+        stored: u64,
+        expected: u64,
+    },
     /// A row of a file the pipeline wrote earlier cannot be read back.
     #[error("{path} line {line}: {message}")]
     Row {

@@ -5,6 +5,7 @@
 
 pub mod cost;
 mod error;
+mod heap;
 pub mod learning;
 mod refine;
 mod scene_ranges;

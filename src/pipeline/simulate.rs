@@ -47,6 +47,37 @@ pub fn load_records(
         .collect()
 }
 
+/// Confirming runs a study may have: a refinement round keeps its
+/// confirming runs as data, at design indices but with their own seeds.
+const MAX_CONFIRMING_SEEDS: usize = 256;
+
+/// Each stored run of a stochastic simulator was made with a seed of this
+/// study: its point's, or a confirming run's that a refinement round kept
+/// (the seed is part of what a record stands for: a study whose seed
+/// changed would otherwise report the new seed over the old runs).
+/// Deterministic simulators (a replay) ignore the seed.
+fn check_seeds(study: &Study, records: &[Option<RunRecord>], store: &Store) -> Result<()> {
+    let confirming = |seed: u64| {
+        (0..MAX_CONFIRMING_SEEDS).any(|k| {
+            seed == super::run_seed(study.seed, crate::calibrate::confirm::CONFIRM_INDEX + k)
+        })
+    };
+    for (i, rec) in records.iter().enumerate() {
+        if let Some(r) = rec {
+            let expected = super::run_seed(study.seed, i);
+            if r.seed != expected && !confirming(r.seed) {
+                return Err(PipelineError::SeedChanged {
+                    path: store.point_path(i).display().to_string(),
+                    point: i + 1,
+                    stored: r.seed,
+                    expected,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
 /// What became of one pending point.
 enum Outcome {
     /// Its record, run here or by another process while this one waited.
@@ -73,6 +104,9 @@ pub fn simulate(
 ) -> Result<Vec<Option<RunRecord>>> {
     let setup = sim.setup_fingerprint();
     let mut records = load_records(study, points, store, setup.as_deref())?;
+    if sim.stochastic() {
+        check_seeds(study, &records, store)?;
+    }
     let pending: Vec<usize> = (0..points.len())
         .filter(|&i| match &records[i] {
             None => true,

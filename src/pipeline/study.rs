@@ -221,6 +221,7 @@ pub fn run_study_with(
             Ok(c) => {
                 obs.message(c.summary());
                 sections.push(c.section());
+                sections.extend(super::heap::section(study, &c, out, obs));
                 if let Some(r) = study
                     .calibration
                     .as_ref()

@@ -3,6 +3,7 @@
 pub mod charts;
 pub mod compare;
 pub mod figures;
+pub mod heap_figure;
 pub mod html;
 pub mod markdown;
 pub mod tables;

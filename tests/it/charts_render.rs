@@ -184,6 +184,100 @@ fn overlap(a: BBox, b: BBox) -> f64 {
     if w > 0.0 && h > 0.0 { w * h } else { 0.0 }
 }
 
+// ------------------------------------------------------- measured text
+
+/// DejaVu Sans, regular and bold: what Debian's browsers draw `sans-serif`
+/// in, and wider than Liberation or Arial, so text that fits in it fits in
+/// them. `.ci/install.sh` installs it (fonts-dejavu-core).
+const DEJAVU: [&str; 2] = [
+    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/truetype/dejavu/DejaVuSans-Bold.ttf",
+];
+
+fn font_database() -> std::sync::Arc<resvg::usvg::fontdb::Database> {
+    static DB: std::sync::OnceLock<std::sync::Arc<resvg::usvg::fontdb::Database>> =
+        std::sync::OnceLock::new();
+    DB.get_or_init(|| {
+        let mut db = resvg::usvg::fontdb::Database::new();
+        for path in DEJAVU {
+            let data = std::fs::read(path).unwrap_or_else(|e| {
+                panic!("{path}: {e}; the measured text check needs DejaVu Sans (apt-get install fonts-dejavu-core)")
+            });
+            db.load_font_data(data);
+        }
+        db.set_sans_serif_family("DejaVu Sans");
+        std::sync::Arc::new(db)
+    })
+    .clone()
+}
+
+/// Every text of `svg` as laid out in DejaVu Sans: (text, box).
+fn measured_texts(svg: &str) -> Vec<(String, BBox)> {
+    let opt = resvg::usvg::Options {
+        fontdb: font_database(),
+        ..Default::default()
+    };
+    let tree = resvg::usvg::Tree::from_str(svg, &opt).expect("usvg parses the chart");
+    fn walk(g: &resvg::usvg::Group, out: &mut Vec<(String, BBox)>) {
+        for node in g.children() {
+            match node {
+                resvg::usvg::Node::Group(g) => walk(g, out),
+                resvg::usvg::Node::Text(t) => {
+                    let b = t.abs_bounding_box();
+                    let text: String = t.chunks().iter().map(|c| c.text().to_string()).collect();
+                    out.push((
+                        text.trim().to_string(),
+                        (
+                            b.left() as f64,
+                            b.top() as f64,
+                            b.right() as f64,
+                            b.bottom() as f64,
+                        ),
+                    ));
+                }
+                _ => {}
+            }
+        }
+    }
+    let mut out = vec![];
+    walk(tree.root(), &mut out);
+    out
+}
+
+/// No text is clipped: each `<text>` laid out in a real font lies inside
+/// the canvas (1 px of anti-aliasing slack), and no title is shortened with
+/// an ellipsis. A text the font could not lay out would be missing from the
+/// tree, so the counts must agree: a missing font fails here, never passes.
+fn check_measured(name: &str, svg: &str) {
+    let (w, h) = canvas_size(svg);
+    let drawn = elements(svg)
+        .into_iter()
+        .filter(|e| e.tag == "text" && !e.text.trim().is_empty())
+        .collect::<Vec<_>>();
+    let measured = measured_texts(svg);
+    assert_eq!(
+        measured.len(),
+        drawn.len(),
+        "{name}: {} texts laid out of {}",
+        measured.len(),
+        drawn.len()
+    );
+    let tol = 1.0;
+    for (text, b) in &measured {
+        assert!(
+            b.0 >= -tol && b.1 >= -tol && b.2 <= w + tol && b.3 <= h + tol,
+            "{name}: {text:?} measured at {b:?} leaves the {w}×{h} canvas (clipped)"
+        );
+    }
+    for t in drawn.iter().filter(|e| e.num("font-size") >= 20.0) {
+        assert!(
+            !t.text.trim().ends_with('…'),
+            "{name}: the title is cut: {:?}",
+            t.text
+        );
+    }
+}
+
 // ------------------------------------------------------------------- checks
 
 /// Everything every chart must satisfy; `must_say` lists texts (title, axis
@@ -248,6 +342,7 @@ fn check_chart(name: &str, svg: &str, must_say: &[&str]) {
 /// Geometry checks on the SVG text: every element inside the canvas, no two
 /// texts overlapping.
 fn check_layout(name: &str, svg: &str) {
+    check_measured(name, svg);
     let (w, h) = canvas_size(svg);
     let elems = elements(svg);
     let texts: Vec<&Elem> = elems.iter().filter(|e| e.tag == "text").collect();
@@ -996,6 +1091,27 @@ fn checker_catches_text_off_the_canvas() {
 <text x="90" y="10" dy="0.76em" text-anchor="start" font-family="sans-serif" font-size="13">too far right</text>
 </svg>"#;
     check_chart("bad", svg, &[]);
+}
+
+/// Measured, not estimated: nine capital Ws fit the 0.55 em estimate
+/// (64 px from x = 10 on a 100 px canvas) but not DejaVu Sans (about 1 em
+/// each).
+#[test]
+#[should_panic(expected = "clipped")]
+fn measured_check_catches_wide_glyphs_the_estimate_lets_through() {
+    let svg = r#"<svg width="100" height="50" viewBox="0 0 100 50" xmlns="http://www.w3.org/2000/svg">
+<text x="10" y="10" dy="0.76em" text-anchor="start" font-family="sans-serif" font-size="13">WWWWWWWWW</text>
+</svg>"#;
+    check_measured("wide", svg);
+}
+
+#[test]
+#[should_panic(expected = "the title is cut")]
+fn measured_check_catches_a_cut_title() {
+    let svg = r#"<svg width="300" height="50" viewBox="0 0 300 50" xmlns="http://www.w3.org/2000/svg">
+<text x="150" y="10" dy="0.76em" text-anchor="middle" font-family="sans-serif" font-size="20" font-weight="bold">Adjusted response o…</text>
+</svg>"#;
+    check_measured("cut", svg);
 }
 
 #[test]

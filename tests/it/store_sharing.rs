@@ -2,7 +2,9 @@
 //! split the points between them and run none twice; a campaign killed
 //! with SIGKILL loses no finished record, leaves no claim that blocks, and
 //! the next run sweeps its temporary files and finishes the table an
-//! uninterrupted run would have written.
+//! uninterrupted run would have written. The confirming runs of a
+//! calibration are claimed as design points are: two `run`s confirm the
+//! same point once.
 
 use crate::common::{
     assert_unchanged, finish_campaign as finish, kill_mid_campaign, start_campaign as start,
@@ -13,6 +15,11 @@ use std::path::Path;
 /// A slow external program: logs its point index to `calls.log`, sleeps,
 /// answers y = 10 * mu_s.
 fn write_study(dir: &Path, points: usize, sleep_s: f64) -> String {
+    write_study_with(dir, points, sleep_s, "")
+}
+
+/// [`write_study`] with `extra` appended to the study file.
+fn write_study_with(dir: &Path, points: usize, sleep_s: f64, extra: &str) -> String {
     std::fs::write(
         dir.join("sim.sh"),
         format!(
@@ -45,7 +52,7 @@ points = [{rows}]
 
 [[responses]]
 name = "y"
-"#,
+{extra}"#,
         sh = dir.join("sim.sh").display(),
         log = dir.join("calls.log").display(),
         rows = rows.join(", ")
@@ -86,6 +93,86 @@ fn two_runs_on_one_store_share_the_points_and_run_none_twice() {
     assert!(table[1..].iter().all(|r| r.contains(",done,")), "{table:?}");
     let claims = std::fs::read_dir(out.join("runs/claims")).unwrap().count();
     assert_eq!(claims, 0, "every claim is let go");
+}
+
+/// Both `run`s reach the confirmation at about the same moment (they wait
+/// for each other's design points); without a claim each ran both
+/// confirming runs into the same folders. Confirming run k is the program's
+/// index CONFIRM_INDEX + k + 1, above every design point's.
+#[test]
+fn two_runs_on_one_store_confirm_the_answer_once() {
+    let d = tempfile::tempdir().unwrap();
+    let calibration = r#"
+[fit]
+model = "linear"
+
+[calibration]
+targets = [{ response = "y", value = 5.0, tolerance = 0.5 }]
+confirm_runs = 2
+"#;
+    let study = write_study_with(d.path(), 6, 0.3, calibration);
+    let out = d.path().join("out");
+    let whole_run = || {
+        std::process::Command::new(env!("CARGO_BIN_EXE_repose"))
+            .args(["run", &study, "--out", &out.display().to_string()])
+            .env("RAYON_NUM_THREADS", "2")
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let a = whole_run();
+    let b = whole_run();
+    let (ok_a, ta) = finish(a);
+    let (ok_b, tb) = finish(b);
+    assert!(ok_a && ok_b, "{ta}\n---\n{tb}");
+    let confirm_base = repose::calibrate::confirm::CONFIRM_INDEX + 1;
+    assert_eq!(
+        calls(d.path()),
+        (1..=6)
+            .chain([confirm_base, confirm_base + 1])
+            .collect::<Vec<_>>(),
+        "each design point and each confirming run once\n{ta}\n---\n{tb}"
+    );
+    let cal: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("calibration/calibration.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(cal["confirmation"]["status"], "met", "{cal:#}");
+    let claims = std::fs::read_dir(out.join("runs/claims")).unwrap().count();
+    assert_eq!(claims, 0, "every claim is let go");
+}
+
+/// The seed is part of what a stored run stands for: after the study's
+/// seed changes, its old runs are refused with the fix, not reused under
+/// the new seed's name. Put back, the seed finds them again.
+#[test]
+fn a_changed_study_seed_is_refused_not_reused() {
+    let d = tempfile::tempdir().unwrap();
+    let study = write_study(d.path(), 3, 0.0);
+    let out = d.path().join("out");
+    let (ok, text) = finish(start(&study, &out));
+    assert!(ok, "{text}");
+    let original = std::fs::read_to_string(&study).unwrap();
+    let reseeded = original.replace(
+        "name = \"sharing-test\"",
+        "name = \"sharing-test\"\nseed = 12345",
+    );
+    assert_ne!(original, reseeded);
+    std::fs::write(&study, &reseeded).unwrap();
+    let (ok, text) = finish(start(&study, &out));
+    assert!(!ok, "a changed seed must not reuse the runs: {text}");
+    assert!(
+        text.contains("point-0001.json")
+            && text.contains("seed has changed")
+            && text.contains("another --out"),
+        "{text}"
+    );
+    assert_eq!(calls(d.path()), vec![1, 2, 3], "nothing was run again");
+    std::fs::write(&study, &original).unwrap();
+    let (ok, text) = finish(start(&study, &out));
+    assert!(ok, "{text}");
+    assert_eq!(calls(d.path()), vec![1, 2, 3]);
 }
 
 #[test]

@@ -66,6 +66,9 @@ pub fn partial_residual_points(
 
 const PANEL_W: u32 = 420;
 const PANEL_H: u32 = 380;
+/// Narrowest chart: one panel alone at [`PANEL_W`] would wrap its title,
+/// notes and legend onto so many lines that they took a third of its height.
+const MIN_WIDTH: u32 = 680;
 
 /// Columns of the panel grid: a row for up to 3 factors, 2 × 2 for 4, then 3 wide.
 fn columns(n: usize) -> usize {
@@ -105,7 +108,7 @@ pub fn adjusted_response_graph(input: &AdjustedInput) -> Result<String, ChartErr
     let n = panels.len();
     let cols = columns(n);
     let rows = n.div_ceil(cols);
-    let width = cols as u32 * PANEL_W + 2 * MARGIN;
+    let width = (cols as u32 * PANEL_W).max(MIN_WIDTH) + 2 * MARGIN;
 
     let mut notes = input.notes.clone();
     let runs = |n: usize| format!("{n} run{}", if n == 1 { "" } else { "s" });
@@ -131,15 +134,12 @@ pub fn adjusted_response_graph(input: &AdjustedInput) -> Result<String, ChartErr
     let legend = vec![
         LegendEntry::new(
             Swatch::Marker(VERMILION),
-            "adjusted response (partial residual)",
+            "run, adjusted (partial residual)",
         ),
-        LegendEntry::new(
-            Swatch::Line(BLUE),
-            "model effect, other factors at their means",
-        ),
+        LegendEntry::new(Swatch::Line(BLUE), "model effect (others at their means)"),
         LegendEntry::new(Swatch::Band(BLUE), "95 % confidence band"),
     ];
-    let title_h = MARGIN + style::line_height(style::TITLE_PX) as u32;
+    let title_h = style::title_height(&input.title, width);
     let notes_h = style::notes_height(&notes, width);
     let legend_h = style::legend_height(&legend, width);
     let top_h = title_h + notes_h + 4 + legend_h + 6;

@@ -146,7 +146,7 @@ fn draw(input: &DiagnosticsInput, kinds: &[Kind]) -> Result<String, ChartError> 
             },
         ));
     }
-    let title_h = MARGIN + style::line_height(style::TITLE_PX) as u32;
+    let title_h = style::title_height(&input.title, width);
     let notes_h = style::notes_height(&notes, width);
     let legend_h = style::legend_height(&legend, width);
     let top_h = title_h + notes_h + 4 + legend_h + 6;

@@ -61,7 +61,8 @@ pub fn learning_graph(input: &LearningInput) -> Result<String, ChartError> {
             .map_err(err)?;
         chart
             .configure_mesh()
-            .light_line_style(GRID)
+            // The major grid only: a minor mesh over a log axis buries the traces.
+            .light_line_style(TRANSPARENT)
             .bold_line_style(GRID)
             .axis_style(INK)
             .x_desc("simulator runs")

@@ -6,7 +6,10 @@
 use plotters::prelude::*;
 
 use super::ChartError;
-use super::style::{GRID, INK, LABEL_PX, TICK_PX, TITLE_PX, font, series_colour};
+use super::style::{
+    self, AxisScale, INK, LegendEntry, MARGIN, PanelSpec, REFERENCE, Swatch, series_colour,
+};
+use super::svg::render;
 
 /// One round as the chart needs it (natural units of the free factors).
 pub struct RoundRegions {
@@ -34,7 +37,12 @@ fn err(e: impl std::fmt::Display) -> ChartError {
     }
 }
 
-/// The chart as an SVG document.
+const WIDTH: u32 = 760;
+const PANEL_H: u32 = 520;
+
+/// The chart as an SVG document: the house frame (title, a legend strip
+/// above the panel so it never hides a region) and one panel with the
+/// major grid only, since the boxes are read against the axes, not a mesh.
 pub fn regions_graph(input: &RegionsInput) -> Result<String, ChartError> {
     if input.rounds.is_empty() {
         return Err(ChartError::Empty {
@@ -48,35 +56,46 @@ pub fn regions_graph(input: &RegionsInput) -> Result<String, ChartError> {
             input.axes.len()
         )));
     }
-    let mut out = String::new();
-    {
-        let root = SVGBackend::with_string(&mut out, (760, 600)).into_drawing_area();
-        root.fill(&WHITE).map_err(err)?;
-        let (xl, x0, x1) = input.axes[0].clone();
-        let two = input.axes.len() == 2;
-        let (yl, y0, y1) = if two {
-            input.axes[1].clone()
-        } else {
-            ("round".to_string(), -0.5, input.rounds.len() as f64 - 0.5)
-        };
-        let mut chart = ChartBuilder::on(&root)
-            .caption(&input.title, font(TITLE_PX))
-            .margin(14)
-            .x_label_area_size(48)
-            .y_label_area_size(60)
-            .build_cartesian_2d(x0.min(x1)..x0.max(x1), y0.min(y1)..y0.max(y1))
-            .map_err(err)?;
-        chart
-            .configure_mesh()
-            .light_line_style(GRID)
-            .bold_line_style(GRID)
-            .axis_style(INK)
-            .x_desc(xl)
-            .y_desc(yl)
-            .label_style(font(TICK_PX))
-            .axis_desc_style(font(LABEL_PX))
-            .draw()
-            .map_err(err)?;
+    let (xl, x0, x1) = input.axes[0].clone();
+    let two = input.axes.len() == 2;
+    let (yl, y0, y1) = if two {
+        input.axes[1].clone()
+    } else {
+        ("round".to_string(), -0.5, input.rounds.len() as f64 - 0.5)
+    };
+    let mut legend: Vec<LegendEntry> = input
+        .rounds
+        .iter()
+        .enumerate()
+        .map(|(k, r)| LegendEntry::new(Swatch::Band(series_colour(k)), r.label.clone()))
+        .collect();
+    if input.rounds.iter().any(|r| !r.trust.is_empty()) {
+        legend.push(LegendEntry::new(
+            Swatch::Dashed(REFERENCE),
+            "trust region of the round's new runs",
+        ));
+    }
+    legend.push(LegendEntry::new(Swatch::Marker(INK), "chosen point"));
+    let width = WIDTH;
+    let title_h = style::title_height(&input.title, width);
+    let legend_h = style::legend_height(&legend, width);
+    let top_h = title_h + 4 + legend_h + 6;
+    let height = top_h + PANEL_H + MARGIN;
+    let spec = PanelSpec {
+        caption: None,
+        x_range: (x0.min(x1), x0.max(x1)),
+        y_range: (y0.min(y1), y0.max(y1)),
+        x_scale: AxisScale::Linear,
+        x_desc: xl,
+        y_desc: yl,
+        min_y_area: 0,
+    };
+    render(width, height, |root| {
+        style::draw_title(root, &input.title)?;
+        style::draw_legend(root, &legend, title_h + 4)?;
+        let (_, body) = root.split_vertically(top_h);
+        let body = body.margin(0, MARGIN, MARGIN, MARGIN);
+        let mut chart = style::xy_panel(&body, &spec)?;
         for (k, r) in input.rounds.iter().enumerate() {
             let c = series_colour(k);
             let rect = |b: &[(f64, f64)]| -> [(f64, f64); 2] {
@@ -86,50 +105,25 @@ pub fn regions_graph(input: &RegionsInput) -> Result<String, ChartError> {
                     [(b[0].0, k as f64 - 0.3), (b[0].1, k as f64 + 0.3)]
                 }
             };
-            let mut first = true;
             for b in &r.regions {
-                let s = chart
-                    .draw_series(std::iter::once(Rectangle::new(
-                        rect(b),
-                        c.mix(0.18).filled(),
-                    )))
-                    .map_err(err)?;
-                if first {
-                    let label = r.label.clone();
-                    s.label(label).legend(move |(x, y)| {
-                        Rectangle::new([(x, y - 5), (x + 14, y + 5)], c.mix(0.5).filled())
-                    });
-                    first = false;
-                }
-                chart
-                    .draw_series(std::iter::once(Rectangle::new(rect(b), c.stroke_width(2))))
-                    .map_err(err)?;
+                chart.draw_series(std::iter::once(Rectangle::new(
+                    rect(b),
+                    c.mix(0.18).filled(),
+                )))?;
+                chart.draw_series(std::iter::once(Rectangle::new(rect(b), c.stroke_width(2))))?;
             }
             if !r.trust.is_empty() {
                 let [a, b] = rect(&r.trust);
                 let pts = vec![(a.0, a.1), (b.0, a.1), (b.0, b.1), (a.0, b.1), (a.0, a.1)];
-                chart
-                    .draw_series(DashedLineSeries::new(pts, 6, 4, c.stroke_width(1)))
-                    .map_err(err)?;
+                chart.draw_series(DashedLineSeries::new(pts, 6, 4, c.stroke_width(1)))?;
             }
             if let Some(&x) = r.chosen.first() {
                 let y = if two { r.chosen[1] } else { k as f64 };
-                chart
-                    .draw_series(std::iter::once(Circle::new((x, y), 5, c.filled())))
-                    .map_err(err)?;
+                chart.draw_series(std::iter::once(Circle::new((x, y), 5, c.filled())))?;
             }
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.9))
-            .border_style(INK)
-            .label_font(font(TICK_PX))
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(err)?;
-        root.present().map_err(err)?;
-    }
-    Ok(out)
+        Ok(())
+    })
 }
 
 #[cfg(test)]

@@ -200,7 +200,7 @@ pub fn time_series_graph(input: &SeriesInput) -> Result<String, ChartError> {
         })
         .collect();
     let width = PANEL_W + 2 * MARGIN;
-    let title_h = MARGIN + style::line_height(style::TITLE_PX) as u32;
+    let title_h = style::title_height(&input.title, width);
     let notes_h = style::notes_height(&notes, width);
     let legend_h = style::legend_height(&legend, width);
     let top_h = title_h + notes_h + 4 + legend_h + 6;

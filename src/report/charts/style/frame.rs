@@ -8,15 +8,32 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use super::super::ChartError;
 use super::*;
 
-/// Draws `text` centred at the top of `area` in the title style and returns
-/// the height it used.
+/// The title's lines in a chart `width` pixels wide: wrapped at spaces,
+/// never cut (a title names what the chart shows; an ellipsis would hide
+/// the response or the factor).
+fn title_lines(text: &str, width: u32) -> Vec<String> {
+    let max = f64::from(width) - 2.0 * f64::from(MARGIN);
+    wrap_lines(text, TITLE_PX, max)
+}
+
+/// Height [`draw_title`] takes for `text` in a chart `width` pixels wide,
+/// the top margin included.
+pub fn title_height(text: &str, width: u32) -> u32 {
+    MARGIN + title_lines(text, width).len() as u32 * line_height(TITLE_PX) as u32
+}
+
+/// Draws `text` centred at the top of `area` in the title style, wrapped
+/// onto as many lines as it needs, and returns the height it used
+/// ([`title_height`]).
 pub fn draw_title(area: &DrawingArea<SVGBackend, Shift>, text: &str) -> Result<u32, ChartError> {
     let (w, _) = area.dim_in_pixel();
-    let max = f64::from(w) - 2.0 * f64::from(MARGIN);
-    let shown = fit_text(text, TITLE_PX, max);
     let style = bold_font(TITLE_PX).pos(Pos::new(HPos::Center, VPos::Top));
-    area.draw_text(&shown, &style, ((w / 2) as i32, MARGIN as i32))?;
-    Ok(MARGIN + line_height(TITLE_PX) as u32)
+    let step = line_height(TITLE_PX) as u32;
+    for (i, line) in title_lines(text, w).iter().enumerate() {
+        let y = MARGIN + i as u32 * step;
+        area.draw_text(line, &style, ((w / 2) as i32, y as i32))?;
+    }
+    Ok(title_height(text, w))
 }
 
 /// `text` broken at spaces into lines of at most `max` pixels; a word
