@@ -60,7 +60,11 @@ pub fn run(args: PictureArgs) -> Result<()> {
         .unwrap_or_default();
     let name = match &record {
         Some(r) => {
-            let at: Vec<String> = r.values.iter().map(|(k, v)| format!("{k} {v}")).collect();
+            let at: Vec<String> = r
+                .values
+                .iter()
+                .map(|(k, v)| format!("{k} {}", crate::util::fmt::fmt_num(*v)))
+                .collect();
             format!(
                 "{} (run {}: {})",
                 folder.file_name().unwrap_or_default().to_string_lossy(),

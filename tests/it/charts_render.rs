@@ -248,7 +248,7 @@ fn measured_texts(svg: &str) -> Vec<(String, BBox)> {
 /// the canvas (1 px of anti-aliasing slack), and no title is shortened with
 /// an ellipsis. A text the font could not lay out would be missing from the
 /// tree, so the counts must agree: a missing font fails here, never passes.
-fn check_measured(name: &str, svg: &str) {
+pub(crate) fn check_measured(name: &str, svg: &str) {
     let (w, h) = canvas_size(svg);
     let drawn = elements(svg)
         .into_iter()
@@ -1167,28 +1167,37 @@ fn write_chart_examples() {
             "time_series.svg",
             time_series_graph(&series_input()).unwrap(),
         ),
+        (
+            "refinement_regions.svg",
+            regions_graph(&regions_input()).unwrap(),
+        ),
     ];
     for (name, svg) in charts {
         write_svg(&dir.join(name), &svg).unwrap();
     }
 }
 
-#[test]
-fn refinement_regions_and_learning_curve_render() {
+/// Three refinement rounds whose region shrinks about one chosen point.
+fn regions_input() -> RegionsInput {
     let round = |k: usize, w: f64| RoundRegions {
         label: format!("round {k} ({} runs)", 10 + 8 * k),
         regions: vec![vec![(0.5 - w, 0.5 + w), (0.4 - w / 2.0, 0.4 + w / 2.0)]],
         trust: vec![(0.45 - w, 0.55 + w), (0.35 - w, 0.45 + w)],
         chosen: vec![0.5, 0.4],
     };
-    let regions = RegionsInput {
+    RegionsInput {
         title: "quickstart: solution regions by round".into(),
         axes: vec![
             ("rolling friction (-)".into(), 0.2, 0.75),
             ("restitution (-)".into(), 0.3, 0.6),
         ],
         rounds: vec![round(0, 0.15), round(1, 0.08), round(2, 0.03)],
-    };
+    }
+}
+
+#[test]
+fn refinement_regions_and_learning_curve_render() {
+    let regions = regions_input();
     let svg = regions_graph(&regions).unwrap();
     check_chart(
         "regions",
@@ -1196,6 +1205,13 @@ fn refinement_regions_and_learning_curve_render() {
         &["round 0 (10 runs)", "round 2 (26 runs)", "restitution"],
     );
     check_deterministic("regions", &(), |_| regions_graph(&regions).unwrap());
+    // The major grid only: plotters' default minor mesh drew a line every
+    // tenth of a tick over the regions (over a hundred grid lines).
+    let grid_lines = svg.matches("stroke=\"#E0E0E0\"").count();
+    assert!(
+        (4..=30).contains(&grid_lines),
+        "{grid_lines} grid lines in the regions chart"
+    );
     let curve = LearningInput {
         title: "spherolac100-paper: runs to the calibrated answer".into(),
         one_shot: (14..=40).map(|n| (n, 0.5 / (n as f64 - 12.0))).collect(),

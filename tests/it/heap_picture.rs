@@ -108,6 +108,9 @@ fn a_small_heap_is_drawn_a_circle_a_grain_coloured_by_height() {
     let tree = resvg::usvg::Tree::from_str(&svg, &resvg::usvg::Options::default());
     assert!(tree.is_ok(), "well-formed SVG: {:?}", tree.err());
     assert!(svg.contains("Heap of point-0002 (run 2: mu_s 0.5): 26 grains"));
+    // Every caption, tick and title lies on the canvas, measured in a real
+    // font (the colour bar's caption once ran past the right edge).
+    crate::charts_render::check_measured("heap picture", &svg);
     assert!(
         svg.contains("1 grain on the floor beyond the dish"),
         "{svg}"

@@ -54,6 +54,9 @@ pub struct HeapInput {
 const VIEW_PX: f64 = 900.0;
 /// Depth-buffer cells per smallest grain diameter.
 const CELLS_PER_DIAMETER: f64 = 5.0;
+/// The colour bar's caption.
+const BAR_CAPTION: &str = "height of centre (mm)";
+
 /// Space (px) between the views and beside the colour bar.
 const GAP: f64 = 28.0;
 const BAR_W: f64 = 18.0;
@@ -260,7 +263,10 @@ pub fn heap_picture(input: &HeapInput) -> Result<String, ChartError> {
     let scale_h = 40.0;
     let views_w = side.width().max(top.width()) * s;
     let bar_x = m + views_w + GAP;
-    let width = bar_x + BAR_W + 90.0 + m;
+    // Room for the bar's tick labels and for its caption under it, measured
+    // as every chart measures its text.
+    let caption_w = super::style::text_width(BAR_CAPTION, NOTE_PX);
+    let width = bar_x + (BAR_W + 90.0).max(caption_w) + m;
     let height = bottom + scale_h + m;
 
     let mut svg = String::with_capacity(80 * grains.len());
@@ -428,7 +434,7 @@ pub fn heap_picture(input: &HeapInput) -> Result<String, ChartError> {
     }
     let _ = writeln!(
         svg,
-        "<text x=\"{bar_x:.1}\" y=\"{:.1}\" font-size=\"{NOTE_PX}\" fill=\"{ink}\">height of centre (mm)</text>",
+        "<text x=\"{bar_x:.1}\" y=\"{:.1}\" font-size=\"{NOTE_PX}\" fill=\"{ink}\">{BAR_CAPTION}</text>",
         bar_top + bar_h + NOTE_PX * 1.6
     );
 
