@@ -11,6 +11,17 @@
 //! (measured 0.48-0.67 s). The stages' caps bound it from above. The store
 //! calibrates it: the campaign's estimate scales this prior by what its
 //! finished runs measured (`pipeline::cost`).
+//!
+//! Those scenes have a 10 mm outlet and open when the bed is at rest. The
+//! published protocol pours over `fill.insertion_s` and opens at a fixed
+//! `stages.open_at_s`, and its 7 mm outlet flows a third as fast, so the
+//! first prior gave a third of its runs' cost (2.6e9 against 7-9.5e9
+//! particle-steps). The fill then counts the grains as they arrive (a
+//! steady pour: on average half of them over the pour, all of them until
+//! the opening), the flow follows Beverloo's law, W ∝ (D − k d)^2.5 with
+//! k = 1.5, from the 12 g/s measured at 10 mm with the same grains
+//! (0.36 of it at 7 mm and 690 µm: 4.3 g/s, measured 3.9-5.0), and the
+//! recorded landing adds its fall.
 
 use super::SceneSettings;
 
@@ -20,6 +31,26 @@ const FILL_S: f64 = 0.2;
 const FLOW_KG_PER_S: f64 = 0.012;
 /// Simulated seconds of the heap's settling after the discharge.
 const HEAP_S: f64 = 0.1;
+/// The outlet the flow above was measured through, mm.
+const FLOW_OUTLET_MM: f64 = 10.0;
+/// Beverloo's k: the outlet's rim a grain cannot use, in grain diameters.
+const BEVERLOO_K: f64 = 1.5;
+
+/// The discharge's mass flow through the scene's outlet, kg/s.
+fn flow_kg_per_s(settings: &SceneSettings) -> f64 {
+    let d_mm = settings.powder.diameter_um * 1e-3;
+    let open = |outlet_mm: f64| (outlet_mm - BEVERLOO_K * d_mm).max(d_mm).powf(2.5);
+    FLOW_KG_PER_S * open(settings.funnel.outlet_diameter_mm) / open(FLOW_OUTLET_MM)
+}
+
+/// Full-scene seconds of the fill: a fixed timeline counts the pour's
+/// grains as they arrive, a rest criterion the measured settling.
+fn fill_s(settings: &SceneSettings) -> f64 {
+    match settings.stages.open_at_s {
+        Some(open) => (open - 0.5 * settings.fill.insertion_s).max(0.0),
+        None => FILL_S,
+    }
+}
 
 /// The prior cost of one run of `settings`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -40,7 +71,13 @@ pub fn run_cost(settings: &SceneSettings) -> RunCost {
     let (dt, _) = settings.time_step();
     let st = &settings.stages;
     let cap_s = st.fill_cap_s + st.discharge_cap_s + st.heap_cap_s;
-    let simulated_s = (FILL_S + settings.powder_mass() / FLOW_KG_PER_S + HEAP_S).min(cap_s);
+    let landing = if st.record_landing {
+        settings.landing_fall_s()
+    } else {
+        0.0
+    };
+    let discharge_s = settings.powder_mass() / flow_kg_per_s(settings) + landing;
+    let simulated_s = (fill_s(settings) + discharge_s + HEAP_S).min(cap_s);
     RunCost {
         grains,
         dt_s: dt,
@@ -64,6 +101,27 @@ mod tests {
         assert_eq!(c.grains, 18923);
         assert!((c.particle_steps / 4.33e9 - 1.0).abs() < 0.15, "{c:?}");
         assert!(c.particle_steps_cap > 10.0 * c.particle_steps);
+    }
+
+    /// The published protocol (studies/scene-published-fast.toml): its
+    /// SpheroLac 100 design and confirming runs measured 7.0-9.5e9
+    /// particle-steps, 8.2e9 on average over 12 runs
+    /// (figures/published-scene/spherolac100-published-fast). The prior
+    /// is taken at the study's middle restitution, whose damped step is
+    /// the design's middle one.
+    #[test]
+    fn the_prior_follows_the_published_protocol_and_outlet() {
+        let mut s = SceneSettings::from_toml_file(std::path::Path::new(
+            "studies/scene-published-fast.toml",
+        ))
+        .unwrap();
+        s.particle_particle.sliding_friction = 0.61;
+        let c = run_cost(&s);
+        assert_eq!(c.grains, 18923);
+        assert!((c.particle_steps / 8.2e9 - 1.0).abs() < 0.2, "{c:?}");
+        // The 7 mm outlet: about a third of the 10 mm outlet's flow.
+        let ratio = flow_kg_per_s(&s) / FLOW_KG_PER_S;
+        assert!((ratio - 0.361).abs() < 0.01, "{ratio}");
     }
 
     #[test]
