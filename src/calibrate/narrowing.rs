@@ -15,7 +15,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::regions::per_side;
+use super::regions::{cell_centre, per_side};
 
 /// The feasible cells of one set of targets.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -64,20 +64,7 @@ pub fn narrowing(
     let dim = names.len();
     let n = per_side(dim);
     let total = n.pow(dim as u32);
-    let centre = |k: usize| -> Vec<f64> {
-        let mut idx = k;
-        (0..dim)
-            .map(|_| {
-                let i = idx % n;
-                idx /= n;
-                if n == 1 {
-                    0.0
-                } else {
-                    -1.0 + 2.0 * i as f64 / (n - 1) as f64
-                }
-            })
-            .collect()
-    };
+    let centre = |k: usize| cell_centre(k, dim, n);
     let half = if n > 1 { 1.0 / (n - 1) as f64 } else { 1.0 };
     let cells: Vec<(Vec<f64>, Vec<bool>)> = (0..total)
         .map(|k| {

@@ -77,6 +77,23 @@ pub fn per_side(dim: usize) -> usize {
     }
 }
 
+/// The coded centre of grid cell `k` of a grid of `n` points a side in
+/// `dim` free factors (the first factor varies fastest).
+pub fn cell_centre(k: usize, dim: usize, n: usize) -> Vec<f64> {
+    let mut idx = k;
+    (0..dim)
+        .map(|_| {
+            let i = idx % n;
+            idx /= n;
+            if n == 1 {
+                0.0
+            } else {
+                -1.0 + 2.0 * i as f64 / (n - 1) as f64
+            }
+        })
+        .collect()
+}
+
 /// The regions of `feasible(u)` over the coded box [−1, 1]^dim, with
 /// `objective(u)` to rank points inside a region.
 pub fn find_regions(
@@ -86,20 +103,7 @@ pub fn find_regions(
 ) -> Regions {
     let n = per_side(dim);
     let total = n.pow(dim as u32);
-    let centre = |k: usize| -> Vec<f64> {
-        let mut idx = k;
-        (0..dim)
-            .map(|_| {
-                let i = idx % n;
-                idx /= n;
-                if n == 1 {
-                    0.0
-                } else {
-                    -1.0 + 2.0 * i as f64 / (n - 1) as f64
-                }
-            })
-            .collect()
-    };
+    let centre = |k: usize| cell_centre(k, dim, n);
     let ok: Vec<bool> = (0..total).map(|k| feasible(&centre(k))).collect();
     let coords = |k: usize| -> Vec<usize> {
         let mut idx = k;
