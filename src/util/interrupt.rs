@@ -23,6 +23,12 @@ use std::sync::{Mutex, RwLock, RwLockReadGuard};
 /// ends the process.
 static WRITES: RwLock<()> = RwLock::new(());
 
+/// Held (shared) from a program's start until its group is noted; the
+/// watcher takes it alone before it ends the groups, so a program that is
+/// starting when the signal comes is noted (and ended) first, and none
+/// starts after it.
+static STARTS: RwLock<()> = RwLock::new(());
+
 /// Process groups of the programs running now.
 static GROUPS: Mutex<Option<BTreeSet<u32>>> = Mutex::new(None);
 
@@ -33,6 +39,13 @@ static STOPPING: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::
 /// Hold this while writing a file: the process does not end under it.
 pub fn writing() -> RwLockReadGuard<'static, ()> {
     WRITES.read().unwrap_or_else(|p| p.into_inner())
+}
+
+/// Hold this from starting a program until [`Children::add`] has noted its
+/// group; `None` once a stop is under way: start nothing then.
+pub fn starting() -> Option<RwLockReadGuard<'static, ()>> {
+    let guard = STARTS.read().unwrap_or_else(|p| p.into_inner());
+    (!stopping()).then_some(guard)
 }
 
 /// Is the process being stopped?
@@ -105,6 +118,8 @@ pub fn install(kill_group: fn(u32), say: fn(&str)) {
         }
         let sig = libc::c_int::from(byte);
         STOPPING.store(true, Ordering::SeqCst);
+        // No program half started: each one started is in the groups.
+        let _no_starts = STARTS.write().unwrap_or_else(|p| p.into_inner());
         // No write under way, none to come: what is on disk is whole.
         let _quiet = WRITES.write().unwrap_or_else(|p| p.into_inner());
         let groups = Children::take_all();

@@ -36,6 +36,11 @@ pub fn run(
         .try_clone()
         .map_err(|e| format!("cannot share {}: {e}", log.display()))?;
     let t0 = Instant::now();
+    // Started and noted under one guard: a stop signal either comes first
+    // (nothing starts) or waits until the group is noted, so no program
+    // outlives a stopped campaign.
+    let start = crate::util::interrupt::starting()
+        .ok_or_else(|| format!("`{program}` not started: repose is stopping (a signal)"))?;
     let mut child = Command::new(program)
         .args(args)
         .envs(env.iter().map(|(k, v)| (k, v)))
@@ -52,6 +57,7 @@ pub fn run(
     if !crate::util::interrupt::Children::add(pgid) {
         kill_group(pgid);
     }
+    drop(start);
     let ended = |pgid: u32| {
         kill_group(pgid);
         crate::util::interrupt::Children::remove(pgid);
