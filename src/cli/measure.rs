@@ -7,9 +7,8 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 
-use crate::scene::{self, SceneParams, SceneSettings};
+use crate::scene::{self, SceneParams};
 use crate::store::Store;
-use crate::util::source::Source;
 
 #[derive(clap::Args)]
 pub struct MeasureArgs {
@@ -43,8 +42,8 @@ pub fn run(args: MeasureArgs) -> Result<()> {
         );
     }
     let out = super::common::out_dir(&study, args.out.as_deref());
-    let base = study.base_dir().map_err(anyhow::Error::msg)?;
-    let settings = SceneSettings::from_table(&study.scene.clone().unwrap_or_default(), &base)
+    let settings = study
+        .scene_settings()
         .map_err(anyhow::Error::msg)
         .with_context(|| format!("{}", args.study.display()))?;
     let names: Vec<String> = if args.response.is_empty() {

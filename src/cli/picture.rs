@@ -8,10 +8,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 
 use crate::report::heap_figure::heap_svg;
-use crate::scene::SceneSettings;
 use crate::scene::remeasure::HEAP_DUMP;
 use crate::store::RunRecord;
-use crate::util::source::Source;
 
 #[derive(clap::Args)]
 pub struct PictureArgs {
@@ -39,8 +37,8 @@ pub fn run(args: PictureArgs) -> Result<()> {
         );
     }
     let study = super::common::load_study(Some(&args.study))?;
-    let base = study.base_dir().map_err(anyhow::Error::msg)?;
-    let scene = SceneSettings::from_table(&study.scene.clone().unwrap_or_default(), &base)
+    let scene = study
+        .scene_settings()
         .map_err(anyhow::Error::msg)
         .with_context(|| format!("{}", args.study.display()))?;
     // The run's own factor values, from the record the store keeps beside

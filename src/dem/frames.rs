@@ -10,7 +10,8 @@
 //! between steps by whoever drives the simulation, and only when asked.
 
 use crate::dem::Simulation;
-use crate::dem::vtp::{Cells, Compression, DataArray, PolyData, xml_attr};
+use crate::dem::vtp::{Cells, Compression, DataArray, PolyData};
+use crate::util::xml::xml_escape;
 use std::path::{Path, PathBuf};
 
 /// The collection's file name inside the series' folder.
@@ -96,7 +97,7 @@ impl FrameSeries {
             for (part, file) in [(0, particles), (1, walls)] {
                 out.push_str(&format!(
                     "    <DataSet timestep=\"{t:?}\" group=\"\" part=\"{part}\" file=\"{}\"/>\n",
-                    xml_attr(file)
+                    xml_escape(file)
                 ));
             }
         }

@@ -21,6 +21,8 @@ use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::Path;
 
+use crate::util::xml::xml_escape;
+
 /// How the arrays' bytes are stored.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Compression {
@@ -38,6 +40,8 @@ pub struct DataArray {
     pub name: String,
     vtk_type: &'static str,
     components: usize,
+    /// Bytes per number.
+    word: usize,
     bytes: Vec<u8>,
 }
 
@@ -76,17 +80,14 @@ impl DataArray {
             name: name.to_string(),
             vtk_type,
             components,
+            word: N,
             bytes,
         }
     }
 
     /// Tuples held (bytes over the tuple's size).
     pub fn tuples(&self) -> usize {
-        let word = match self.vtk_type {
-            "Int32" => 4,
-            _ => 8,
-        };
-        self.bytes.len() / (word * self.components)
+        self.bytes.len() / (self.word * self.components)
     }
 }
 
@@ -154,7 +155,7 @@ impl PolyData {
         let mut blob: Vec<u8> = Vec::new();
         let mut array = |xml: &mut String, a: &DataArray, named: bool| -> Result<(), String> {
             let name = if named {
-                format!(" Name=\"{}\"", xml_attr(&a.name))
+                format!(" Name=\"{}\"", xml_escape(&a.name))
             } else {
                 String::new()
             };
@@ -257,23 +258,6 @@ fn encode(bytes: &[u8], compression: Compression, out: &mut Vec<u8>) -> Result<(
         }
     }
     Ok(())
-}
-
-/// Text for an XML attribute value.
-pub fn xml_attr(s: &str) -> String {
-    let mut out = String::with_capacity(s.len());
-    for c in s.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&apos;"),
-            c if c.is_control() => out.push('\u{fffd}'),
-            c => out.push(c),
-        }
-    }
-    out
 }
 
 #[cfg(test)]
@@ -405,6 +389,5 @@ mod tests {
         let (head, _) = split(&file);
         assert!(head.contains("NumberOfVerts=\"0\"") && head.contains("NumberOfPolys=\"1\""));
         assert!(head.contains("<Polys>") && head.contains("Name=\"wall\""));
-        assert_eq!(xml_attr("a<\"b\"&"), "a&lt;&quot;b&quot;&amp;");
     }
 }

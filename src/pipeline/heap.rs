@@ -10,10 +10,8 @@ use crate::calibrate::CalibrationReport;
 use crate::layout::OutputLayout;
 use crate::observe::{Event, Observer};
 use crate::report::markdown::Section;
-use crate::scene::SceneSettings;
 use crate::scene::remeasure::HEAP_DUMP;
 use crate::study::Study;
-use crate::util::source::Source;
 
 /// The picture's file inside the calibration folder.
 pub const HEAP_SVG: &str = "heap.svg";
@@ -36,8 +34,7 @@ pub fn section(
         return None;
     }
     let drawn = (|| -> Result<String, String> {
-        let base = study.base_dir()?;
-        let scene = SceneSettings::from_table(&study.scene.clone().unwrap_or_default(), &base)?;
+        let scene = study.scene_settings()?;
         let values: Vec<(String, f64)> = cal
             .chosen()
             .point

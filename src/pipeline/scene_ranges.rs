@@ -7,7 +7,7 @@
 //! factor's low and high over the study's scene, one at a time, finds
 //! that at `check`, located at the end that is out of bounds.
 
-use crate::scene::{SceneParams, SceneSettings};
+use crate::scene::SceneParams;
 use crate::study::Study;
 use crate::util::source::Source;
 
@@ -15,10 +15,8 @@ use crate::util::source::Source;
 /// Factors that are not scene parameters (an external program's own) are
 /// not the scene's to judge.
 pub fn check(study: &Study, factors: &[crate::factor::Factor]) -> Result<(), String> {
-    let base = study.base_dir()?;
-    let table = study.scene.clone().unwrap_or_default();
     // The simulator's own set-up says what is wrong with the scene itself.
-    let Ok(scene) = SceneSettings::from_table(&table, &base) else {
+    let Ok(scene) = study.scene_settings() else {
         return Ok(());
     };
     for (i, f) in factors.iter().enumerate() {

@@ -162,11 +162,11 @@ impl Simulator for DemSimulator {
     /// The scene in force, presets resolved (the thread count and the
     /// output switches do not change a run's numbers).
     fn setup_fingerprint(&self) -> Option<String> {
-        // The frames of a time series change no number either: asking for
-        // them keeps the stored runs (and their fingerprint) as they were.
+        // What a run writes (snapshots, dumps, a time series, frames)
+        // changes no number: asking for any of it keeps the stored runs
+        // (and their fingerprint) as they were.
         let mut settings = self.settings.clone();
-        let out = &mut settings.output;
-        (out.frames_every_ms, out.frames_dir, out.frames_zlib) = (None, None, None);
+        settings.output = Default::default();
         let scene = serde_json::to_string(&settings).ok()?;
         Some(crate::util::digest::fingerprint(&scene))
     }

@@ -130,6 +130,13 @@ fn is_identifier(s: &str) -> bool {
 }
 
 impl Study {
+    /// The study's `[scene]` as settings, presets resolved against the
+    /// study's folder (or the built-in presets of the embedded study).
+    pub fn scene_settings(&self) -> Result<crate::scene::SceneSettings, String> {
+        let base = crate::util::source::Source::base_dir(self)?;
+        crate::scene::SceneSettings::from_table(&self.scene.clone().unwrap_or_default(), &base)
+    }
+
     /// The name a file is reported under.
     pub fn display_name(&self) -> String {
         match &self.origin {

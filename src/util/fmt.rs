@@ -35,3 +35,28 @@ fn trim_zeros(s: &str) -> &str {
 pub fn count(n: usize, noun: &str) -> String {
     format!("{n} {noun}{}", if n == 1 { "" } else { "s" })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_are_short_and_exact_enough() {
+        assert_eq!(fmt_num(0.0), "0");
+        assert_eq!(fmt_num(-1e-17), "0");
+        assert_eq!(fmt_num(2.5), "2.5");
+        assert_eq!(fmt_num(-0.25), "-0.25");
+        assert_eq!(fmt_num(12.0), "12");
+        assert_eq!(fmt_num(1234.5678), "1235");
+        assert_eq!(fmt_num(1e6), "1e6");
+        assert_eq!(fmt_num(3.162_277_66e6), "3.162e6");
+        assert_eq!(fmt_num(0.0005), "5e-4");
+        assert_eq!(fmt_num(f64::NAN), "n/a");
+    }
+
+    #[test]
+    fn counts_take_their_plural() {
+        assert_eq!(count(1, "run"), "1 run");
+        assert_eq!(count(3, "run"), "3 runs");
+    }
+}

@@ -205,3 +205,21 @@ bootstrap = false
 {extra}"#
     )
 }
+
+/// `repose` with `args`, run to its end: its output, once it has
+/// succeeded (its standard error is the message when it has not).
+pub fn repose_ok<S: AsRef<std::ffi::OsStr>>(args: &[S]) -> std::process::Output {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_repose"))
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "repose {:?}: {}",
+        args.iter()
+            .map(|a| a.as_ref().to_string_lossy())
+            .collect::<Vec<_>>(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}

@@ -3,8 +3,6 @@
 //! grain beyond the dish counted and not drawn, and colours that grow
 //! lighter with height.
 
-use std::process::Command;
-
 const STUDY: &str = r#"
 [study]
 name = "picture"
@@ -90,20 +88,14 @@ fn a_small_heap_is_drawn_a_circle_a_grain_coloured_by_height() {
     )
     .unwrap();
     let svg_path = dir.path().join("heap.svg");
-    let out = Command::new(env!("CARGO_BIN_EXE_repose"))
-        .arg("picture")
-        .arg(&run)
-        .arg("--study")
-        .arg(&study)
-        .arg("--out")
-        .arg(&svg_path)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    crate::common::repose_ok(&[
+        "picture".as_ref(),
+        run.as_os_str(),
+        "--study".as_ref(),
+        study.as_os_str(),
+        "--out".as_ref(),
+        svg_path.as_os_str(),
+    ]);
     let svg = std::fs::read_to_string(&svg_path).unwrap();
     let tree = resvg::usvg::Tree::from_str(&svg, &resvg::usvg::Options::default());
     assert!(tree.is_ok(), "well-formed SVG: {:?}", tree.err());

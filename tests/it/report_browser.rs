@@ -81,19 +81,13 @@ fn the_report_shows_itself_in_a_browser() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     let study = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/spherolac100-paper.toml");
-    let run = Command::new(env!("CARGO_BIN_EXE_repose"))
-        .arg("run")
-        .arg(&study)
-        .arg("--out")
-        .arg(&out)
-        .arg("--quiet")
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    crate::common::repose_ok(&[
+        "run".as_ref(),
+        study.as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+        "--quiet".as_ref(),
+    ]);
     let report = out.join("report.html");
     let html = std::fs::read_to_string(&report).expect("report.html written beside report.md");
     assert!(

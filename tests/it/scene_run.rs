@@ -7,7 +7,7 @@ use std::path::Path;
 
 /// 300 grains of 2 mm in a small funnel: the cheapest scene that still
 /// discharges and heaps.
-fn tiny() -> SceneSettings {
+pub(crate) fn tiny() -> SceneSettings {
     SceneSettings::from_toml_table_str(
         r#"
 [funnel]

@@ -7,7 +7,7 @@
 //! grain's position by id). Without python3-vtk9 the test fails and says
 //! how to install it: `.ci/install.sh` does, as CI does.
 
-use repose::scene::{SceneParams, SceneSettings, run_scene};
+use repose::scene::{SceneParams, run_scene};
 use serde_json::Value;
 use std::path::Path;
 use std::process::Command;
@@ -78,26 +78,8 @@ fn arrays_of(frame: &Value) -> Vec<(String, u64)> {
 #[test]
 fn a_scene_runs_fill_reads_back_frame_by_frame() {
     // The tiny scene of scene_run.rs, its fill only (porosity alone).
-    let mut s = SceneSettings::from_toml_table_str(
-        r#"
-[funnel]
-top_diameter_mm = 30.0
-outlet_diameter_mm = 12.0
-pipe_length_mm = 4.0
-outlet_height_mm = 12.0
-[container]
-diameter_mm = 80.0
-[powder]
-grains = 300
-diameter_um = 2000.0
-young_pa = 5.0e6
-[stages]
-fill_cap_s = 0.6
-[output]
-frames_every_ms = 25
-"#,
-    )
-    .unwrap();
+    let mut s = crate::scene_run::tiny();
+    s.output.frames_every_ms = Some(25.0);
     let dir = tempfile::tempdir().unwrap();
     let frames = dir.path().join("frames");
     s.output.frames_dir = Some(frames.to_string_lossy().into_owned());
@@ -189,17 +171,16 @@ frames_every_ms = 25
 fn repose_sim_writes_a_deflated_series_and_new_walls_when_the_stopper_goes() {
     let dir = tempfile::tempdir().unwrap();
     let frames = dir.path().join("frames");
-    let out = Command::new(env!("CARGO_BIN_EXE_repose"))
-        .args(["sim", "tests/fixtures/dem/funnel_small.toml", "--quiet"])
-        .args(["--frames-every-ms", "20", "--frames-zlib", "--frames-dir"])
-        .arg(&frames)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    crate::common::repose_ok(&[
+        "sim".as_ref(),
+        "tests/fixtures/dem/funnel_small.toml".as_ref(),
+        "--quiet".as_ref(),
+        "--frames-every-ms".as_ref(),
+        "20".as_ref(),
+        "--frames-zlib".as_ref(),
+        "--frames-dir".as_ref(),
+        frames.as_os_str(),
+    ]);
     let head = std::fs::read(frames.join("particles_000000.vtp")).unwrap();
     assert!(String::from_utf8_lossy(&head[..400]).contains("compressor=\"vtkZLibDataCompressor\""));
     // The grain with id 0 is the first inserted.

@@ -20,6 +20,7 @@ use std::fmt::Write as _;
 
 use super::ChartError;
 use super::style::{FONT, INK, LABEL_PX, MARGIN, NOTE_PX, REFERENCE, TICK_PX, TITLE_PX, fmt_num};
+use crate::util::xml::xml_escape;
 
 /// The walls to outline (lengths in m, the floor at z = 0, the axis at
 /// x = y = 0).
@@ -285,7 +286,7 @@ pub fn heap_picture(input: &HeapInput) -> Result<String, ChartError> {
         svg,
         "<text x=\"{m}\" y=\"{:.1}\" font-size=\"{TITLE_PX}\" font-weight=\"bold\" fill=\"{ink}\">{}</text>",
         m + TITLE_PX,
-        xml_text(&input.title)
+        xml_escape(&input.title)
     );
 
     // The side view: x across, z up, depth y (the viewer at −y).
@@ -316,7 +317,7 @@ pub fn heap_picture(input: &HeapInput) -> Result<String, ChartError> {
             svg,
             "<text x=\"{m}\" y=\"{:.1}\" font-size=\"{NOTE_PX}\" fill=\"{ink}\">{}</text>",
             m + title_h + NOTE_PX * 0.2,
-            xml_text(&format!(
+            xml_escape(&format!(
                 "{} on the floor beyond the dish, outside the views",
                 super::style::count(outside, "grain")
             ))
@@ -353,7 +354,7 @@ pub fn heap_picture(input: &HeapInput) -> Result<String, ChartError> {
             svg,
             "<text x=\"{m}\" y=\"{:.1}\" font-size=\"{LABEL_PX}\" fill=\"{ink}\">{}</text>",
             y - LABEL_PX * 0.5,
-            xml_text(&caption)
+            xml_escape(&caption)
         );
         // The view's group: millimetres, v upward.
         let _ = writeln!(
@@ -504,20 +505,6 @@ fn top_walls(w: &HeapWalls, k: f64) -> Vec<String> {
                 "<circle cx=\"0\" cy=\"0\" r=\"{}\" stroke-dasharray=\"DASH\"/>",
                 mm(r * k)
             ));
-        }
-    }
-    out
-}
-
-fn xml_text(s: &str) -> String {
-    let mut out = String::with_capacity(s.len());
-    for c in s.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            c if c.is_control() => out.push('\u{fffd}'),
-            c => out.push(c),
         }
     }
     out

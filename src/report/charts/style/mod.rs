@@ -189,17 +189,9 @@ mod tests {
     use super::*;
 
     #[test]
-    fn numbers_are_short_and_exact_enough() {
-        assert_eq!(fmt_num(0.0), "0");
-        assert_eq!(fmt_num(-1e-17), "0");
-        assert_eq!(fmt_num(2.5), "2.5");
-        assert_eq!(fmt_num(-0.25), "-0.25");
-        assert_eq!(fmt_num(12.0), "12");
-        assert_eq!(fmt_num(1234.5678), "1235");
-        assert_eq!(fmt_num(1e6), "1e6");
-        assert_eq!(fmt_num(3.162_277_66e6), "3.162e6");
-        assert_eq!(fmt_num(0.0005), "5e-4");
+    fn log_ticks_print_the_natural_value() {
         assert_eq!(fmt_log_tick(2.0), "100");
+        assert_eq!(fmt_log_tick(6.5), "3.162e6");
     }
 
     #[test]
