@@ -5,7 +5,7 @@
 
 use faer::Mat;
 use serde::{Deserialize, Serialize};
-use statrs::distribution::{ContinuousCDF, FisherSnedecor, StudentsT};
+use statrs::distribution::{ContinuousCDF, FisherSnedecor, Normal, StudentsT};
 
 use super::ols::{LeastSquares, RankDeficiency, fitted};
 
@@ -99,9 +99,28 @@ pub fn f_p_value(f: f64, df1: f64, df2: f64) -> f64 {
     FisherSnedecor::new(df1, df2).expect("df > 0").sf(f)
 }
 
-/// Quantile of Student's t.
+/// Above these degrees of freedom [`t_quantile`] uses its expansion: statrs'
+/// inverse is exact to rounding up to here, loses digits from about 1e5
+/// (1e-4 at 1e6, a tenth at 1e7) and does not return from about 3e7, which
+/// a damaged or edited model file can hold. The expansion's first left-out
+/// term is below 1e-13 here.
+const T_EXPANSION_DF: f64 = 1000.0;
+
+/// Quantile of Student's t with `df` degrees of freedom at probability `q`.
 pub fn t_quantile(q: f64, df: f64) -> f64 {
-    StudentsT::new(0.0, 1.0, df).expect("df > 0").inverse_cdf(q)
+    if df <= T_EXPANSION_DF {
+        return StudentsT::new(0.0, 1.0, df).expect("df > 0").inverse_cdf(q);
+    }
+    // The Cornish–Fisher expansion about the normal quantile in powers of
+    // 1/df (Abramowitz & Stegun 1964, 26.7.5), four terms.
+    let z = Normal::new(0.0, 1.0).expect("unit normal").inverse_cdf(q);
+    let z2 = z * z;
+    let g1 = z * (z2 + 1.0) / 4.0;
+    let g2 = z * ((5.0 * z2 + 16.0) * z2 + 3.0) / 96.0;
+    let g3 = z * (((3.0 * z2 + 19.0) * z2 + 17.0) * z2 - 15.0) / 384.0;
+    let g4 = z * ((((79.0 * z2 + 776.0) * z2 + 1482.0) * z2 - 1920.0) * z2 - 945.0) / 92160.0;
+    let v = 1.0 / df;
+    z + v * (g1 + v * (g2 + v * (g3 + v * g4)))
 }
 
 /// Fit `y` on `x` (whose column `intercept` is the constant, if any).
@@ -309,4 +328,38 @@ fn run_diagnostics(
             }
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// scipy's quantiles, each checked against mpmath by its generator
+    /// (`tests/fixtures/fit/make_t_quantiles.py`), from a fit's few degrees
+    /// of freedom to a model file's absurd 1e308.
+    #[test]
+    fn t_quantiles_match_scipy_at_any_degrees_of_freedom() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/tests/fixtures/fit/t_quantiles.json"
+        );
+        let fixture: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+        let rows = fixture["quantiles"].as_array().unwrap();
+        assert!(rows.len() >= 80);
+        for row in rows {
+            let (p, df, expected) = (
+                row["p"].as_f64().unwrap(),
+                row["df"].as_f64().unwrap(),
+                row["t"].as_f64().unwrap(),
+            );
+            for (q, want) in [(p, expected), (1.0 - p, -expected)] {
+                let got = t_quantile(q, df);
+                assert!(
+                    (got - want).abs() <= 1e-9 * want.abs(),
+                    "t quantile at q {q}, df {df:e}: {got}, scipy {want}"
+                );
+            }
+        }
+    }
 }
