@@ -451,6 +451,20 @@ impl FittedModel {
                 ),
             ));
         }
+        // A least-squares fit of n runs on p terms leaves n − p; anything
+        // else is an edit (and an absurd one, e.g. 1e10, would make every
+        // interval a normal's while claiming a fit's).
+        if self.df_resid != self.n_runs as f64 - p as f64 {
+            return Err((
+                "df_resid",
+                format!(
+                    "df_resid is {}, but a fit of {} runs on {p} terms leaves {}",
+                    self.df_resid,
+                    self.n_runs,
+                    self.n_runs as f64 - p as f64
+                ),
+            ));
+        }
         if !(self.rmse.is_finite() && (0.0..=MODEL_BOUND).contains(&self.rmse)) {
             return Err(("rmse", format!("rmse is {}", self.rmse)));
         }

@@ -323,8 +323,19 @@ pub fn write_time_series_chart(
     if runs.is_empty() {
         return Ok(None);
     }
+    // More lines than `max_runs` are unreadable; the title says when the
+    // chart leaves runs out, so no reader takes it for the whole design.
+    let title = if runs.len() < points.len() {
+        format!(
+            "Discharge of {} of the {} simulated runs",
+            runs.len(),
+            points.len()
+        )
+    } else {
+        "Discharge of the simulated runs".into()
+    };
     let svg = charts::time_series_graph(&charts::SeriesInput {
-        title: "Discharge of the simulated runs".into(),
+        title,
         runs,
         flow_window_s: 0.025,
     })?;

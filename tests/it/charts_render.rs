@@ -1231,3 +1231,35 @@ fn refinement_regions_and_learning_curve_render() {
         &["simulator runs", "adaptive refinement"],
     );
 }
+
+/// The time-series chart draws at most `max_runs` runs, and its title says
+/// when it leaves some out.
+#[test]
+fn the_time_series_title_says_when_runs_are_left_out() {
+    let d = tempfile::tempdir().unwrap();
+    let layout = repose::layout::OutputLayout::new(d.path());
+    let committed = Path::new(env!("CARGO_MANIFEST_DIR")).join("figures/quickstart/runs");
+    let mut points = Vec::new();
+    for i in 0..3 {
+        let to = layout.point_series(i);
+        std::fs::create_dir_all(to.parent().unwrap()).unwrap();
+        let from = committed.join(format!("point-{:04}/series.csv", i + 1));
+        std::fs::copy(from, to).unwrap();
+        points.push(((i + 1).to_string(), vec![0.4, 0.051]));
+    }
+    let names = vec!["mu_r".to_string(), "e".to_string()];
+    let chart = d.path().join("charts/time_series.svg");
+    for (max, title) in [
+        (2, "Discharge of 2 of the 3 simulated runs"),
+        (8, "Discharge of the simulated runs"),
+    ] {
+        let written =
+            repose::report::figures::write_time_series_chart(d.path(), &points, &names, max)
+                .unwrap()
+                .unwrap();
+        assert_eq!(written, chart);
+        let svg = std::fs::read_to_string(&chart).unwrap();
+        assert!(svg.contains(title), "max {max}: no {title:?}");
+        assert_eq!(svg.matches("run 3 (mu_r").count(), usize::from(max > 2));
+    }
+}

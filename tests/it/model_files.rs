@@ -77,7 +77,7 @@ fn damaged_model_files_get_a_located_error_and_never_a_panic() {
     assert!(ok && so.starts_with("y = "), "{so}{se}");
 
     type Damage = fn(&mut serde_json::Value);
-    let cases: [(&str, Damage, &str); 7] = [
+    let cases: [(&str, Damage, &str); 8] = [
         (
             "cov_unscaled",
             |m| {
@@ -86,6 +86,11 @@ fn damaged_model_files_get_a_located_error_and_never_a_panic() {
             "cov_unscaled is 2×3 but the model has 3 terms",
         ),
         ("df_resid", |m| m["df_resid"] = 0.0.into(), "df_resid is 0"),
+        (
+            "df_resid",
+            |m| m["df_resid"] = 9999999999.0.into(),
+            "df_resid is 9999999999, but a fit of",
+        ),
         (
             "terms",
             |m| m["terms"][1]["powers"] = serde_json::json!([1, 0]),
