@@ -95,6 +95,8 @@ pub struct Comparison {
     pub name_b: String,
     pub cells: Vec<Cell>,
     pub rises: Vec<Rise>,
+    /// The rises asked for that a campaign cannot give, with why.
+    pub rises_left_out: Vec<String>,
     /// Per point: (mean wall s, mean particle-steps) of a and of b.
     pub cost: BTreeMap<String, (Cost, Cost)>,
 }
@@ -149,26 +151,41 @@ pub fn compare(
             .and_then(|s| s.values.get(r))
             .map_or(f64::NAN, |v| mean_sd(v).0)
     };
-    let rises = rises
-        .iter()
-        .map(|&(r, from, to)| {
-            let ra = mean_of(a, to, r) - mean_of(a, from, r);
-            let rb = mean_of(b, to, r) - mean_of(b, from, r);
-            Rise {
-                response: r.into(),
-                from: from.into(),
-                to: to.into(),
-                a: ra,
-                b: rb,
-                relative_difference: ra / rb - 1.0,
-            }
-        })
-        .collect();
+    // A rise needs the response at both points in both campaigns; one
+    // that lacks it is said, not written as a NaN.
+    let mut rises_left_out = Vec::new();
+    let mut kept = Vec::new();
+    for &(r, from, to) in rises {
+        let missing: Vec<String> = [(name_a, a), (name_b, b)]
+            .iter()
+            .flat_map(|&(name, c)| {
+                [from, to]
+                    .into_iter()
+                    .filter(|p| !mean_of(c, p, r).is_finite())
+                    .map(move |p| format!("{name} has no {r} at {p}"))
+            })
+            .collect();
+        if !missing.is_empty() {
+            rises_left_out.push(format!("{r} from {from} to {to}: {}", missing.join(", ")));
+            continue;
+        }
+        let ra = mean_of(a, to, r) - mean_of(a, from, r);
+        let rb = mean_of(b, to, r) - mean_of(b, from, r);
+        kept.push(Rise {
+            response: r.into(),
+            from: from.into(),
+            to: to.into(),
+            a: ra,
+            b: rb,
+            relative_difference: ra / rb - 1.0,
+        });
+    }
     Comparison {
         name_a: name_a.into(),
         name_b: name_b.into(),
         cells,
-        rises,
+        rises: kept,
+        rises_left_out,
         cost,
     }
 }
@@ -239,6 +256,9 @@ impl Comparison {
                 );
             }
         }
+        for r in &self.rises_left_out {
+            let _ = writeln!(s, "\nLeft out: {r}.");
+        }
         s
     }
 }
@@ -286,6 +306,14 @@ mod tests {
         assert!(!c.cells[1].agrees);
         // Rise: a 4 (46 → 50), b 3.5: a/b − 1 = 1/7.
         assert!((c.rises[0].relative_difference - 1.0 / 7.0).abs() < 1e-12);
+        // A rise to a point one campaign lacks is left out, with why.
+        let c = compare("A", &a, "B", &b, &["phi".into()], &[("phi", "C", "X")]);
+        assert!(c.rises.is_empty());
+        assert_eq!(
+            c.rises_left_out,
+            ["phi from C to X: A has no phi at X, B has no phi at X"]
+        );
+        assert!(c.markdown().contains("Left out: phi from C to X"));
         assert_eq!(c.cost["C"].1.0, 40.0);
         assert!(c.markdown().contains("| C | phi |"));
     }

@@ -155,3 +155,28 @@ fn liggghts_runs_a_small_design() {
         "porosity should grow with friction: {porosity:?}"
     );
 }
+
+/// LIGGGHTS' count of a pour's particle-steps, from its log, against
+/// repose's own count of the same run: the published protocol pours the
+/// grains over 1 s in both programs, at the same step, for the same
+/// simulated time (the committed cross-check runs at L, Table 3's run 24;
+/// `figures/crosscheck_published_liggghts.md`). Counting every grain from
+/// the pour's first step, as the loops' last atom counts do, gave 29 % more.
+#[test]
+fn liggghts_counts_a_pour_as_repose_does() {
+    let runs = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("figures/crosscheck_published_liggghts_runs");
+    let log = std::fs::read_to_string(runs.join("liggghts/point-0001/log.liggghts")).unwrap();
+    let liggghts = repose::sim::external::liggghts::log_particle_steps(&log).unwrap();
+    let record: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(runs.join("repose/point-0001.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(record["run"], "L/1");
+    let repose = record["result"]["particle_steps"].as_f64().unwrap();
+    let ratio = liggghts / repose;
+    assert!(
+        (0.98..1.03).contains(&ratio),
+        "LIGGGHTS {liggghts:e} against repose {repose:e} particle-steps"
+    );
+}

@@ -571,22 +571,59 @@ pub fn write_stl(name: &str, triangles: &[[[f64; 3]; 3]], path: &Path) -> Result
     std::fs::write(path, out).map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
 
-/// Particle-steps of a LIGGGHTS log: the sum over its `Loop time of T on P
-/// procs for N steps with M atoms` lines of N times M.
+/// Particle-steps of a LIGGGHTS log: the sum over its runs (each ending in
+/// a `Loop time of T on P procs for N steps with M atoms` line) of the
+/// atoms integrated over the run's steps. A run's thermo rows (`Step` and
+/// `Atoms` columns, printed at its first and last step and every
+/// `thermo` steps between) give the atoms as they change, by the
+/// trapezoid rule; a pour's M is only its last count, and N × M would
+/// count every grain from its first step. A run without rows that span its
+/// N steps counts N × M.
 pub fn log_particle_steps(log: &str) -> Option<f64> {
     let mut total = 0.0;
     let mut found = false;
+    // The columns of the current thermo header, and the run's (step, atoms).
+    let mut columns: Option<(usize, usize)> = None;
+    let mut rows: Vec<(f64, f64)> = Vec::new();
     for line in log.lines() {
-        let Some(rest) = line.trim().strip_prefix("Loop time of ") else {
+        let w: Vec<&str> = line.split_whitespace().collect();
+        if let Some(rest) = line.trim().strip_prefix("Loop time of ") {
+            let r: Vec<&str> = rest.split_whitespace().collect();
+            let at = |key: &str| r.iter().position(|t| *t == key).and_then(|i| r.get(i + 1));
+            if let (Some(n), Some(m)) = (at("for"), at("with"))
+                && let (Ok(n), Ok(m)) = (n.parse::<f64>(), m.parse::<f64>())
+            {
+                let span = match (rows.first(), rows.last()) {
+                    (Some(a), Some(b)) => b.0 - a.0,
+                    _ => -1.0,
+                };
+                total += if span == n && n > 0.0 {
+                    rows.windows(2)
+                        .map(|p| (p[1].0 - p[0].0) * 0.5 * (p[0].1 + p[1].1))
+                        .sum::<f64>()
+                } else {
+                    n * m
+                };
+                found = true;
+            }
+            columns = None;
+            rows.clear();
             continue;
-        };
-        let w: Vec<&str> = rest.split_whitespace().collect();
-        let at = |key: &str| w.iter().position(|t| *t == key).and_then(|i| w.get(i + 1));
-        if let (Some(n), Some(m)) = (at("for"), at("with"))
-            && let (Ok(n), Ok(m)) = (n.parse::<f64>(), m.parse::<f64>())
+        }
+        let step = w.iter().position(|t| *t == "Step");
+        let atoms = w.iter().position(|t| *t == "Atoms");
+        if let (Some(i), Some(j)) = (step, atoms) {
+            columns = Some((i, j));
+            rows.clear();
+            continue;
+        }
+        if let Some((i, j)) = columns
+            && let (Some(Ok(s)), Some(Ok(a))) = (
+                w.get(i).map(|t| t.parse::<f64>()),
+                w.get(j).map(|t| t.parse::<f64>()),
+            )
         {
-            total += n * m;
-            found = true;
+            rows.push((s, a));
         }
     }
     found.then_some(total)
@@ -767,6 +804,23 @@ mod tests {
                    junk\nLoop time of 2 on 1 procs for 50 steps with 40 atoms\n";
         assert_eq!(log_particle_steps(log), Some(4000.0));
         assert_eq!(log_particle_steps("nothing"), None);
+    }
+
+    /// A pour's run: its atoms rise from 0 to 30 over 100 steps, and the
+    /// thermo rows give the integral (0·10 + 10·… by the trapezoid rule),
+    /// not 100 × 30; a run whose rows do not span its steps counts N × M.
+    #[test]
+    fn log_particle_steps_integrates_the_atoms_of_a_pour() {
+        let log = "    Step    Atoms         KinEng            CPU \n\
+                   \x20      0        0              0              0 \n\
+                   \x20     50       10      1.2e-05     0.1 \n\
+                   \x20    100       30      1.5e-05     0.3 \n\
+                   Loop time of 0.3 on 1 procs for 100 steps with 30 atoms\n\
+                   \x20   Step    Atoms         KinEng            CPU \n\
+                   \x20    100       30      1.5e-05     0 \n\
+                   Loop time of 0.1 on 1 procs for 20 steps with 30 atoms\n";
+        // 50·(0 + 10)/2 + 50·(10 + 30)/2 = 250 + 1000, then 20 × 30.
+        assert_eq!(log_particle_steps(log), Some(1250.0 + 600.0));
     }
 
     #[test]
