@@ -113,7 +113,7 @@ pub fn t_quantile(q: f64, df: f64) -> f64 {
     }
     // The Cornish–Fisher expansion about the normal quantile in powers of
     // 1/df (Abramowitz & Stegun 1964, 26.7.5), four terms.
-    let z = Normal::new(0.0, 1.0).expect("unit normal").inverse_cdf(q);
+    let z = Normal::standard().inverse_cdf(q);
     let z2 = z * z;
     let g1 = z * (z2 + 1.0) / 4.0;
     let g2 = z * ((5.0 * z2 + 16.0) * z2 + 3.0) / 96.0;

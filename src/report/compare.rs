@@ -156,21 +156,22 @@ pub fn compare(
     let mut rises_left_out = Vec::new();
     let mut kept = Vec::new();
     for &(r, from, to) in rises {
-        let missing: Vec<String> = [(name_a, a), (name_b, b)]
-            .iter()
-            .flat_map(|&(name, c)| {
-                [from, to]
-                    .into_iter()
-                    .filter(|p| !mean_of(c, p, r).is_finite())
-                    .map(move |p| format!("{name} has no {r} at {p}"))
-            })
-            .collect();
+        // Each campaign's means at (from, to), and what it lacks.
+        let mut missing = Vec::new();
+        let [ra, rb] = [(name_a, a), (name_b, b)].map(|(name, c)| {
+            let [m_from, m_to] = [from, to].map(|p| {
+                let m = mean_of(c, p, r);
+                if !m.is_finite() {
+                    missing.push(format!("{name} has no {r} at {p}"));
+                }
+                m
+            });
+            m_to - m_from
+        });
         if !missing.is_empty() {
             rises_left_out.push(format!("{r} from {from} to {to}: {}", missing.join(", ")));
             continue;
         }
-        let ra = mean_of(a, to, r) - mean_of(a, from, r);
-        let rb = mean_of(b, to, r) - mean_of(b, from, r);
         kept.push(Rise {
             response: r.into(),
             from: from.into(),

@@ -587,17 +587,13 @@ pub fn log_particle_steps(log: &str) -> Option<f64> {
     let mut rows: Vec<(f64, f64)> = Vec::new();
     for line in log.lines() {
         let w: Vec<&str> = line.split_whitespace().collect();
-        if let Some(rest) = line.trim().strip_prefix("Loop time of ") {
-            let r: Vec<&str> = rest.split_whitespace().collect();
-            let at = |key: &str| r.iter().position(|t| *t == key).and_then(|i| r.get(i + 1));
+        if line.trim().starts_with("Loop time of ") {
+            let at = |key: &str| w.iter().position(|t| *t == key).and_then(|i| w.get(i + 1));
             if let (Some(n), Some(m)) = (at("for"), at("with"))
                 && let (Ok(n), Ok(m)) = (n.parse::<f64>(), m.parse::<f64>())
             {
-                let span = match (rows.first(), rows.last()) {
-                    (Some(a), Some(b)) => b.0 - a.0,
-                    _ => -1.0,
-                };
-                total += if span == n && n > 0.0 {
+                let span = rows.first().zip(rows.last()).map(|(a, b)| b.0 - a.0);
+                total += if span == Some(n) && n > 0.0 {
                     rows.windows(2)
                         .map(|p| (p[1].0 - p[0].0) * 0.5 * (p[0].1 + p[1].1))
                         .sum::<f64>()
