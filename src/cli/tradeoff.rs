@@ -101,8 +101,8 @@ fn base_scene(study: &Path) -> anyhow::Result<SceneSettings> {
 
 /// The design table a study names (`[design] table = "..."`), resolved.
 fn table_path(study: &Path) -> anyhow::Result<PathBuf> {
-    let text =
-        std::fs::read_to_string(study).with_context(|| format!("reading {}", study.display()))?;
+    let text = crate::util::input::read_text(study)
+        .with_context(|| format!("reading {}", study.display()))?;
     let doc: toml::Table = text
         .parse()
         .with_context(|| format!("parsing {}", study.display()))?;

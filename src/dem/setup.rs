@@ -50,7 +50,10 @@ use crate::dem::*;
 #[derive(Debug, thiserror::Error)]
 pub enum SetupError {
     #[error("reading {path}: {inner}")]
-    Read { path: String, inner: std::io::Error },
+    Read {
+        path: String,
+        inner: crate::util::input::InputError,
+    },
     #[error("in {path}: {inner}")]
     In {
         path: String,
@@ -228,7 +231,7 @@ impl Setup {
 
     pub fn load(path: &Path) -> Result<Self, SetupError> {
         let at = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|inner| SetupError::Read {
+        let text = crate::util::input::read_text(path).map_err(|inner| SetupError::Read {
             path: at.clone(),
             inner,
         })?;

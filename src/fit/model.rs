@@ -332,7 +332,7 @@ impl FittedModel {
     }
 
     pub fn load(path: &Path) -> Result<Self, String> {
-        let text = std::fs::read_to_string(path)
+        let text = crate::util::input::read_text(path)
             .map_err(|e| format!("{}: cannot read the model: {e}", path.display()))?;
         let model: FittedModel = serde_json::from_str(&text).map_err(|e| {
             format!(

@@ -159,12 +159,15 @@ impl Study {
 
     /// Read a study file from disk.
     pub fn load(path: &Path) -> Result<Study, StudyError> {
-        let text = std::fs::read_to_string(path).map_err(|e| StudyError {
-            file: path.display().to_string(),
-            line: 0,
-            column: 0,
-            message: format!("cannot read the study file: {e}"),
-            fix: "check the path; `repose check STUDY.toml` validates a file".into(),
+        let text = crate::util::input::read_text(path).map_err(|e| {
+            let (line, column) = e.location().unwrap_or((0, 0));
+            StudyError {
+                file: path.display().to_string(),
+                line,
+                column,
+                message: format!("cannot read the study file: {e}"),
+                fix: format!("{}; `repose check STUDY.toml` validates a file", e.fix()),
+            }
         })?;
         Self::from_text(&text, Origin::File(path.to_path_buf()))
     }
@@ -175,7 +178,7 @@ impl Study {
             Origin::File(p) => {
                 let base = p.parent().unwrap_or(Path::new("."));
                 let full = base.join(rel);
-                std::fs::read_to_string(&full).map_err(|e| {
+                crate::util::input::read_text(&full).map_err(|e| {
                     format!(
                         "{}: cannot read `{rel}` (looked for {}): {e}",
                         self.display_name(),

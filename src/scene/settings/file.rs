@@ -5,7 +5,7 @@ use std::path::Path;
 
 /// Read `path`, take its `[scene]` table and resolve a `preset` key in it.
 pub(super) fn load_scene_table(path: &Path, depth: usize) -> Result<toml::Table, String> {
-    let text = std::fs::read_to_string(path)
+    let text = crate::util::input::read_text(path)
         .map_err(|e| format!("scene.preset: cannot read {}: {e}", path.display()))?;
     // The parser's message, with the line and column, but not its snippet
     // of the file: a preset may name any readable file, and its content is
