@@ -5,7 +5,9 @@
 # time (the record's), and for the run with frames the number of frames,
 # the series' size on disk and its added time against the mean of the
 # runs without. The frames change no number: both runs' responses are
-# printed side by side to show it.
+# printed side by side to show it. The run with frames also notes the time
+# its writing took of its own wall time, a share that holds on a machine
+# busy with other work, where the paired wall times do not.
 # Usage: benches/frames_overhead.sh [ROUNDS] [STUDY] [INDEX] [EVERY]
 #   (from the repo root, after `cargo build --release`; defaults 3,
 #   studies/quickstart.toml, 1, 10; FRAMES_ZLIB=1 deflates the frames).
@@ -55,6 +57,9 @@ for r in range(1, rounds + 1):
     a, b = off[r - 1], on[r - 1]
     print(f"round {r}: without {a['wall_s']:7.1f} s  with {b['wall_s']:7.1f} s  "
           f"({len(vtp)} frames, {size / 2**20:.1f} MiB)")
+    note = next((n for n in b.get("notes", []) if n.startswith("time series:")), None)
+    if note:
+        print(f"  {note}")
     same = a["responses"] == b["responses"]
     print(f"  responses {'the same' if same else 'DIFFER'}: {a['responses']}")
 mean_on = statistics.mean(x["wall_s"] for x in on)

@@ -274,9 +274,14 @@ fn build_inner_simulator(study: &Study) -> Result<Box<dyn Simulator>> {
             run_column,
             tolerance,
         } => {
-            let text = study
-                .read_referenced(table)
-                .map_err(PipelineError::Referenced)?;
+            let text = study.read_referenced(table).map_err(|e| {
+                replay_table_error(
+                    study,
+                    e,
+                    "name the recorded table by its path from the study file's folder",
+                )
+            })?;
+            check_replay_columns(study, table, &text, &factors, &responses)?;
             let r = Replay::from_csv(
                 table,
                 &text,
@@ -285,7 +290,13 @@ fn build_inner_simulator(study: &Study) -> Result<Box<dyn Simulator>> {
                 run_column.as_deref(),
                 *tolerance,
             )
-            .map_err(|e| simulator_error(study, e.to_string()))?;
+            .map_err(|e| {
+                replay_table_error(
+                    study,
+                    e.to_string(),
+                    "correct the table: a header line, then one row per recorded run",
+                )
+            })?;
             Ok(Box::new(r))
         }
         SimulatorSpec::Other { kind, table } if kind == "dem" => {
@@ -309,6 +320,64 @@ fn build_inner_simulator(study: &Study) -> Result<Box<dyn Simulator>> {
             ),
         )),
     }
+}
+
+/// A problem with the replay table, at `[simulator] table` in the study.
+fn replay_table_error(study: &Study, message: String, fix: &str) -> PipelineError {
+    use crate::util::source::Source;
+    // The message may already begin with the study's name.
+    let prefix = format!("{}: ", study.display_name());
+    let message = message.strip_prefix(&prefix).unwrap_or(&message);
+    PipelineError::Referenced(study.located(&["simulator", "table"], &message, fix))
+}
+
+/// Every factor and response has its column in the replay table: a missing
+/// factor is put at the table's name, a missing response at the response.
+fn check_replay_columns(
+    study: &Study,
+    table: &str,
+    text: &str,
+    factors: &[crate::factor::Factor],
+    responses: &[String],
+) -> Result<()> {
+    use crate::util::source::Source;
+    // A table that does not parse is reported by the replay's own reader.
+    let Ok(t) = crate::design::table::read_csv(text) else {
+        return Ok(());
+    };
+    let columns = t.headers.join(", ");
+    for f in factors {
+        if !t.headers.contains(&f.name) {
+            return Err(replay_table_error(
+                study,
+                format!(
+                    "{table} has no column `{}` for the factor `{}`; its columns are: {columns}",
+                    f.name, f.name
+                ),
+                &format!(
+                    "add a column `{}` with each run's value to {table}, or name the table that records it",
+                    f.name
+                ),
+            ));
+        }
+    }
+    for r in responses {
+        if t.headers.contains(r) {
+            continue;
+        }
+        let message = format!(
+            "{table} has no column `{r}` for the response `{r}`; its columns are: {columns}"
+        );
+        let fix = format!("add a column `{r}` to {table}, or leave the response out of the study");
+        // In a match a response is `<response>@<run>`; its base has no entry.
+        return Err(PipelineError::Referenced(
+            match study.responses.iter().position(|s| &s.name == r) {
+                Some(i) => study.located_entry("responses", i, "name", &message, &fix),
+                None => study.located(&["simulator", "table"], &message, &fix),
+            },
+        ));
+    }
+    Ok(())
 }
 
 fn simulator_error(study: &Study, message: String) -> PipelineError {

@@ -158,6 +158,33 @@ pub struct SceneOutcome {
     pub aor: Option<AorMeasurement>,
     pub porosity: Option<PorosityRecord>,
     pub flow: Option<FlowMeasurement>,
+    /// The ParaView time series, when `[scene.output] frames_every_ms` asks.
+    pub frames: Option<FramesWritten>,
+}
+
+/// A run's time series as written: how many frames, their size on disk,
+/// and the time their writing took of the run's wall time.
+#[derive(Clone, Debug)]
+pub struct FramesWritten {
+    pub frames: usize,
+    pub bytes: u64,
+    pub seconds: f64,
+    pub dir: std::path::PathBuf,
+}
+
+impl FramesWritten {
+    /// One line for a run's notes.
+    pub fn note(&self, wall_seconds: f64) -> String {
+        format!(
+            "time series: {} frames, {:.1} MiB in {}, written in {:.2} s ({:.1} % of the run's {:.1} s)",
+            self.frames,
+            self.bytes as f64 / f64::from(1u32 << 20),
+            self.dir.display(),
+            self.seconds,
+            100.0 * self.seconds / wall_seconds.max(f64::MIN_POSITIVE),
+            wall_seconds
+        )
+    }
 }
 
 impl SceneOutcome {
@@ -254,7 +281,9 @@ pub fn run_scene(
     let wall_seconds = clock.elapsed().as_secs_f64();
     responses.insert("ct_h".into(), wall_seconds / 3600.0);
     responses.insert("particle_steps".into(), particle_steps as f64);
+    let frames = run.frames_written();
     let outcome = SceneOutcome {
+        frames,
         responses,
         particle_steps,
         work: run.sim.contact_work(),

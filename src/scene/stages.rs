@@ -60,6 +60,8 @@ struct Frames {
     /// milliseconds), and the millisecond of the last frame.
     ms: u64,
     last: Option<u64>,
+    /// Time spent writing frames, so a run can say what its series cost.
+    spent: std::time::Duration,
 }
 
 impl Frames {
@@ -69,17 +71,41 @@ impl Frames {
             return Ok(());
         }
         self.last = Some(self.ms);
-        self.series.write(sim).map_err(|e| {
+        let clock = std::time::Instant::now();
+        let written = self.series.write(sim).map_err(|e| {
             SceneError::Io(format!(
                 "frame at {:.3} s into {}: {e}",
                 sim.time(),
                 self.series.dir().display()
             ))
-        })
+        });
+        self.spent += clock.elapsed();
+        written
     }
 }
 
 impl<'a> SceneRun<'a> {
+    /// What the time series holds and cost, if the run writes one.
+    pub fn frames_written(&self) -> Option<super::FramesWritten> {
+        let f = self.frames.as_ref()?;
+        let dir = f.series.dir();
+        let bytes = std::fs::read_dir(dir)
+            .map(|entries| {
+                entries
+                    .filter_map(|e| e.ok()?.metadata().ok())
+                    .filter(|m| m.is_file())
+                    .map(|m| m.len())
+                    .sum()
+            })
+            .unwrap_or(0);
+        Some(super::FramesWritten {
+            frames: f.series.len(),
+            bytes,
+            seconds: f.spent.as_secs_f64(),
+            dir: dir.to_path_buf(),
+        })
+    }
+
     /// Record how a stage ended: its name, the time, why, and the run's
     /// contact work so far.
     fn end_stage(&mut self, stage: &str, reason: impl Into<String>) {
@@ -233,6 +259,7 @@ impl<'a> SceneRun<'a> {
                 every_ms,
                 ms: 0,
                 last: None,
+                spent: std::time::Duration::ZERO,
             }),
             None => None,
         };

@@ -204,6 +204,9 @@ impl Simulator for DemSimulator {
                     "{} grains, {:.3} g, dt {:.3e} s, {}",
                     out.grains, out.mass_g, out.dt_s, out.contact_model
                 ));
+                if let Some(f) = &out.frames {
+                    notes.push(f.note(out.wall_seconds));
+                }
                 if self.time_series
                     && !out.series.is_empty()
                     && let Err(e) = write_series(req.work_dir, &out)

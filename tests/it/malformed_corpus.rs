@@ -166,3 +166,59 @@ fn only_regular_files_are_read_and_a_byte_that_is_not_utf8_is_located() {
     );
     assert!(err.contains("fix: save the file as UTF-8"), "{err}");
 }
+
+#[test]
+fn a_replay_table_that_is_missing_or_lacks_a_column_is_refused_where_the_study_names_it() {
+    let d = tempfile::tempdir().unwrap();
+    let study = |table: &str, response: &str| {
+        format!(
+            "[study]\nname = \"p\"\n[simulator]\nkind = \"replay\"\ntable = \"{table}\"\n\
+             [[factors]]\nname = \"a\"\nlow = 0.0\nhigh = 1.0\n[design]\nkind = \"table\"\n\
+             points = [[0.0], [0.5], [1.0]]\n[[responses]]\nname = \"{response}\"\n\
+             [fit]\nmodel = \"linear\"\nbootstrap = false\n"
+        )
+    };
+    std::fs::write(d.path().join("runs.csv"), "a,y\n0,1\n0.5,2\n1,3\n").unwrap();
+    std::fs::write(d.path().join("nocol.csv"), "b,y\n0,1\n0.5,2\n1,3\n").unwrap();
+    // (file, table, response, the place, what the message and fix say)
+    for (file, table, response, at, says) in [
+        (
+            "missing.toml",
+            "none.csv",
+            "y",
+            ":5:1:",
+            ["cannot read `none.csv`", "fix: name the recorded table"],
+        ),
+        (
+            "nocol.toml",
+            "nocol.csv",
+            "y",
+            ":5:1:",
+            [
+                "nocol.csv has no column `a` for the factor `a`; its columns are: b, y",
+                "fix: add a column `a`",
+            ],
+        ),
+        (
+            "noresp.toml",
+            "runs.csv",
+            "z",
+            ":14:8:",
+            [
+                "runs.csv has no column `z` for the response `z`; its columns are: a, y",
+                "fix: add a column `z` to runs.csv",
+            ],
+        ),
+    ] {
+        std::fs::write(d.path().join(file), study(table, response)).unwrap();
+        let (code, err) = check_within(d.path(), file, 20);
+        assert_eq!(code, Some(1), "{file}: {err}");
+        assert!(
+            err.contains(&format!("{file}{at}")),
+            "{file}: not at {at}: {err}"
+        );
+        for s in says {
+            assert!(err.contains(s), "{file}: no `{s}`: {err}");
+        }
+    }
+}

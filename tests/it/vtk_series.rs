@@ -145,6 +145,26 @@ fn a_scene_runs_fill_reads_back_frame_by_frame() {
     let walls = &got["walls"]["walls_000.vtp"];
     assert!(walls["triangles"].as_u64().unwrap() > 100, "{walls}");
     assert_eq!(walls["cell_arrays"], serde_json::json!(["wall"]));
+    // The run says what its series holds and cost: the frames VTK read,
+    // every file of the folder, a writing time within the run's.
+    let written = o.frames.as_ref().expect("the run reports its series");
+    assert_eq!(written.frames, seen.len());
+    let on_disk: u64 = std::fs::read_dir(&frames)
+        .unwrap()
+        .map(|e| e.unwrap().metadata().unwrap().len())
+        .sum();
+    assert_eq!(written.bytes, on_disk);
+    assert!(
+        written.seconds > 0.0 && written.seconds < o.wall_seconds,
+        "{written:?}"
+    );
+    assert!(
+        written
+            .note(o.wall_seconds)
+            .starts_with(&format!("time series: {} frames, ", seen.len())),
+        "{}",
+        written.note(o.wall_seconds)
+    );
 
     // The frames change nothing of the run: without them the same fill
     // ends in the same state, bit for bit, with the same porosity.
@@ -160,6 +180,7 @@ fn a_scene_runs_fill_reads_back_frame_by_frame() {
         None,
     )
     .unwrap();
+    assert!(q.frames.is_none(), "no series asked, none reported");
     assert_eq!(q.responses["porosity_pct"], o.responses["porosity_pct"]);
     assert_eq!(
         std::fs::read_to_string(plain.path().join("fill.dump")).unwrap(),

@@ -468,12 +468,74 @@ fn fit_set(ctx: &Ctx<'_>, trust: &Trust, st: &State) -> (Vec<Point>, Vec<Option<
                 .is_some_and(|r| r.result.failure.is_none())
         })
         .count();
-    if ctx.spec.local && inside_done >= ctx.terms.len() + 3 {
+    // Enough runs is not enough: a round's points may leave a factor at
+    // two levels inside the region, where its square is aliased with the
+    // intercept and the factor (the local model then cannot be fitted).
+    let inside_rows: Vec<Vec<f64>> = inside
+        .iter()
+        .filter(|&&k| {
+            st.records[k]
+                .as_ref()
+                .is_some_and(|r| r.result.failure.is_none())
+        })
+        .map(|&k| {
+            let x = &st.points[k].1;
+            (0..x.len())
+                .map(|i| study.factors[i].to_coded(x[i]))
+                .collect()
+        })
+        .collect();
+    if ctx.spec.local && inside_done >= ctx.terms.len() + 3 && estimable(&ctx.terms, &inside_rows) {
         inside
             .iter()
             .map(|&k| (st.points[k].clone(), st.records[k].clone()))
             .unzip()
     } else {
         (st.points.clone(), st.records.clone())
+    }
+}
+
+/// Whether `terms` can be fitted on runs at `rows` (coded values): the model
+/// matrix has a column for each term and full column rank.
+fn estimable(terms: &[crate::fit::Term], rows: &[Vec<f64>]) -> bool {
+    rows.len() >= terms.len()
+        && crate::fit::ols::LeastSquares::new(crate::fit::terms::model_matrix(terms, rows).as_ref())
+            .is_ok()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::estimable;
+    use crate::fit::Term;
+
+    /// The full quadratic in two factors: 1, a, b, ab, a^2, b^2.
+    fn quadratic() -> Vec<Term> {
+        crate::fit::terms::full_quadratic(2)
+    }
+
+    #[test]
+    fn a_region_with_a_factor_at_two_levels_cannot_hold_the_quadratic() {
+        // A round's six points and three confirming runs, as refinement
+        // placed them for SpheroLac 100 on the published scene: enough runs
+        // (9 for 6 terms) but e at two levels only.
+        let mut rows: Vec<Vec<f64>> = [
+            (-0.9, -1.0),
+            (-0.7, -1.0),
+            (0.3, -1.0),
+            (-0.9, -0.4),
+            (0.2, -0.4),
+            (0.3, -0.4),
+        ]
+        .iter()
+        .map(|&(a, b)| vec![a, b])
+        .collect();
+        rows.extend(std::iter::repeat_n(vec![-0.4, -1.0], 3));
+        assert_eq!(quadratic().len(), 6);
+        assert!(!estimable(&quadratic(), &rows));
+        // One run at a third level of e separates e^2 from 1 and e.
+        rows.push(vec![-0.4, 0.2]);
+        assert!(estimable(&quadratic(), &rows));
+        // Fewer runs than terms is never estimable.
+        assert!(!estimable(&quadratic(), &rows[..5]));
     }
 }
