@@ -460,17 +460,10 @@ fn fit_set(ctx: &Ctx<'_>, trust: &Trust, st: &State) -> (Vec<Point>, Vec<Option<
             })
         })
         .collect();
-    let inside_done = inside
-        .iter()
-        .filter(|&&k| {
-            st.records[k]
-                .as_ref()
-                .is_some_and(|r| r.result.failure.is_none())
-        })
-        .count();
-    // Enough runs is not enough: a round's points may leave a factor at
-    // two levels inside the region, where its square is aliased with the
-    // intercept and the factor (the local model then cannot be fitted).
+    // The coded points of the runs inside with values. Enough of them is
+    // not enough: a round's points may leave a factor at two levels inside
+    // the region, where its square is aliased with the intercept and the
+    // factor (the local model then cannot be fitted).
     let inside_rows: Vec<Vec<f64>> = inside
         .iter()
         .filter(|&&k| {
@@ -485,7 +478,10 @@ fn fit_set(ctx: &Ctx<'_>, trust: &Trust, st: &State) -> (Vec<Point>, Vec<Option<
                 .collect()
         })
         .collect();
-    if ctx.spec.local && inside_done >= ctx.terms.len() + 3 && estimable(&ctx.terms, &inside_rows) {
+    if ctx.spec.local
+        && inside_rows.len() >= ctx.terms.len() + 3
+        && estimable(&ctx.terms, &inside_rows)
+    {
         inside
             .iter()
             .map(|&k| (st.points[k].clone(), st.records[k].clone()))
