@@ -281,7 +281,6 @@ fn build_inner_simulator(study: &Study) -> Result<Box<dyn Simulator>> {
                     "name the recorded table by its path from the study file's folder",
                 )
             })?;
-            check_replay_columns(study, table, &text, &factors, &responses)?;
             let r = Replay::from_csv(
                 table,
                 &text,
@@ -290,13 +289,7 @@ fn build_inner_simulator(study: &Study) -> Result<Box<dyn Simulator>> {
                 run_column.as_deref(),
                 *tolerance,
             )
-            .map_err(|e| {
-                replay_table_error(
-                    study,
-                    e.to_string(),
-                    "correct the table: a header line, then one row per recorded run",
-                )
-            })?;
+            .map_err(|e| replay_error(study, e))?;
             Ok(Box::new(r))
         }
         SimulatorSpec::Other { kind, table } if kind == "dem" => {
@@ -331,53 +324,36 @@ fn replay_table_error(study: &Study, message: String, fix: &str) -> PipelineErro
     PipelineError::Referenced(study.located(&["simulator", "table"], &message, fix))
 }
 
-/// Every factor and response has its column in the replay table: a missing
-/// factor is put at the table's name, a missing response at the response.
-fn check_replay_columns(
-    study: &Study,
-    table: &str,
-    text: &str,
-    factors: &[crate::factor::Factor],
-    responses: &[String],
-) -> Result<()> {
+/// A replay table that does not fit the study, located: a missing
+/// factor's column at `[simulator] table`, a missing response's at the
+/// response's entry (in a match a response is `<response>@<run>`, and its
+/// base has no entry), anything else at the table.
+fn replay_error(study: &Study, e: crate::sim::SimError) -> PipelineError {
     use crate::util::source::Source;
-    // A table that does not parse is reported by the replay's own reader.
-    let Ok(t) = crate::design::table::read_csv(text) else {
-        return Ok(());
-    };
-    let columns = t.headers.join(", ");
-    for f in factors {
-        if !t.headers.contains(&f.name) {
-            return Err(replay_table_error(
-                study,
-                format!(
-                    "{table} has no column `{}` for the factor `{}`; its columns are: {columns}",
-                    f.name, f.name
-                ),
-                &format!(
-                    "add a column `{}` with each run's value to {table}, or name the table that records it",
-                    f.name
-                ),
-            ));
-        }
-    }
-    for r in responses {
-        if t.headers.contains(r) {
-            continue;
-        }
-        let message = format!(
-            "{table} has no column `{r}` for the response `{r}`; its columns are: {columns}"
+    let crate::sim::SimError::NoColumn {
+        table, column, of, ..
+    } = &e
+    else {
+        return replay_table_error(
+            study,
+            e.to_string(),
+            "correct the table: a header line, then one row per recorded run",
         );
-        let fix = format!("add a column `{r}` to {table}, or leave the response out of the study");
-        // In a match a response is `<response>@<run>`; its base has no entry.
-        return Err(PipelineError::Referenced(
-            match study.responses.iter().position(|s| &s.name == r) {
-                Some(i) => study.located_entry("responses", i, "name", &message, &fix),
-                None => study.located(&["simulator", "table"], &message, &fix),
-            },
-        ));
+    };
+    let message = e.to_string();
+    if *of == "factor" {
+        let fix = format!(
+            "add a column `{column}` with each run's value to {table}, or name the table that records it"
+        );
+        return replay_table_error(study, message, &fix);
     }
-    Ok(())
+    let fix = format!("add a column `{column}` to {table}, or leave the response out of the study");
+    PipelineError::Referenced(
+        match study.responses.iter().position(|s| &s.name == column) {
+            Some(i) => study.located_entry("responses", i, "name", &message, &fix),
+            None => study.located(&["simulator", "table"], &message, &fix),
+        },
+    )
 }
 
 fn simulator_error(study: &Study, message: String) -> PipelineError {

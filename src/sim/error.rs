@@ -13,4 +13,15 @@ pub enum SimError {
     /// message names the table and the row or column).
     #[error("{0}")]
     Table(String),
+    /// A factor or response of the study has no column in the replay
+    /// table: typed, so the study can put the error at the factor's table
+    /// or the response's entry.
+    #[error("{table} has no column `{column}` for the {of} `{column}`; its columns are: {columns}")]
+    NoColumn {
+        table: String,
+        column: String,
+        /// "factor" or "response".
+        of: &'static str,
+        columns: String,
+    },
 }

@@ -31,28 +31,42 @@ impl Replay {
         run_column: Option<&str>,
         tolerance: f64,
     ) -> Result<Self, crate::sim::SimError> {
-        Self::build(source, text, factors, responses, run_column, tolerance)
+        // Every factor and response needs its column; which one is missing
+        // is told by name, so the study can say where it asked for it.
+        let t =
+            read_csv(text).map_err(|e| crate::sim::SimError::Table(format!("{source}: {e}")))?;
+        let factor_names = factors.iter().map(|f| (f.name.as_str(), "factor"));
+        let response_names = responses.iter().map(|r| (r.as_str(), "response"));
+        if let Some((column, of)) = factor_names
+            .chain(response_names)
+            .find(|(name, _)| !t.headers.iter().any(|h| h == name))
+        {
+            return Err(crate::sim::SimError::NoColumn {
+                table: source.to_string(),
+                column: column.to_string(),
+                of,
+                columns: t.headers.join(", "),
+            });
+        }
+        Self::build(source, &t, text, factors, responses, run_column, tolerance)
             .map_err(crate::sim::SimError::Table)
     }
 
     fn build(
         source: &str,
+        t: &crate::design::table::Table,
         text: &str,
         factors: &[Factor],
         responses: &[String],
         run_column: Option<&str>,
         tolerance: f64,
     ) -> Result<Self, String> {
-        let t = read_csv(text).map_err(|e| format!("{source}: {e}"))?;
         let (runs, points) =
             read_design_table(text, factors, run_column).map_err(|e| format!("{source}: {e}"))?;
         let mut values = BTreeMap::new();
         for r in responses {
-            let c = t.column(r).map_err(|e| {
-                format!(
-                    "{source}: {e}; every response of the study needs a column in the replay table"
-                )
-            })?;
+            // Every response's column is there (`from_csv` checked).
+            let c = t.column(r).map_err(|e| format!("{source}: {e}"))?;
             let col: Vec<Result<f64, String>> = t
                 .rows
                 .iter()

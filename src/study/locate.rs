@@ -72,12 +72,7 @@ impl<'t> Locator<'t> {
 
     /// 1-based line and column (in characters) of a byte offset.
     pub fn line_col(&self, offset: usize) -> (usize, usize) {
-        let offset = offset.min(self.text.len());
-        let before = &self.text[..offset];
-        let line = before.matches('\n').count() + 1;
-        let line_start = before.rfind('\n').map_or(0, |p| p + 1);
-        let column = self.text[line_start..offset].chars().count() + 1;
-        (line, column)
+        crate::util::source::line_col(self.text, offset)
     }
 
     /// The value at `path` with the span of its key (or array item).

@@ -110,14 +110,9 @@ pub fn read_text_limited(path: &Path, limit: u64) -> Result<String, InputError> 
     String::from_utf8(bytes).map_err(|e| {
         let bytes = e.as_bytes();
         let bad = e.utf8_error().valid_up_to();
-        // The text before the bad byte is valid: count its lines, and its
-        // characters since the last newline.
+        // The text before the bad byte is valid, and ends at it.
         let before = std::str::from_utf8(&bytes[..bad]).unwrap_or_default();
-        let line = before.matches('\n').count() + 1;
-        let column = before[before.rfind('\n').map_or(0, |p| p + 1)..]
-            .chars()
-            .count()
-            + 1;
+        let (line, column) = super::source::line_col(before, bad);
         InputError::NotUtf8 {
             line,
             column,

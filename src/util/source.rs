@@ -6,6 +6,16 @@
 
 use std::path::PathBuf;
 
+/// 1-based line and column (in characters) of byte `offset` in `text`:
+/// where an editor shows it. Every located message counts this way.
+pub fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let offset = offset.min(text.len());
+    let before = &text[..offset];
+    let line = before.matches('\n').count() + 1;
+    let line_start = before.rfind('\n').map_or(0, |p| p + 1);
+    (line, before[line_start..].chars().count() + 1)
+}
+
 pub trait Source {
     /// The file's name as errors show it.
     fn name(&self) -> String;
@@ -27,4 +37,16 @@ pub trait Source {
     /// The folder the source's relative names resolve against (for a
     /// built-in source, a folder its built-in files are written to).
     fn base_dir(&self) -> Result<PathBuf, String>;
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn line_and_column_count_characters_from_one() {
+        let text = "a = 1\nb = \"é\" x\n";
+        assert_eq!(super::line_col(text, 0), (1, 1));
+        // `x` on line 2: after `b = "é" `, 8 characters but 9 bytes.
+        assert_eq!(super::line_col(text, text.find('x').unwrap()), (2, 9));
+        assert_eq!(super::line_col(text, 1000), (3, 1));
+    }
 }

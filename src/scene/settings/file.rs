@@ -11,13 +11,9 @@ pub(super) fn load_scene_table(path: &Path, depth: usize) -> Result<toml::Table,
     // of the file: a preset may name any readable file, and its content is
     // not to be echoed.
     let doc: toml::Table = text.parse().map_err(|e: toml::de::Error| {
-        let (line, col) = e.span().map_or((1, 1), |s| {
-            let before = &text[..s.start.min(text.len())];
-            (
-                before.matches('\n').count() + 1,
-                before.len() - before.rfind('\n').map_or(0, |p| p + 1) + 1,
-            )
-        });
+        let (line, col) = e
+            .span()
+            .map_or((1, 1), |s| crate::util::source::line_col(&text, s.start));
         format!(
             "scene.preset: {}:{line}:{col}: not a TOML scene file ({})",
             path.display(),
