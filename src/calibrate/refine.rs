@@ -12,7 +12,8 @@
 //!
 //! # Where the next runs go
 //! A trust region in the free factors: the box around every solution region
-//! (or around the nearest point when no target can be met), widened by a
+//! (or, when the models meet no target set, around the stored run that
+//! does, else around the nearest point), widened by a
 //! margin and never narrower than a minimum width, inside the design's
 //! bounds; the fixed factors at their fixed values. New points are chosen
 //! from a grid of candidates in that box by D-optimal augmentation of the
@@ -24,8 +25,10 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::objective::ScaledTarget;
 use super::regions::Region;
 use crate::fit::terms::{Term, model_row};
+use crate::store::RunRecord;
 
 /// `[calibration] refine = { ... }`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -125,6 +128,11 @@ pub struct RoundVerdict {
     /// side and by more than its tolerance.
     #[serde(default)]
     pub simulator_out_of_reach: bool,
+    /// A stored run whose values meet every target (the best such run, by
+    /// label). The simulator reached the targets there, so they are not
+    /// out of its reach, whatever the models say.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub met_by_run: Option<String>,
 }
 
 impl RoundVerdict {
@@ -167,7 +175,8 @@ pub fn stop(
 ) -> Option<StopReason> {
     if verdict.converged() {
         Some(StopReason::Converged)
-    } else if verdict.regions == 0 && verdict.simulator_out_of_reach {
+    } else if verdict.regions == 0 && verdict.simulator_out_of_reach && verdict.met_by_run.is_none()
+    {
         Some(StopReason::Unreachable)
     } else if round >= spec.rounds {
         Some(StopReason::RoundsDone)
@@ -176,6 +185,43 @@ pub fn stop(
     } else {
         None
     }
+}
+
+/// The stored run that meets every target best: each target's response
+/// within its scale of the target, the least sum of squared scaled misses
+/// among such runs (the first on a tie). Runs that failed or lack one of
+/// the targets' responses do not count. When the models call the targets
+/// unreachable and such a run exists, the models are wrong near it: the
+/// simulator reached the targets there.
+pub fn best_meeting_run<'r>(
+    targets: &[ScaledTarget],
+    records: impl IntoIterator<Item = &'r RunRecord>,
+) -> Option<&'r RunRecord> {
+    let miss = |r: &RunRecord| -> Option<f64> {
+        if r.result.failure.is_some() {
+            return None;
+        }
+        let mut sum = 0.0;
+        for t in targets {
+            let v = *r.result.responses.get(&t.response)?;
+            if !(v.is_finite() && t.met(v)) {
+                return None;
+            }
+            sum += ((v - t.value) / t.scale).powi(2);
+        }
+        Some(sum)
+    };
+    if targets.is_empty() {
+        return None;
+    }
+    records
+        .into_iter()
+        .filter_map(|r| miss(r).map(|m| (r, m)))
+        .fold(None, |best: Option<(&RunRecord, f64)>, (r, m)| match best {
+            Some((_, b)) if b <= m => best,
+            _ => Some((r, m)),
+        })
+        .map(|(r, _)| r)
 }
 
 /// The trust region in the free factors, coded: the box around every
@@ -366,6 +412,7 @@ mod tests {
             intervals: vec![("mu_r".into(), w, 0.05)],
             confirmed,
             simulator_out_of_reach: false,
+            met_by_run: None,
         };
         assert_eq!(
             stop(&v(1, 0.04, true), 1, &spec, 30, 8),
@@ -389,7 +436,75 @@ mod tests {
             stop(&out_of_reach, 1, &spec, 10, 8),
             Some(StopReason::Unreachable)
         );
+        // A stored run met every target: the models are wrong near it, and
+        // the targets are not out of the simulator's reach.
+        out_of_reach.met_by_run = Some("9".into());
+        assert_eq!(stop(&out_of_reach, 1, &spec, 10, 8), None);
+        out_of_reach.met_by_run = None;
         out_of_reach.simulator_out_of_reach = false;
         assert_eq!(stop(&out_of_reach, 1, &spec, 10, 8), None);
+    }
+
+    fn target(response: &str, value: f64, scale: f64) -> ScaledTarget {
+        ScaledTarget {
+            response: response.into(),
+            value,
+            weight: 1.0,
+            scale,
+            scale_source: "tolerance".into(),
+        }
+    }
+
+    fn run(label: &str, responses: &[(&str, f64)], failed: bool) -> RunRecord {
+        RunRecord {
+            schema: crate::store::RUN_SCHEMA.into(),
+            index: 0,
+            run: label.into(),
+            values: Default::default(),
+            seed: 1,
+            simulator: "test".into(),
+            setup: None,
+            result: crate::sim::RunResult {
+                status: if failed {
+                    crate::sim::Status::Failed
+                } else {
+                    crate::sim::Status::Done
+                },
+                failure: failed.then(|| "blocked".to_string()),
+                responses: responses.iter().map(|(n, v)| (n.to_string(), *v)).collect(),
+                missing: Default::default(),
+                wall_s: 1.0,
+                particle_steps: None,
+                notes: Vec::new(),
+            },
+        }
+    }
+
+    #[test]
+    fn the_run_that_meets_every_target_best_is_found() {
+        // SpheroLac 100 on the published scene: 33 ± 1° and 50.65 ± 1 %.
+        let targets = [target("aor", 33.0, 1.0), target("phi", 50.65, 1.0)];
+        let runs = [
+            // The angle in, the porosity 1.27 points short.
+            run("r1.2", &[("aor", 32.95), ("phi", 49.38)], false),
+            // Both in (the corner mu_r 0.75, e 0.6).
+            run("9", &[("aor", 33.64), ("phi", 50.40)], false),
+            // Both in and nearer: but it failed.
+            run("x", &[("aor", 33.0), ("phi", 50.65)], true),
+            // Both in, farther than run 9 (0.9^2 + 0.9^2 > 0.64^2 + 0.25^2).
+            run("y", &[("aor", 33.9), ("phi", 49.75)], false),
+            // No porosity.
+            run("z", &[("aor", 33.0)], false),
+        ];
+        let best = best_meeting_run(&targets, &runs).map(|r| r.run.as_str());
+        assert_eq!(best, Some("9"));
+        // Without run 9 the farther one is the best; without either, none.
+        assert_eq!(
+            best_meeting_run(&targets, runs.iter().filter(|r| r.run != "9"))
+                .map(|r| r.run.as_str()),
+            Some("y")
+        );
+        assert!(best_meeting_run(&targets, runs.iter().take(1)).is_none());
+        assert!(best_meeting_run(&[], &runs).is_none());
     }
 }

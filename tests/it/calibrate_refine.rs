@@ -263,3 +263,71 @@ fn the_report_sets_the_answer_beside_the_reference() {
         "{section}"
     );
 }
+
+/// The step simulator, but at the design's corner a = 0, b = 1 the
+/// simulator gives both targets of the unreachable study above (a narrow
+/// peak the quadratics smooth away): a stored run meets every target
+/// while the models, and the confirming runs at their nearest point, say
+/// the targets are out of reach.
+struct StepWithPeak;
+
+impl Simulator for StepWithPeak {
+    fn describe(&self) -> String {
+        "tanh step with a peak at (0, 1)".into()
+    }
+    fn stochastic(&self) -> bool {
+        true
+    }
+    fn run(&self, req: &RunRequest<'_>) -> RunResult {
+        let mut r = Step.run(req);
+        let (a, b) = (req.values[0], req.values[1]);
+        let peak = (-(a * a + (1.0 - b) * (1.0 - b)) / 0.002).exp();
+        let (y, z) = truth(a, b);
+        *r.responses.get_mut("y").unwrap() += peak * (45.0 - y);
+        *r.responses.get_mut("z").unwrap() += peak * (50.0 - z);
+        r
+    }
+}
+
+#[test]
+fn a_stored_run_that_meets_every_target_keeps_the_refinement_going_around_it() {
+    let study = study_with_targets(45.0, 50.0);
+    let dir = tempfile::tempdir().unwrap();
+    let layout = OutputLayout::new(dir.path());
+    let out = run_study_with(
+        &study,
+        &layout,
+        &StepWithPeak,
+        &RunOptions::default(),
+        &Silent,
+    )
+    .unwrap();
+    let h = out.refinement.expect("refines");
+    let r0 = &h.rounds[0];
+    // The design's seventh run, (0, 1), met both targets.
+    assert!(r0.regions.is_empty(), "{r0:#?}");
+    assert_eq!(r0.verdict.met_by_run.as_deref(), Some("7"), "{r0:#?}");
+    // The confirming runs at the models' nearest point agree with the
+    // models, which alone would stop the refinement as unreachable; the
+    // stored run says otherwise, so the targets are not called out of
+    // reach ...
+    assert!(r0.verdict.simulator_out_of_reach, "{r0:#?}");
+    assert_ne!(h.stop, StopReason::Unreachable, "{:#?}", h.rounds);
+    assert!(h.rounds.len() >= 2, "{:#?}", h.rounds);
+    // ... and the next round looks around that run, not around the models'
+    // nearest point at high a.
+    let r1 = &h.rounds[1];
+    let span = |name: &str| {
+        let &(_, lo, hi) = r1.trust_region.iter().find(|t| t.0 == name).unwrap();
+        (lo, hi)
+    };
+    let (a_lo, a_hi) = span("a");
+    let (b_lo, b_hi) = span("b");
+    assert!(a_lo <= 0.0 && a_hi < 0.6, "a in [{a_lo}, {a_hi}]");
+    assert!(b_lo > 0.4 && b_hi >= 1.0, "b in [{b_lo}, {b_hi}]");
+    let report = std::fs::read_to_string(out.report.unwrap()).unwrap();
+    assert!(
+        report.contains("but run 7 met every target"),
+        "the report says why the refinement went on"
+    );
+}

@@ -116,6 +116,7 @@ pub fn refine_calibration(
             fitted_on,
             added: Vec::new(),
             trust: Vec::new(),
+            met_by_run: meeting_run(&st.cal, &st.records).map(|r| r.run.clone()),
         },
         st.cal.wall_s,
     )?];
@@ -212,6 +213,16 @@ struct RoundRuns {
     fitted_on: usize,
     added: Vec<String>,
     trust: Vec<(String, f64, f64)>,
+    /// The stored run that meets every target best, if one does.
+    met_by_run: Option<String>,
+}
+
+/// The stored run that meets every target of `cal` best, if any.
+fn meeting_run<'r>(
+    cal: &CalibrationReport,
+    records: &'r [Option<RunRecord>],
+) -> Option<&'r RunRecord> {
+    refine::best_meeting_run(&cal.targets, records.iter().flatten())
 }
 
 /// Runs that gave values.
@@ -273,7 +284,7 @@ fn run_round(
         stage: format!("refine round {round}"),
         total: None,
     });
-    let trust = trust_region_of(ctx, &st.cal);
+    let trust = trust_region_of(ctx, &st.cal, meeting_run(&st.cal, &st.records));
     let trust_natural: Vec<(String, f64, f64)> = ctx
         .free
         .iter()
@@ -332,6 +343,7 @@ fn run_round(
             fitted_on: done_runs(&fit_recs),
             added: new_pts.iter().map(|p| p.0.clone()).collect(),
             trust: trust_natural,
+            met_by_run: meeting_run(&st.cal, &st.records).map(|r| r.run.clone()),
         },
         t_round.elapsed().as_secs_f64(),
     )?;
@@ -350,9 +362,11 @@ fn run_round(
     Ok(Ok(r))
 }
 
-/// The chosen point in coded units, and the trust region around the
-/// solution regions (or the chosen point) in the free factors.
-fn trust_region_of(ctx: &Ctx<'_>, cal: &CalibrationReport) -> Trust {
+/// The chosen point in coded units, and the trust region in the free
+/// factors: around the solution regions; where the models meet no target
+/// set, around the stored run `met` that does (the models are wrong near
+/// it), else around the chosen point.
+fn trust_region_of(ctx: &Ctx<'_>, cal: &CalibrationReport, met: Option<&RunRecord>) -> Trust {
     let (study, spec) = (ctx.chain.study, ctx.spec);
     let coded_base: Vec<f64> = study
         .factors
@@ -360,13 +374,19 @@ fn trust_region_of(ctx: &Ctx<'_>, cal: &CalibrationReport) -> Trust {
         .zip(cal.chosen().point.iter())
         .map(|(f, p)| f.to_coded(p.value))
         .collect();
-    let nearest: Vec<f64> = ctx.free.iter().map(|&i| coded_base[i]).collect();
-    let bounds = refine::trust_region(
-        &coded_regions(study, cal),
-        &nearest,
-        2.0 * spec.margin,
-        2.0 * spec.min_width,
-    );
+    let regions = coded_regions(study, cal);
+    let centre: Vec<f64> = ctx
+        .free
+        .iter()
+        .map(|&i| {
+            let f = &study.factors[i];
+            match met.and_then(|r| r.values.get(&f.name)) {
+                Some(&v) if regions.is_empty() => f.to_coded(v),
+                _ => coded_base[i],
+            }
+        })
+        .collect();
+    let bounds = refine::trust_region(&regions, &centre, 2.0 * spec.margin, 2.0 * spec.min_width);
     Trust { coded_base, bounds }
 }
 

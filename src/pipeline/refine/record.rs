@@ -112,7 +112,7 @@ pub(super) fn record_round(
     runs: RoundRuns,
     wall_s: f64,
 ) -> Result<Round> {
-    let v = verdict(spec, cal);
+    let v = verdict(spec, cal, runs.met_by_run);
     let r = Round {
         round,
         runs_used: runs.used,

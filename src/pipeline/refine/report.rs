@@ -53,6 +53,15 @@ pub fn section(h: &Refinement) -> crate::report::markdown::Section {
             }
         );
     }
+    for r in h.rounds.iter().filter(|r| r.regions.is_empty()) {
+        if let Some(run) = &r.verdict.met_by_run {
+            let _ = writeln!(
+                b,
+                "\nRound {}: the models meet no target set, but run {run} met every target, so the targets are not called out of reach, and the next round's trust region is centred on that run.",
+                r.round
+            );
+        }
+    }
     match h.rounds.first().map(|r| r.chosen.len()) {
         Some(n) if charted(n) => {
             let _ = writeln!(b, "\n![solution regions by round](refine/regions.svg)");

@@ -8,8 +8,13 @@ use crate::calibrate::refine::{RefineSpec, RoundVerdict};
 use crate::calibrate::regions::Region;
 use crate::study::Study;
 
-/// The verdict of a calibration under `spec`.
-pub fn verdict(spec: &RefineSpec, cal: &CalibrationReport) -> RoundVerdict {
+/// The verdict of a calibration under `spec`; `met_by_run` is the stored
+/// run that meets every target best, if one does.
+pub fn verdict(
+    spec: &RefineSpec,
+    cal: &CalibrationReport,
+    met_by_run: Option<String>,
+) -> RoundVerdict {
     let intervals = cal
         .free
         .iter()
@@ -36,6 +41,7 @@ pub fn verdict(spec: &RefineSpec, cal: &CalibrationReport) -> RoundVerdict {
         intervals,
         confirmed,
         simulator_out_of_reach: simulator_out_of_reach(cal),
+        met_by_run,
     }
 }
 
