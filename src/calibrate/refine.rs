@@ -217,10 +217,8 @@ pub fn best_meeting_run<'r>(
     records
         .into_iter()
         .filter_map(|r| miss(r).map(|m| (r, m)))
-        .fold(None, |best: Option<(&RunRecord, f64)>, (r, m)| match best {
-            Some((_, b)) if b <= m => best,
-            _ => Some((r, m)),
-        })
+        // min_by keeps the first of equal minima.
+        .min_by(|a, b| a.1.total_cmp(&b.1))
         .map(|(r, _)| r)
 }
 
